@@ -1,0 +1,153 @@
+"""The scenario: one typed, nested config tree loaded from YAML, with ``--set a.b=value`` overrides.
+
+Errors are reported as one line naming the file and the field, e.g.
+``scenarios/x.yaml: terrain.rocks.density: must be >= 0``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import yaml
+from pydantic import ValidationError
+
+from hopsim.configbase import Section, param
+from hopsim.errors import UserError
+from hopsim.perception.config import PerceptionConfig
+from hopsim.planning.config import PlannerConfig
+from hopsim.render.config import CameraConfig
+from hopsim.robot.config import RoverConfig
+from hopsim.sim.config import NoiseConfig, PhysicsConfig
+from hopsim.terrain.config import TerrainConfig
+
+SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+DEFAULT_SCENARIO = "valley-plateau"
+
+
+class StartConfig(Section):
+    """Where the rover starts (its z is taken from the terrain)."""
+
+    x_m: float = param(0.0, unit="m", doc="start x")
+    y_m: float = param(0.0, unit="m", doc="start y")
+    heading_deg: float = param(0.0, unit="deg", doc="initial heading, counter-clockwise from +x")
+
+
+class GoalConfig(Section):
+    """The goal the rover must reach."""
+
+    x_m: float = param(20.0, unit="m", doc="goal x")
+    y_m: float = param(0.0, unit="m", doc="goal y")
+    radius_m: float = param(2.0, unit="m", doc="the goal counts as reached within this distance", gt=0)
+
+
+class ScenarioConfig(Section):
+    """A complete mission definition."""
+
+    name: str = param("unnamed", unit="name", doc="scenario name (file stem)")
+    description: str = param("", unit="text", doc="one-line description")
+    seed: int = param(0, unit="-", doc="master seed: terrain and every noise stream derive from it", ge=0)
+    gravity_mps2: float = param(1.62, unit="m/s^2", doc="gravity magnitude (lunar by default)", gt=0)
+    max_hops: int = param(12, unit="hops", doc="hop limit of the mission", ge=1)
+    terrain: TerrainConfig = param(TerrainConfig, unit="-", doc="terrain generator")
+    start: StartConfig = param(StartConfig, unit="-", doc="rover start")
+    goal: GoalConfig = param(GoalConfig, unit="-", doc="goal")
+    rover: RoverConfig = param(RoverConfig, unit="-", doc="rover model")
+    noise: NoiseConfig = param(NoiseConfig, unit="-", doc="injected execution errors")
+    camera: CameraConfig = param(CameraConfig, unit="-", doc="body camera")
+    physics: PhysicsConfig = param(PhysicsConfig, unit="-", doc="physics and settling")
+    perception: PerceptionConfig = param(PerceptionConfig, unit="-", doc="perception pipeline")
+    planner: PlannerConfig = param(PlannerConfig, unit="-", doc="landing-site planner")
+
+
+def _format_error(source: str, err: ValidationError) -> str:
+    e = err.errors()[0]
+    loc = ".".join(str(p) for p in e["loc"]) or "(top level)"
+    ctx = e.get("ctx", {})
+    kind = e["type"]
+    def num(key: str) -> str:
+        v = ctx.get(key)
+        return f"{v:g}" if isinstance(v, int | float) else str(v)
+
+    messages = {
+        "greater_than_equal": f"must be >= {num('ge')}",
+        "greater_than": f"must be > {num('gt')}",
+        "less_than_equal": f"must be <= {num('le')}",
+        "less_than": f"must be < {num('lt')}",
+        "extra_forbidden": "unknown key",
+        "missing": "required field is missing",
+    }
+    msg = messages.get(kind, e["msg"].lower())
+    if kind not in messages and "input" in e and not isinstance(e["input"], dict):
+        msg += f" (got {e['input']!r})"
+    return f"{source}: {loc}: {msg}"
+
+
+def _parse_value(text: str) -> Any:
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError:
+        return text
+
+
+def apply_overrides(data: dict[str, Any], overrides: list[str], source: str = "--set") -> dict[str, Any]:
+    """Apply ``a.b.c=value`` strings (values parsed as YAML) to a nested dict, in place."""
+    for item in overrides:
+        if "=" not in item:
+            raise UserError(f"{source}: {item!r}: expected KEY=VALUE, e.g. planner.name=protrusion")
+        key, value = item.split("=", 1)
+        parts = key.strip().split(".")
+        node = data
+        for p in parts[:-1]:
+            child = node.setdefault(p, {})
+            if not isinstance(child, dict):
+                raise UserError(f"{source}: {key}: {p} is not a section")
+            node = child
+        node[parts[-1]] = _parse_value(value)
+    return data
+
+
+def resolve_scenario_path(name_or_path: str) -> Path:
+    """A shipped scenario name (``valley-plateau``) or a path to a YAML file."""
+    p = Path(name_or_path)
+    if p.suffix in (".yaml", ".yml"):
+        if not p.is_file():
+            raise UserError(f"{p}: no such scenario file")
+        return p
+    candidate = SCENARIO_DIR / f"{name_or_path}.yaml"
+    if candidate.is_file():
+        return candidate
+    valid = ", ".join(sorted(x.stem for x in SCENARIO_DIR.glob("*.yaml")))
+    raise UserError(f"unknown scenario {name_or_path!r}; valid: {valid} (or a path to a .yaml file)")
+
+
+def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> ScenarioConfig:
+    """Load and validate a scenario; every user mistake becomes a one-line UserError."""
+    path = resolve_scenario_path(name_or_path)
+    try:
+        source = str(path.relative_to(Path.cwd()))
+    except ValueError:
+        source = str(path)
+    try:
+        data = yaml.safe_load(path.read_text()) or {}
+    except yaml.YAMLError as exc:
+        line = getattr(getattr(exc, "problem_mark", None), "line", None)
+        where = f" (line {line + 1})" if line is not None else ""
+        raise UserError(f"{source}: not valid YAML{where}") from None
+    if not isinstance(data, dict):
+        raise UserError(f"{source}: expected a mapping of sections at the top level")
+    data.setdefault("name", path.stem)
+    apply_overrides(data, list(overrides or []))
+    return scenario_from_dict(data, source)
+
+
+def scenario_from_dict(data: dict[str, Any], source: str = "config") -> ScenarioConfig:
+    try:
+        return ScenarioConfig.model_validate(data)
+    except ValidationError as err:
+        raise UserError(_format_error(source, err)) from None
+
+
+def dump_scenario(cfg: ScenarioConfig) -> str:
+    """The resolved config as YAML (round-trips through :func:`scenario_from_dict`)."""
+    return yaml.safe_dump(cfg.model_dump(mode="json"), sort_keys=False)

@@ -1,0 +1,25 @@
+"""Base for every config section: strict, frozen pydantic models with a unit on every field.
+
+Every field is declared with :func:`param`, which records a human description and a unit
+(``"-"`` for dimensionless, ``"bool"``, ``"name"`` ...). ``tests/test_config.py`` checks that no
+field is missing either, so the scenario reference stays complete.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class Section(BaseModel):
+    """A config section: unknown keys are rejected, values are validated and immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+
+
+def param(default: Any = ..., *, unit: str, doc: str, **constraints: Any) -> Any:
+    """Declare a config field with its unit and description (``constraints``: ge, gt, le, lt...)."""
+    if isinstance(default, type) or callable(default):
+        return Field(default_factory=default, description=doc, json_schema_extra={"unit": unit}, **constraints)
+    return Field(default, description=doc, json_schema_extra={"unit": unit}, **constraints)

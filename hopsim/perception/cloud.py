@@ -1,0 +1,58 @@
+"""The point cloud passed from perception to planning (gravity-aligned world frame, z up)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from hopsim.errors import UserError
+
+
+@dataclass(frozen=True)
+class PointCloud:
+    """Points with unit normals (pointing away from the surface, up-ish) and RGB colours."""
+
+    points: np.ndarray  # (N, 3) float64, m
+    normals: np.ndarray  # (N, 3) float64, unit
+    colors: np.ndarray  # (N, 3) float64 in [0, 1]
+
+    def __len__(self) -> int:
+        return int(self.points.shape[0])
+
+    @staticmethod
+    def empty() -> PointCloud:
+        z = np.zeros((0, 3))
+        return PointCloud(z, z.copy(), z.copy())
+
+    def translated(self, offset: np.ndarray) -> PointCloud:
+        return PointCloud(self.points + np.asarray(offset, float), self.normals, self.colors)
+
+    def save_ply(self, path: Path) -> None:
+        import open3d as o3d
+
+        pcd = o3d.geometry.PointCloud()
+        pcd.points = o3d.utility.Vector3dVector(self.points)
+        pcd.normals = o3d.utility.Vector3dVector(self.normals)
+        pcd.colors = o3d.utility.Vector3dVector(np.clip(self.colors, 0, 1))
+        path.parent.mkdir(parents=True, exist_ok=True)
+        o3d.io.write_point_cloud(str(path), pcd, write_ascii=False)
+
+    @staticmethod
+    def load_ply(path: Path) -> PointCloud:
+        """Load a PLY; a missing file, an unreadable one or one without normals is a UserError."""
+        import open3d as o3d
+
+        path = Path(path)
+        if not path.is_file():
+            raise UserError(f"{path}: no such file")
+        pcd = o3d.io.read_point_cloud(str(path))
+        if len(pcd.points) == 0:
+            raise UserError(f"{path}: no points could be read (is it a PLY point cloud?)")
+        if not pcd.has_normals():
+            raise UserError(f"{path}: the cloud has no normals (nx, ny, nz) -- the planners need them")
+        pts = np.asarray(pcd.points, dtype=np.float64)
+        nrm = np.asarray(pcd.normals, dtype=np.float64)
+        col = np.asarray(pcd.colors, dtype=np.float64) if pcd.has_colors() else np.full_like(pts, 0.5)
+        return PointCloud(pts, nrm, col)
