@@ -7,6 +7,51 @@ from typing import Literal
 from hopsim.configbase import Section, param
 
 
+class VisionConfig(Section):
+    """Monocular vision pipeline: SfM (pycolmap, CPU) -> parabola scale -> CPU plane sweep + TSDF -> ICP."""
+
+    # --- SfM (hopsim/perception/sfm.py)
+    deterministic: bool = param(True, unit="bool", doc="one thread and a fixed seed (multi-threaded SfM differs slightly)")
+    seed: int = param(0, unit="-", doc="random seed for SfM and RANSAC in deterministic mode", ge=0)
+    num_threads: int = param(-1, unit="-", doc="SfM threads when not deterministic (-1 = all cores)")
+    sift_first_octave: int = param(
+        0, unit="-", doc="SIFT first octave: 0 = native resolution (4x faster than -1, scale error 0.17% vs 0.07%)"
+    )
+    sift_max_features: int = param(4096, unit="-", doc="SIFT features per image", gt=0)
+    match_overlap: int = param(10, unit="frames", doc="sequential matching: pair each image with the next N", gt=0)
+    min_registered_fraction: float = param(
+        0.6, unit="-", doc="fewer registered images than this fraction of the frames fails the hop", gt=0, le=1
+    )
+    min_registered: int = param(5, unit="frames", doc="absolute minimum of registered images", ge=3)
+    # --- scale (hopsim/perception/scale.py)
+    max_fit_residual_frac: float = param(
+        0.05, unit="-", doc="parabola fit RMS residual / trajectory extent above which the fit is degenerate", gt=0
+    )
+    min_curvature_snr: float = param(
+        20.0, unit="-", doc="|c| / std(c) below which the parabola's curvature (hence scale) is unreliable", gt=0
+    )
+    # --- dense (hopsim/perception/dense.py)
+    dense_width: int = param(320, unit="px", doc="image width the plane sweep runs at (frames are downscaled)", ge=32)
+    dense_planes: int = param(48, unit="-", doc="fronto-parallel planes, uniform in inverse depth", ge=4)
+    zncc_window: int = param(7, unit="px", doc="ZNCC window side (odd)", ge=3)
+    min_zncc: float = param(0.6, unit="-", doc="best-two-views ZNCC below which a pixel is discarded", ge=-1, le=1)
+    min_texture_std: float = param(3.0, unit="DN", doc="reference window std below which a pixel is untextured", ge=0)
+    consistency_rel: float = param(0.03, unit="-", doc="cross-view depth agreement needed, fraction of depth", gt=0)
+    dense_stride: int = param(1, unit="frames", doc="compute a depth map for every Nth registered frame", ge=1)
+    tsdf_voxel_m: float = param(0.04, unit="m", doc="TSDF voxel size", gt=0)
+    tsdf_trunc_voxels: float = param(4.0, unit="voxels", doc="TSDF truncation distance in voxels", gt=0)
+    tsdf_min_weight: float = param(2.0, unit="-", doc="TSDF weight needed to extract a surface point", ge=0)
+    # --- ICP (hopsim/perception/icp.py)
+    icp_enabled: bool = param(True, unit="bool", doc="correct the launch estimate by aligning to the previous hop")
+    icp_max_dist_m: float = param(0.3, unit="m", doc="initial ICP correspondence distance", gt=0)
+    icp_section_m: float = param(3.0, unit="m", doc="half-size of the section aligned first (around the overlap)", gt=0)
+    icp_min_fitness: float = param(0.3, unit="-", doc="overlap fraction below which an alignment is rejected", ge=0, le=1)
+    icp_max_rmse_m: float = param(0.05, unit="m", doc="inlier RMSE above which an alignment is rejected", gt=0)
+    icp_max_correction_m: float = param(2.0, unit="m", doc="corrections larger than this are rejected", gt=0)
+    # --- retry
+    retry_relaxed: bool = param(True, unit="bool", doc="retry a failed reconstruction once with relaxed settings")
+
+
 class PerceptionConfig(Section):
     """How the rover sees: ground-truth depth (oracle) or monocular vision (SfM + dense)."""
 
@@ -14,3 +59,4 @@ class PerceptionConfig(Section):
     normal_radius_m: float = param(0.5, unit="m", doc="PCA neighbourhood for normals (footprint scale)", gt=0)
     voxel_m: float = param(0.05, unit="m", doc="voxel size the cloud is thinned to", gt=0)
     max_range_m: float = param(25.0, unit="m", doc="points farther than this from the camera are dropped", gt=0)
+    vision: VisionConfig = param(VisionConfig, unit="-", doc="monocular vision pipeline settings")

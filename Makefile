@@ -1,0 +1,28 @@
+# `make run`: one mission on the default scenario; `make test`: the test suite. Both set up first.
+VENV ?= .venv
+STAMP := $(VENV)/.hopsim-installed
+SCENARIO ?= valley-plateau
+OUT ?= runs/default
+
+.PHONY: run test lint setup bench clean
+
+$(STAMP): pyproject.toml scripts/setup.sh
+	VENV=$(VENV) bash scripts/setup.sh
+	touch $(STAMP)
+
+setup: $(STAMP)
+
+run: $(STAMP)
+	$(VENV)/bin/hopsim run $(SCENARIO) --out $(OUT)
+
+test: $(STAMP)
+	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+bench: $(STAMP)
+	$(VENV)/bin/python benchmarks/bench_core.py
+
+clean:
+	rm -rf runs .cache

@@ -1,0 +1,125 @@
+"""One mission in one process: the task that travels to a worker and the outcome that comes back.
+
+The same :func:`execute_task` runs in a local child process and in a Ray worker, so both executors
+produce identical records. A mission's own exceptions never escape: they come back as a
+``crashed`` outcome with the traceback, and the batch goes on.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import os
+import shutil
+import signal
+import sys
+import time
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from hopsim.batch.spec import MissionKey
+
+MissionFn = Callable[..., dict[str, Any]]  # run_mission(cfg, out_dir, *, save_artifacts) -> record
+
+CRASHED = "crashed"  # the mission raised, or its process died
+TIMEOUT = "timeout"  # the mission ran past the batch's wall-time limit and was killed
+INFRA_STATUSES: tuple[str, ...] = (CRASHED, TIMEOUT)
+
+
+def default_mission_fn() -> MissionFn:
+    """The real mission loop, imported lazily (it pulls in MuJoCo, rendering and perception)."""
+    from hopsim.mission.loop import run_mission
+
+    return run_mission
+
+
+@dataclass(frozen=True)
+class MissionTask:
+    """Everything a worker needs; ``cfg`` is the resolved ScenarioConfig (a picklable pydantic model)."""
+
+    key: MissionKey
+    perception: str
+    cfg: Any
+    out_dir: str  # absolute mission directory
+    save_artifacts: bool = True
+
+
+@dataclass
+class MissionOutcome:
+    """What the parent stores: the record (real or synthesized for crash/timeout) and the error."""
+
+    key: MissionKey
+    record: dict[str, Any]
+    error: str | None = None  # traceback or reason, for crashed/timeout
+    wall_time_s: float = 0.0  # measured by the executor, s
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def status(self) -> str:
+        return str(self.record.get("status", CRASHED))
+
+
+def failure_record(task: MissionTask, status: str, error: str, wall_time_s: float) -> dict[str, Any]:
+    """A record in the mission schema for a mission that produced none (so tables stay uniform)."""
+    cfg = task.cfg
+    goal = [float(cfg.goal.x_m), float(cfg.goal.y_m)] if cfg is not None else None
+    start = [float(cfg.start.x_m), float(cfg.start.y_m), None] if cfg is not None else None
+    return {
+        "status": status, "scenario": task.key.scenario, "planner": task.key.planner,
+        "perception": task.perception, "seed": task.key.seed, "goal": goal, "start": start,
+        "final_distance_to_goal": None, "progress_m": None, "n_hops": 0, "wall_time_s": wall_time_s,
+        "hops": [], "error": error,
+    }
+
+
+def prepare_dir(out_dir: str) -> Path:
+    """An empty mission directory: a re-run after a kill must not inherit a half-written hop_XX."""
+    p = Path(out_dir)
+    if p.exists():
+        shutil.rmtree(p)
+    p.mkdir(parents=True)
+    return p
+
+
+def execute_task(task: MissionTask, mission_fn: MissionFn | None) -> tuple[str, Any]:
+    """Run one mission here; ``("ok", record)`` or ``("error", traceback)``, never raises."""
+    try:
+        fn = mission_fn or default_mission_fn()
+        out = prepare_dir(task.out_dir)
+        record = fn(task.cfg, out, save_artifacts=task.save_artifacts)
+        if not isinstance(record, dict) or "status" not in record:
+            return "error", f"mission returned {type(record).__name__} without a status"
+        return "ok", record
+    except BaseException:
+        return "error", traceback.format_exc()
+
+
+def _die_with_parent() -> None:
+    """Ask Linux to SIGKILL this process when its parent dies (a SIGKILLed batch leaves no orphans).
+
+    Orphans would keep writing into a mission directory that the resumed batch is re-running.
+    """
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL("libc.so.6", use_errno=True)
+            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+        except OSError:
+            pass
+
+
+def child_main(task: MissionTask, mission_fn: MissionFn | None, conn: Any, env: dict[str, str]) -> None:
+    """Entry point of a local mission process (started by the forkserver)."""
+    _die_with_parent()
+    try:
+        os.setpgid(0, 0)  # own process group: a timeout kills the mission's helpers too
+    except OSError:
+        pass
+    os.environ.update(env)
+    t0 = time.perf_counter()
+    kind, payload = execute_task(task, mission_fn)
+    try:
+        conn.send((kind, payload, time.perf_counter() - t0))
+    finally:
+        conn.close()

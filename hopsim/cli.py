@@ -1,0 +1,142 @@
+"""Command-line entry point: thin wrappers around the stage and pipeline functions.
+
+User mistakes (UserError) are printed as one line on stderr with exit code 2; nothing here
+imports MuJoCo before the off-screen GL backend has been chosen.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from hopsim.errors import UserError
+
+
+def _floats(text: str, n: int, what: str) -> np.ndarray:
+    try:
+        vals = [float(x) for x in text.split(",")]
+    except ValueError:
+        vals = []
+    if len(vals) != n:
+        raise UserError(f"{what}: expected {n} comma-separated numbers, got {text!r}")
+    return np.array(vals)
+
+
+def _scenario_overrides(args: argparse.Namespace) -> list[str]:
+    sets = list(args.set or [])
+    if getattr(args, "planner", None):
+        sets.append(f"planner.name={args.planner}")
+    if getattr(args, "seed", None) is not None:
+        sets.append(f"seed={args.seed}")
+    if getattr(args, "perception", None):
+        sets.append(f"perception.mode={args.perception}")
+    return sets
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from hopsim.config import load_scenario
+    from hopsim.planning.base import PLANNERS, make_planner  # noqa: F401
+    from hopsim.render.gl import select_gl_backend
+
+    cfg = load_scenario(args.scenario, _scenario_overrides(args))
+    import hopsim.planning.planners  # noqa: F401
+
+    PLANNERS.get(cfg.planner.name)  # fail fast on an unknown planner, before any simulation
+    out = Path(args.out) if args.out else Path("runs") / f"{cfg.name}-{cfg.planner.name}-{cfg.perception.mode}-seed{cfg.seed}"
+    select_gl_backend()
+    from hopsim.mission.loop import run_mission
+
+    print(f"hopsim: {cfg.name} | planner {cfg.planner.name} | perception {cfg.perception.mode} | seed {cfg.seed}")
+    record = run_mission(cfg, out, save_artifacts=not args.no_artifacts, progress=print)
+    print(f"status: {record['status']} after {record['n_hops']} hops, "
+          f"{record['final_distance_to_goal']:.2f} m from the goal, {record['wall_time_s']:.1f} s")
+    print(f"outputs: {out}/record.json, {out}/trajectory.png, {out}/hop_XX/")
+    return 0
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    from hopsim.config import load_scenario
+    from hopsim.planning.plan_cli import run_plan
+
+    cfg = load_scenario(args.scenario, _scenario_overrides(args))
+    position = _floats(args.position, 3, "--position")
+    goal = _floats(args.goal, 2, "--goal")
+    result = run_plan(Path(args.cloud), position, goal, cfg, Path(args.out))
+    print(f"status: {result['status']}", end="")
+    if result["status"] == "ok":
+        print(f" | target {np.round(result['target'], 2).tolist()} | {result['distance_m']:.2f} m, "
+              f"deviation {result['deviation_deg']:.1f} deg, speed {result['launch_speed']:.3f} m/s", end="")
+    print(f"\noutputs: {args.out}/plan.json")
+    return 0
+
+
+def cmd_scenarios(args: argparse.Namespace) -> int:
+    from hopsim.config import SCENARIO_DIR, load_scenario
+
+    for path in sorted(SCENARIO_DIR.glob("*.yaml")):
+        cfg = load_scenario(str(path))
+        print(f"{path.stem:16s} {cfg.description}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="hopsim", description="Closed-loop hopping-rover simulator")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    def common(p: argparse.ArgumentParser) -> None:
+        p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a config field, e.g. planner.d_max_m=6")
+
+    p = sub.add_parser("run", help="run one mission")
+    p.add_argument("scenario", help="scenario name (see `hopsim scenarios`) or path to a YAML file")
+    p.add_argument("--planner", help="planner name (normal, protrusion, blind)")
+    p.add_argument("--seed", type=int, help="mission seed")
+    p.add_argument("--perception", choices=["oracle", "vision"], help="perception mode")
+    p.add_argument("--out", help="output directory (default: runs/<scenario>-<planner>-<perception>-seed<N>)")
+    p.add_argument("--no-artifacts", action="store_true", help="write only record.json, config.yaml and the plot")
+    common(p)
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("plan", help="run a planner on a point cloud (PLY with normals, z up)")
+    p.add_argument("cloud", help="PLY point cloud with normals")
+    p.add_argument("--position", required=True, help="rover ground position X,Y,Z (m)")
+    p.add_argument("--goal", required=True, help="goal X,Y (m)")
+    p.add_argument("--planner", help="planner name")
+    p.add_argument("--scenario", default="valley-plateau", help="scenario supplying rover/noise/planner parameters")
+    p.add_argument("--out", required=True, help="output directory")
+    common(p)
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("scenarios", help="list the shipped scenarios")
+    p.set_defaults(func=cmd_scenarios)
+
+    try:
+        from hopsim.batch.cli_args import add_batch_parsers
+    except ImportError:
+        pass
+    else:
+        add_batch_parsers(sub)
+    return parser
+
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # argparse already printed a one-line usage error
+        return int(exc.code or 0)
+    try:
+        return int(args.func(args) or 0)
+    except UserError as exc:
+        print(f"hopsim: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("hopsim: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,71 @@
+"""Per-hop artefacts (frames, cloud, plan figures) and the mission's top-down trajectory plot."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopsim.mission.records import to_jsonable
+from hopsim.perception.cloud import PointCloud
+from hopsim.planning.base import PlanResult
+from hopsim.render.frames import FrameSet
+from hopsim.terrain.types import Terrain
+
+
+def save_hop_artifacts(hop_dir: Path, *, plan: PlanResult, cloud: PointCloud | None, frames: FrameSet | None) -> None:
+    """Write what a user inspects after a hop; figure failures never lose the mission's results."""
+    hop_dir.mkdir(parents=True, exist_ok=True)
+    if frames is not None:
+        frames.save(hop_dir / "frames")
+    if cloud is not None and len(cloud) > 0:
+        cloud.save_ply(hop_dir / "cloud.ply")
+    summary = {"status": plan.status, "reason": plan.reason, "target": plan.target,
+               "heading_deg": float(np.rad2deg(plan.heading_rad)), "launch_speed": plan.launch_speed_mps}
+    (hop_dir / "plan.json").write_text(json.dumps(to_jsonable(summary), indent=1))
+    if plan.maps:
+        from hopsim.planning.figures import write_plan_figures
+
+        write_plan_figures(plan, hop_dir / "plan")
+
+
+def write_trajectory_plot(terrain: Terrain, record: dict[str, Any], path: Path) -> None:
+    """Top-down plot of the true and estimated path over the terrain's height map."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    half = terrain.size_m / 2
+    fig, ax = plt.subplots(figsize=(7, 6))
+    im = ax.imshow(terrain.heights, origin="lower", extent=(-half, half, -half, half), cmap="terrain")
+    fig.colorbar(im, ax=ax, label="height (m)")
+    for rock in terrain.rocks:
+        ax.add_patch(plt.Circle((rock.center[0], rock.center[1]), rock.radius, color="k", alpha=0.5, lw=0))
+    hops = record["hops"]
+    for h in hops:
+        traj = np.asarray(h["trajectory"])
+        if len(traj):
+            ax.plot(traj[:, 1], traj[:, 2], "-", color="tab:red", lw=1)
+        if h.get("target") is not None:
+            ax.plot(h["target"][0], h["target"][1], "x", color="tab:blue")
+    est = [record["start"]] + [h["rest_estimate"] for h in hops]
+    ax.plot([p[0] for p in est], [p[1] for p in est], "o--", color="tab:orange", ms=3, lw=0.8, label="estimate")
+    gx, gy = record["goal"]
+    ax.add_patch(plt.Circle((gx, gy), record["goal_radius_m"], fill=False, color="gold", lw=2))
+    ax.plot([], [], "-", color="tab:red", label="true path")
+    ax.plot([], [], "x", color="tab:blue", label="targets")
+    xs = [record["start"][0], gx] + [p[0] for p in est]
+    ys = [record["start"][1], gy] + [p[1] for p in est]
+    pad = 6.0
+    ax.set_xlim(min(xs) - pad, max(xs) + pad)
+    ax.set_ylim(min(ys) - pad, max(ys) + pad)
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_title(f"{record['scenario']} / {record['planner']} / seed {record['seed']}: {record['status']}")
+    ax.legend(loc="upper left", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)

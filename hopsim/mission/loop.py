@@ -1,0 +1,198 @@
+"""The closed mission loop: perceive -> plan -> turn -> launch/fly/render -> land -> judge, repeated.
+
+This module only chains stage calls; each stage lives in its own package with a typed entry.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+from collections.abc import Callable
+
+import numpy as np
+
+from hopsim.config import ScenarioConfig, dump_scenario
+from hopsim.mission.artifacts import save_hop_artifacts, write_trajectory_plot
+from hopsim.mission.noise import HopNoise, NoiseStreams
+from hopsim.mission.outcomes import status_for_hop_outcome
+from hopsim.mission.perceive import perceive_hop
+from hopsim.mission.records import RECORD_VERSION, write_record
+from hopsim.perception.cloud import PointCloud
+from hopsim.planning.base import PlanResult, make_planner
+from hopsim.planning.context import plan_context
+from hopsim.planning.planners.blind import BlindPlanner
+from hopsim.render.camera import BodyCamera
+from hopsim.render.frames import FrameSet
+
+
+@dataclass
+class MissionState:
+    """What the rover believes between hops (plus the truth, for the record only)."""
+
+    estimate: np.ndarray  # (3,) CoG position estimate, m
+    cloud: PointCloud | None = None  # the map from the last flight
+    hops: list[dict[str, Any]] = field(default_factory=list)
+    status: str | None = None
+
+
+def _draw_and_fly(world: Any, camera: BodyCamera, plan: PlanResult, noise: HopNoise, cfg: ScenarioConfig,
+                  rng: np.random.Generator) -> tuple[Any, Any, FrameSet]:
+    """Turn to the plan's heading, launch with the injected errors and render the flight."""
+    from hopsim.sim.hop import execute_hop, launch_errors, turn_to
+
+    turn = turn_to(world, plan.heading_rad)
+    frames = camera.new_frameset(world.cog_from_cam)
+
+    def on_frame(index: int, t: float) -> None:
+        frames.frames.append(camera.capture(world.data, index, t, rng))
+
+    errors = launch_errors(world, noise.speed_error_mps, noise.tilt_rad, noise.tilt_azimuth_rad)
+    hop = execute_hop(world, plan.launch_speed_mps, errors, frame_interval_s=cfg.camera.frame_interval_s,
+                      on_frame=on_frame, max_slope_deg=cfg.planner.max_slope_deg)
+    return turn, hop, frames
+
+
+def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, turn: Any, hop: Any, rest_est: np.ndarray,
+                noise: HopNoise, perception: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
+    return {
+        "index": index,
+        "planner_used": plan.extras.get("planner", ""),
+        "start_true": hop.start_true,
+        "start_estimate": start_est,
+        "target": plan.target,
+        "heading_deg": float(np.rad2deg(plan.heading_rad)),
+        "heading_actual_deg": float(np.rad2deg(hop.heading_actual_rad)),
+        "turn_error_deg": float(turn.heading_error_deg),
+        "launch_angle_deg": float(np.rad2deg(plan.launch_angle_rad)),
+        "launch_angle_actual_deg": float(np.rad2deg(hop.launch_angle_actual_rad)),
+        "speed_commanded": plan.launch_speed_mps,
+        "speed_actual": hop.speed_actual,
+        "ellipse": {"major_m": plan.ellipse_major_m, "minor_m": plan.ellipse_minor_m},
+        "noise": {"speed_mps": noise.speed_error_mps, "tilt_deg": float(np.rad2deg(noise.tilt_rad)),
+                  "tilt_azimuth_deg": float(np.rad2deg(noise.tilt_azimuth_rad)),
+                  "position_m": noise.position_error_m},
+        "flight_time_s": hop.flight_time_s,
+        "n_bounces": hop.n_bounces,
+        "touchdown_true": hop.touchdown_true,
+        "rest_true": hop.rest_true,
+        "rest_estimate": rest_est,
+        "rest_slope_deg": hop.rest_slope_deg,
+        "rest_tilt_deg": hop.rest_tilt_deg,
+        "outcome": hop.outcome,
+        "plan": {k: v for k, v in plan.extras.items() if isinstance(v, int | float | str | bool)},
+        "perception": perception,
+        "timing_s": timing,
+        "trajectory": np.round(hop.trajectory, 4),
+    }
+
+
+def _hop_line(h: dict[str, Any], goal: np.ndarray) -> str:
+    rest = np.asarray(h["rest_true"])
+    return (f"hop {h['index']:2d} [{h['planner_used']:>10s}] heading {h['heading_deg']:7.1f} deg  "
+            f"v {h['speed_commanded']:.2f}->{h['speed_actual']:.2f} m/s  rest ({rest[0]:6.2f}, {rest[1]:6.2f}, "
+            f"{rest[2]:5.2f})  {np.linalg.norm(rest[:2] - goal):5.1f} m to goal  {h['outcome']}")
+
+
+def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
+                progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run one mission to its end and write ``record.json`` and ``config.yaml`` under ``out_dir``."""
+    from hopsim.robot.world import build_world
+    from hopsim.sim.hop import place_rover
+    from hopsim.terrain.generators import generate_terrain
+
+    t_start = time.perf_counter()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.yaml").write_text(dump_scenario(cfg))
+    terrain = generate_terrain(cfg.terrain, cfg.seed)
+    world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
+    place_rover(world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
+    camera = BodyCamera(world.model, cfg.camera, with_depth=cfg.perception.mode == "oracle")
+    noise_streams = NoiseStreams(cfg.seed, cfg.noise)
+    ctx = plan_context(cfg)
+    planner = make_planner(cfg.planner, ctx)
+    blind = BlindPlanner(cfg.planner, ctx)
+    goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
+    state = MissionState(estimate=world.cog_position().copy())
+    start_true = state.estimate.copy()
+
+    try:
+        for index in range(cfg.max_hops):
+            timing: dict[str, float] = {}
+            t0 = time.perf_counter()
+            ground = state.estimate - np.array([0.0, 0.0, world.standing_cog_height])
+            if index == 0 or not planner.needs_cloud:
+                # Bootstrap: a short blind hop toward the goal yields the first map.
+                distance = cfg.planner.d_min_m if index == 0 else None
+                plan = blind.plan(PointCloud.empty(), ground, goal, distance=distance)
+                plan.extras["planner"] = "blind"
+            else:
+                plan = planner.plan(state.cloud, ground, goal)
+                plan.extras["planner"] = cfg.planner.name
+            timing["plan"] = time.perf_counter() - t0
+            hop_dir = out_dir / f"hop_{index:02d}"
+            if plan.status != "ok":
+                state.status = "no_safe_target"
+                if save_artifacts:
+                    save_hop_artifacts(hop_dir, plan=plan, cloud=state.cloud, frames=None)
+                break
+            noise = noise_streams.draw()
+            t0 = time.perf_counter()
+            turn, hop, frames = _draw_and_fly(world, camera, plan, noise, cfg, noise_streams.camera_rng())
+            timing["fly"] = time.perf_counter() - t0
+            fatal = status_for_hop_outcome(hop.outcome)
+            perceived = None
+            if fatal is None:
+                t0 = time.perf_counter()
+                perceived = perceive_hop(cfg, frames, hop, state, noise, hop_dir)
+                timing["perceive"] = time.perf_counter() - t0
+                timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
+            rest_est = perceived.estimate if perceived is not None else state.estimate
+            state.hops.append(_hop_record(index, state.estimate, plan, turn, hop, rest_est, noise,
+                                          perceived.metrics if perceived else {}, timing))
+            if progress is not None:
+                progress(_hop_line(state.hops[-1], goal))
+            if save_artifacts:
+                t0 = time.perf_counter()
+                save_hop_artifacts(hop_dir, plan=plan, cloud=perceived.result.cloud if perceived else None,
+                                   frames=frames)
+                timing["save"] = time.perf_counter() - t0
+            if fatal is not None:
+                state.status = fatal
+                break
+            if perceived is None or perceived.result.status != "ok":
+                state.status = "perception_failed"
+                break
+            state.estimate = perceived.estimate
+            state.cloud = perceived.result.cloud
+            if np.linalg.norm(hop.rest_true[:2] - goal) <= cfg.goal.radius_m:
+                state.status = "reached_goal"
+                break
+        else:
+            state.status = "max_hops"
+    finally:
+        camera.close()
+
+    final = world.cog_position()
+    record = {
+        "record_version": RECORD_VERSION,
+        "status": state.status,
+        "scenario": cfg.name,
+        "planner": cfg.planner.name,
+        "perception": cfg.perception.mode,
+        "seed": cfg.seed,
+        "terrain_key": terrain.cache_key,
+        "goal": goal,
+        "goal_radius_m": cfg.goal.radius_m,
+        "start": start_true,
+        "final_position": final,
+        "final_distance_to_goal": float(np.linalg.norm(final[:2] - goal)),
+        "progress_m": float(np.linalg.norm(start_true[:2] - goal) - np.linalg.norm(final[:2] - goal)),
+        "n_hops": len(state.hops),
+        "wall_time_s": time.perf_counter() - t_start,
+        "hops": state.hops,
+    }
+    write_record(record, out_dir / "record.json")
+    write_trajectory_plot(terrain, record, out_dir / "trajectory.png")
+    return record

@@ -1,0 +1,43 @@
+"""Seeded noise streams, one per purpose, so that a planner's choices never shift the noise.
+
+Each stream yields exactly one draw per hop index whatever happens in the hop, so two planners
+on the same seed see identical errors at hop k.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hopsim.sim.config import NoiseConfig
+
+_STREAMS = {"launch_speed": 1, "launch_angle": 2, "position": 3, "camera": 4}
+
+
+@dataclass(frozen=True)
+class HopNoise:
+    """The injected errors of one hop (already scaled)."""
+
+    speed_error_mps: float  # Δv draw; the hop converts it into a spring-compression error
+    tilt_rad: float  # Δθ draw: tilt magnitude of the launch direction
+    tilt_azimuth_rad: float  # direction of the tilt around the nominal launch direction
+    position_error_m: np.ndarray  # (3,) Δs draw added to the landing estimate (horizontal only)
+
+
+class NoiseStreams:
+    """Independent generators derived from the mission seed."""
+
+    def __init__(self, seed: int, cfg: NoiseConfig) -> None:
+        self.cfg = cfg
+        self.rngs = {k: np.random.default_rng(np.random.SeedSequence([seed, 7919, v])) for k, v in _STREAMS.items()}
+
+    def camera_rng(self) -> np.random.Generator:
+        return self.rngs["camera"]
+
+    def draw(self) -> HopNoise:
+        """One hop's errors; always consumes the same amount from each stream."""
+        dv = float(self.rngs["launch_speed"].normal()) * self.cfg.launch_speed_mps
+        a = self.rngs["launch_angle"].normal(size=2) * np.deg2rad(self.cfg.launch_angle_deg)
+        ds = self.rngs["position"].normal(size=2) * self.cfg.position_m
+        return HopNoise(dv, float(np.hypot(*a)), float(np.arctan2(a[1], a[0])), np.array([ds[0], ds[1], 0.0]))

@@ -1,0 +1,59 @@
+"""Ground-truth ("oracle") perception: rendered depth back-projected with the true camera poses.
+
+The cloud's geometry relative to the launch point is exact, but it is anchored on the rover's
+position *estimate*, so localisation error propagates as it would with vision.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from hopsim.perception.cloud import PointCloud
+from hopsim.perception.config import PerceptionConfig
+from hopsim.perception.normals import estimate_normals, voxel_downsample
+from hopsim.perception.types import PerceptionResult
+from hopsim.render.frames import FrameSet
+
+
+def backproject(depth: np.ndarray, image: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray,
+                stride: int, max_range: float) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels (every ``stride``-th) with valid depth -> world points and their colours in [0, 1]."""
+    h, w = depth.shape
+    vs, us = np.mgrid[stride // 2 : h : stride, stride // 2 : w : stride]
+    z = depth[vs, us]
+    ok = (z > 1e-3) & (z < max_range)
+    u, v, z = us[ok].astype(float), vs[ok].astype(float), z[ok].astype(float)
+    cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
+    pts = cam @ world_from_cam[:3, :3].T + world_from_cam[:3, 3]
+    return pts, image[vs[ok], us[ok]].astype(float) / 255.0
+
+
+def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: np.ndarray,
+                    rest_true: np.ndarray, cfg: PerceptionConfig, stride: int = 2) -> PerceptionResult:
+    """Fuse every frame's depth into a voxel-thinned cloud with PCA normals, anchored on the estimate.
+
+    ``start_true``/``rest_true`` (CoG) give the exact displacement of the flight; the landing
+    estimate is the launch estimate plus that displacement (the mission adds Δs on top).
+    """
+    t0 = time.perf_counter()
+    with_depth = [f for f in frames.frames if f.depth is not None]
+    if not with_depth:
+        return PerceptionResult("failed", PointCloud.empty(), None, "no depth frames")
+    K = frames.intrinsics.matrix
+    pts, cols = zip(*(backproject(f.depth, f.image, K, f.world_from_cam, stride, cfg.max_range_m)
+                      for f in with_depth), strict=True)
+    points, colors = np.concatenate(pts), np.concatenate(cols)
+    t1 = time.perf_counter()
+    points, colors = voxel_downsample(points, colors, cfg.voxel_m)
+    normals = estimate_normals(points, cfg.normal_radius_m)
+    t2 = time.perf_counter()
+    offset = np.asarray(launch_estimate, float) - np.asarray(start_true, float)
+    cloud = PointCloud(points + offset, normals, colors)
+    landing = np.asarray(rest_true, float) + offset
+    return PerceptionResult(
+        "ok", cloud, landing,
+        metrics={"n_points": len(cloud), "n_frames": len(with_depth)},
+        timing_s={"backproject": t1 - t0, "normals": t2 - t1},
+    )

@@ -1,0 +1,166 @@
+"""Metric scale, gravity and launch velocity from the ballistic flight (paper, Sec. II-B).
+
+In flight only gravity acts, so the centre of gravity follows x(t) = a + b t + c t^2 in the SfM frame;
+the known |g| then fixes the scale: s = |g| / (2 |c|) metres per SfM unit, and c / |c| is the gravity
+direction. The camera is not at the CoG: with R_i the camera rotation from SfM and the lever arm t_bc
+(camera position in the body frame, metres), CoG_i = C_i - R_i R_bc^T t_bc / s. The lever term depends
+on the scale, so camera centres, lever and parabola are fitted jointly with the constraint |c| = g / (2 s).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from hopsim.perception.config import VisionConfig
+
+
+@dataclass
+class ScaleResult:
+    """The SfM -> metric world similarity and the fitted ballistic state (world frame, metres)."""
+
+    ok: bool
+    reason: str
+    scale_m_per_unit: float = float("nan")
+    gravity_dir_sfm: np.ndarray | None = None  # (3,) unit, SfM frame
+    R_world_from_sfm: np.ndarray | None = None  # (3, 3)
+    origin_sfm: np.ndarray | None = None  # (3,) CoG at t = 0 in the SfM frame
+    launch_world: np.ndarray | None = None  # (3,) where origin_sfm maps to (the caller's launch estimate)
+    v0_world: np.ndarray | None = None  # (3,) launch velocity, m/s
+    rms_residual_m: float = float("nan")
+    curvature_snr: float = float("nan")
+
+    def points_to_world(self, pts_sfm: np.ndarray) -> np.ndarray:
+        assert self.R_world_from_sfm is not None and self.origin_sfm is not None and self.launch_world is not None
+        return self.scale_m_per_unit * (np.asarray(pts_sfm) - self.origin_sfm) @ self.R_world_from_sfm.T + (
+            self.launch_world
+        )
+
+    def pose_to_world(self, world_from_cam_sfm: np.ndarray) -> np.ndarray:
+        assert self.R_world_from_sfm is not None
+        T = np.eye(4)
+        T[:3, :3] = self.R_world_from_sfm @ world_from_cam_sfm[:3, :3]
+        T[:3, 3] = self.points_to_world(world_from_cam_sfm[:3, 3][None])[0]
+        return T
+
+    def cog_world(self, t: np.ndarray, gravity_mps2: float) -> np.ndarray:
+        """CoG position on the fitted parabola at times ``t`` (s), (N, 3)."""
+        assert self.launch_world is not None and self.v0_world is not None
+        t = np.atleast_1d(np.asarray(t, float))[:, None]
+        return self.launch_world + self.v0_world * t + 0.5 * np.array([0.0, 0.0, -gravity_mps2]) * t**2
+
+
+def _world_rotation(g_dir: np.ndarray, b: np.ndarray, heading_rad: float) -> np.ndarray | None:
+    """Rotation SfM -> world: gravity to -z, horizontal launch velocity to the commanded heading."""
+    up = -g_dir
+    b_h = b - (b @ up) * up
+    if np.linalg.norm(b_h) < 1e-9:
+        return None  # vertical launch: heading unobservable
+    u = b_h / np.linalg.norm(b_h)
+    v = np.cross(up, u)
+    ch, sh = np.cos(heading_rad), np.sin(heading_rad)
+    ex = ch * u - sh * v
+    ey = sh * u + ch * v
+    return np.stack([ex, ey, up])
+
+
+def fit_trajectory(
+    times_s: np.ndarray,
+    world_from_cam_sfm: np.ndarray,
+    cog_from_cam: np.ndarray,
+    gravity_mps2: float,
+    heading_rad: float,
+    launch_estimate: np.ndarray,
+    cfg: VisionConfig,
+) -> ScaleResult:
+    """Fit the CoG parabola to the registered camera poses (``world_from_cam_sfm``: (N, 4, 4))."""
+    t = np.asarray(times_s, float)
+    T = np.asarray(world_from_cam_sfm, float)
+    n = len(t)
+    if n < 5:
+        return ScaleResult(False, f"degenerate fit: only {n} registered frames (need >= 5)")
+    C = T[:, :3, 3]
+    # w_i: the lever arm rotated into the SfM frame, still in metres (divided by s below).
+    R_bc = cog_from_cam[:3, :3]
+    lever = cog_from_cam[:3, 3]
+    w = np.einsum("nij,j->ni", T[:, :3, :3], R_bc.T @ lever)
+    A = np.stack([np.ones(n), t, t**2], axis=1)
+    extent = float(np.linalg.norm(C.max(0) - C.min(0)))
+    if extent <= 0:
+        return ScaleResult(False, "degenerate fit: the camera did not move")
+
+    # Initial guess without the lever, then the constrained joint fit (9 parameters).
+    coef0, *_ = np.linalg.lstsq(A, C, rcond=None)
+
+    def residual(p: np.ndarray) -> np.ndarray:
+        coef = p.reshape(3, 3)
+        k = 2 * np.linalg.norm(coef[2]) / gravity_mps2  # 1 / s, SfM units per metre
+        return (C - A @ coef - k * w).ravel()
+
+    sol = least_squares(residual, coef0.ravel(), method="lm", xtol=1e-12, ftol=1e-12)
+    coef = sol.x.reshape(3, 3)
+    a, b, c = coef
+    res = sol.fun.reshape(n, 3)
+    rms = float(np.sqrt((res**2).sum(1).mean()))
+    dof = max(3 * n - 9, 1)
+    sigma2 = float((res**2).sum()) / dof
+    # Curvature uncertainty from the (linear) design: var(c_k) = sigma^2 [(A^T A)^-1]_22 per axis.
+    try:
+        var_c = sigma2 * np.linalg.inv(A.T @ A)[2, 2]
+    except np.linalg.LinAlgError:
+        return ScaleResult(False, "degenerate fit: singular time design (repeated time stamps?)")
+    cnorm = float(np.linalg.norm(c))
+    snr = cnorm / np.sqrt(3 * var_c) if var_c > 0 else float("inf")
+    if cnorm <= 0 or snr < cfg.min_curvature_snr:
+        return ScaleResult(False, f"degenerate fit: curvature SNR {snr:.1f} < {cfg.min_curvature_snr}",
+                           curvature_snr=snr, rms_residual_m=rms)
+    s = gravity_mps2 / (2 * cnorm)
+    if rms / extent > cfg.max_fit_residual_frac:
+        return ScaleResult(False, f"degenerate fit: residual {rms / extent:.3f} of the extent (not a parabola)",
+                           curvature_snr=snr, rms_residual_m=rms * s)
+    g_dir = c / cnorm
+    R = _world_rotation(g_dir, b, heading_rad)
+    if R is None:
+        return ScaleResult(False, "degenerate fit: no horizontal launch velocity to fix the heading")
+    return ScaleResult(
+        ok=True,
+        reason="",
+        scale_m_per_unit=s,
+        gravity_dir_sfm=g_dir,
+        R_world_from_sfm=R,
+        origin_sfm=a,
+        launch_world=np.asarray(launch_estimate, float).copy(),
+        v0_world=s * (R @ b),
+        rms_residual_m=rms * s,
+        curvature_snr=snr,
+    )
+
+
+def predict_landing(
+    fit: ScaleResult,
+    ground_height: Callable[[float, float], float],
+    t_last_s: float,
+    gravity_mps2: float,
+    frame_interval_s: float,
+) -> tuple[np.ndarray, float, str]:
+    """Where the CoG comes down: the parabola meets the ground (from the cloud) at the launch clearance.
+
+    ``ground_height(x, y)`` returns NaN where the cloud has no data. Returns (CoG point, time s, method).
+    Fallback when the ground under the descent is unknown: the parabola half a frame after the last frame.
+    """
+    assert fit.launch_world is not None
+    g0 = ground_height(float(fit.launch_world[0]), float(fit.launch_world[1]))
+    ts = np.arange(t_last_s, t_last_s + 5.0, 0.005)
+    path = fit.cog_world(ts, gravity_mps2)
+    if np.isfinite(g0):
+        clearance = fit.launch_world[2] - g0
+        gz = np.array([ground_height(float(p[0]), float(p[1])) for p in path])
+        known = np.isfinite(gz)
+        hit = np.nonzero(known & (path[:, 2] - np.where(known, gz, 0.0) <= clearance))[0]
+        if len(hit) and (hit[0] == 0 or known[: hit[0]].mean() > 0.5):
+            return path[hit[0]], float(ts[hit[0]]), "ground"
+    t_land = t_last_s + 0.5 * frame_interval_s
+    return fit.cog_world(t_land, gravity_mps2)[0], t_land, "last_frame"

@@ -1,0 +1,97 @@
+"""Scenario loading: every shipped scenario validates; mistakes are one-line errors naming the field."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from pydantic import BaseModel
+
+from hopsim.config import SCENARIO_DIR, ScenarioConfig, dump_scenario, load_scenario, scenario_from_dict
+from hopsim.errors import UserError
+
+SCENARIOS = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
+
+
+def test_the_four_required_scenarios_ship() -> None:
+    assert {"flat-rocky", "rolling-hills", "valley-plateau", "crater-field"} <= set(SCENARIOS)
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_scenario_loads_and_round_trips(name: str) -> None:
+    cfg = load_scenario(name)
+    assert cfg.name == name
+    import yaml
+
+    assert scenario_from_dict(yaml.safe_load(dump_scenario(cfg))) == cfg
+
+
+def _walk(model: type[BaseModel], prefix: str = ""):
+    for fname, field in model.model_fields.items():
+        yield prefix + fname, field
+        ann = field.annotation
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            yield from _walk(ann, prefix + fname + ".")
+
+
+def test_every_field_has_a_unit_and_a_description() -> None:
+    missing = [name for name, f in _walk(ScenarioConfig)
+               if not f.description or not (f.json_schema_extra or {}).get("unit")]
+    assert missing == []
+
+
+@pytest.mark.parametrize(
+    ("override", "message"),
+    [
+        ("terrain.rocks.density=-1", "terrain.rocks.density: must be >= 0"),
+        ("terrain.rockz=3", "terrain.rockz: unknown key"),
+        ("max_hops=many", "max_hops: input should be a valid integer"),
+        ("camera.fovy_deg=200", "camera.fovy_deg: must be < 170"),
+        ("perception.mode=sonar", "perception.mode: input should be 'oracle' or 'vision'"),
+    ],
+)
+def test_bad_values_name_the_field(override: str, message: str) -> None:
+    with pytest.raises(UserError) as err:
+        load_scenario("valley-plateau", [override])
+    text = str(err.value)
+    assert text.startswith("scenarios/valley-plateau.yaml: ") or "valley-plateau.yaml: " in text
+    assert message in text
+    assert "\n" not in text
+
+
+def test_override_sets_nested_field() -> None:
+    cfg = load_scenario("valley-plateau", ["planner.d_max_m=6.5", "planner.name=protrusion"])
+    assert cfg.planner.d_max_m == 6.5 and cfg.planner.name == "protrusion"
+
+
+def test_malformed_yaml_and_missing_file(tmp_path: Path) -> None:
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("terrain: [unclosed\n")
+    with pytest.raises(UserError, match="not valid YAML"):
+        load_scenario(str(bad))
+    with pytest.raises(UserError, match="no such scenario file"):
+        load_scenario(str(tmp_path / "nope.yaml"))
+    with pytest.raises(UserError, match="unknown scenario 'nope'; valid: "):
+        load_scenario("nope")
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([sys.executable, "-m", "hopsim", *args], capture_output=True, text=True, timeout=120)
+
+
+def test_cli_malformed_scenario_exits_2_with_one_line(tmp_path: Path) -> None:
+    bad = tmp_path / "x.yaml"
+    bad.write_text("terrain:\n  rocks:\n    density: -2\n")
+    res = _cli("run", str(bad))
+    assert res.returncode == 2
+    lines = res.stderr.strip().splitlines()
+    assert len(lines) == 1 and "terrain.rocks.density: must be >= 0" in lines[0]
+
+
+def test_cli_unknown_planner_lists_valid_names() -> None:
+    res = _cli("run", "valley-plateau", "--planner", "teleport")
+    assert res.returncode == 2
+    assert "unknown planner 'teleport'; valid: " in res.stderr and "blind" in res.stderr
+    assert len(res.stderr.strip().splitlines()) == 1
