@@ -45,7 +45,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     import hopsim.planning.planners  # noqa: F401
 
     PLANNERS.get(cfg.planner.name)  # fail fast on an unknown planner, before any simulation
-    out = Path(args.out) if args.out else Path("runs") / f"{cfg.name}-{cfg.planner.name}-{cfg.perception.mode}-seed{cfg.seed}"
+    default_out = Path("runs") / f"{cfg.name}-{cfg.planner.name}-{cfg.perception.mode}-seed{cfg.seed}"
+    out = Path(args.out) if args.out else default_out
     select_gl_backend()
     from hopsim.mission.loop import run_mission
 
@@ -87,7 +88,8 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser) -> None:
-        p.add_argument("--set", action="append", metavar="KEY=VALUE", help="override a config field, e.g. planner.d_max_m=6")
+        p.add_argument("--set", action="append", metavar="KEY=VALUE",
+                       help="override a config field, e.g. planner.d_max_m=6")
 
     p = sub.add_parser("run", help="run one mission")
     p.add_argument("scenario", help="scenario name (see `hopsim scenarios`) or path to a YAML file")

@@ -4,6 +4,6 @@ import os
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-from hopsim.render.gl import select_gl_backend  # noqa: E402
+from hopsim.render.gl import select_gl_backend
 
 select_gl_backend()

@@ -34,9 +34,14 @@ THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUM
 KILL_GRACE_S = 2.0  # after SIGTERM, the mission gets this long before SIGKILL
 
 
+GL_ENV = ("MUJOCO_GL", "PYOPENGL_PLATFORM")  # chosen once by the parent, before any mujoco import
+
+
 def worker_env(threads: int) -> dict[str, str]:
-    """Thread-limit variables, unless the user set them."""
-    return {k: os.environ.get(k, str(threads)) for k in THREAD_ENV}
+    """Thread-limit variables (unless the user set them) and the parent's GL backend choice."""
+    env = {k: os.environ.get(k, str(threads)) for k in THREAD_ENV}
+    env.update({k: os.environ[k] for k in GL_ENV if os.environ.get(k)})
+    return env
 
 
 @contextmanager
@@ -120,6 +125,10 @@ def run_local(tasks: Iterable[MissionTask], mission_fn: MissionFn | None, *, wor
             r.conn.close()
 
 
+def _why(code: int | None) -> str:
+    return f"killed by signal {-code}" if code is not None and code < 0 else f"exit code {code}"
+
+
 def _poll(r: _Running) -> MissionOutcome | None:
     """The outcome of a running mission if it has one now (result, death or timeout), else None."""
     wall = time.perf_counter() - r.t0
@@ -136,13 +145,11 @@ def _poll(r: _Running) -> MissionOutcome | None:
             return MissionOutcome(r.task.key, payload, None, wall)
         if kind == "error":
             return MissionOutcome(r.task.key, failure_record(r.task, CRASHED, payload, wall), payload, wall)
-        msg = f"mission process exited without a result (exit code {r.proc.exitcode})"
+        msg = f"mission process died without a result ({_why(r.proc.exitcode)})"
         return MissionOutcome(r.task.key, failure_record(r.task, CRASHED, msg, wall), msg, wall)
     if not r.proc.is_alive():
         r.conn.close()
-        code = r.proc.exitcode
-        why = f"killed by signal {-code}" if code is not None and code < 0 else f"exit code {code}"
-        msg = f"mission process died without a result ({why})"
+        msg = f"mission process died without a result ({_why(r.proc.exitcode)})"
         return MissionOutcome(r.task.key, failure_record(r.task, CRASHED, msg, wall), msg, wall)
     if time.monotonic() > r.deadline:
         _kill(r.proc)

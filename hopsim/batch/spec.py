@@ -146,7 +146,7 @@ class BatchSpec:
     def labels(self) -> dict[str, str]:
         return {s: scenario_label(s) for s in self.scenarios}
 
-    def keys(self) -> list[MissionKey]:
+    def grid(self) -> list[MissionKey]:
         """Grid order: seed-major, so paired results (same seed, every planner) finish together."""
         return [MissionKey(scenario_label(s), p, seed)
                 for seed in self.seeds for s in self.scenarios for p in self.planners]

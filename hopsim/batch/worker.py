@@ -7,15 +7,17 @@ produce identical records. A mission's own exceptions never escape: they come ba
 
 from __future__ import annotations
 
-import ctypes
+import contextlib
+import multiprocessing
 import os
 import shutil
 import signal
-import sys
+import threading
 import time
 import traceback
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from multiprocessing.connection import wait
 from pathlib import Path
 from typing import Any
 
@@ -97,25 +99,31 @@ def execute_task(task: MissionTask, mission_fn: MissionFn | None) -> tuple[str, 
 
 
 def _die_with_parent() -> None:
-    """Ask Linux to SIGKILL this process when its parent dies (a SIGKILLed batch leaves no orphans).
+    """Kill this mission (and its process group) as soon as the batch process dies.
 
-    Orphans would keep writing into a mission directory that the resumed batch is re-running.
+    A SIGKILLed batch must leave no orphans: they would keep writing into a mission directory
+    that the resumed batch is re-running. Forkserver children outlive their parent otherwise
+    (PR_SET_PDEATHSIG would watch the forkserver, which itself waits for its children), so a
+    thread waits on multiprocessing's parent sentinel, which becomes ready when the parent exits.
     """
-    if sys.platform.startswith("linux"):
-        try:
-            libc = ctypes.CDLL("libc.so.6", use_errno=True)
-            libc.prctl(1, signal.SIGKILL, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
-        except OSError:
-            pass
+    parent = multiprocessing.parent_process()
+    if parent is None or parent.sentinel is None:
+        return
+
+    def watch() -> None:
+        wait([parent.sentinel])
+        with contextlib.suppress(OSError):
+            os.killpg(os.getpgid(0), signal.SIGKILL)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="parent-watchdog", daemon=True).start()
 
 
 def child_main(task: MissionTask, mission_fn: MissionFn | None, conn: Any, env: dict[str, str]) -> None:
     """Entry point of a local mission process (started by the forkserver)."""
-    _die_with_parent()
-    try:
+    with contextlib.suppress(OSError):
         os.setpgid(0, 0)  # own process group: a timeout kills the mission's helpers too
-    except OSError:
-        pass
+    _die_with_parent()
     os.environ.update(env)
     t0 = time.perf_counter()
     kind, payload = execute_task(task, mission_fn)

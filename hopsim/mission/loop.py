@@ -6,10 +6,10 @@ This module only chains stage calls; each stage lives in its own package with a 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
-from collections.abc import Callable
 
 import numpy as np
 
@@ -20,8 +20,7 @@ from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import perceive_hop
 from hopsim.mission.records import RECORD_VERSION, write_record
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PlanResult, make_planner
-from hopsim.planning.context import plan_context
+from hopsim.planning.base import PlanResult, make_planner, plan_context
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.render.camera import BodyCamera
 from hopsim.render.frames import FrameSet

@@ -11,7 +11,9 @@ class VisionConfig(Section):
     """Monocular vision pipeline: SfM (pycolmap, CPU) -> parabola scale -> CPU plane sweep + TSDF -> ICP."""
 
     # --- SfM (hopsim/perception/sfm.py)
-    deterministic: bool = param(True, unit="bool", doc="one thread and a fixed seed (multi-threaded SfM differs slightly)")
+    deterministic: bool = param(
+        True, unit="bool", doc="one thread and a fixed seed (multi-threaded SfM differs slightly)"
+    )
     seed: int = param(0, unit="-", doc="random seed for SfM and RANSAC in deterministic mode", ge=0)
     num_threads: int = param(-1, unit="-", doc="SfM threads when not deterministic (-1 = all cores)")
     sift_first_octave: int = param(
@@ -44,8 +46,11 @@ class VisionConfig(Section):
     # --- ICP (hopsim/perception/icp.py)
     icp_enabled: bool = param(True, unit="bool", doc="correct the launch estimate by aligning to the previous hop")
     icp_max_dist_m: float = param(0.3, unit="m", doc="initial ICP correspondence distance", gt=0)
-    icp_section_m: float = param(3.0, unit="m", doc="half-size of the section aligned first (around the overlap)", gt=0)
-    icp_min_fitness: float = param(0.3, unit="-", doc="overlap fraction below which an alignment is rejected", ge=0, le=1)
+    icp_min_dist_m: float = param(0.08, unit="m", doc="final ICP correspondence distance (halved each round)", gt=0)
+    icp_lead_m: float = param(3.0, unit="m", doc="centre of the first ICP section, ahead of the launch point", ge=0)
+    icp_section_m: float = param(4.0, unit="m", doc="half-size of the section aligned (around the overlap)", gt=0)
+    icp_section_growth: float = param(1.0, unit="-", doc="section size factor per ICP round", ge=1)
+    icp_min_fitness: float = param(0.3, unit="-", doc="overlap fraction below which an alignment fails", ge=0, le=1)
     icp_max_rmse_m: float = param(0.05, unit="m", doc="inlier RMSE above which an alignment is rejected", gt=0)
     icp_max_correction_m: float = param(2.0, unit="m", doc="corrections larger than this are rejected", gt=0)
     # --- retry

@@ -115,12 +115,20 @@ def fit_trajectory(
     cnorm = float(np.linalg.norm(c))
     snr = cnorm / np.sqrt(3 * var_c) if var_c > 0 else float("inf")
     if cnorm <= 0 or snr < cfg.min_curvature_snr:
-        return ScaleResult(False, f"degenerate fit: curvature SNR {snr:.1f} < {cfg.min_curvature_snr}",
-                           curvature_snr=snr, rms_residual_m=rms)
+        return ScaleResult(
+            False,
+            f"degenerate fit: curvature SNR {snr:.1f} < {cfg.min_curvature_snr}",
+            curvature_snr=snr,
+            rms_residual_m=rms,
+        )
     s = gravity_mps2 / (2 * cnorm)
     if rms / extent > cfg.max_fit_residual_frac:
-        return ScaleResult(False, f"degenerate fit: residual {rms / extent:.3f} of the extent (not a parabola)",
-                           curvature_snr=snr, rms_residual_m=rms * s)
+        return ScaleResult(
+            False,
+            f"degenerate fit: residual {rms / extent:.3f} of the extent (not a parabola)",
+            curvature_snr=snr,
+            rms_residual_m=rms * s,
+        )
     g_dir = c / cnorm
     R = _world_rotation(g_dir, b, heading_rad)
     if R is None:

@@ -72,13 +72,44 @@ def _options(cfg: VisionConfig, relaxed: bool):  # -> tuple of pycolmap options
     mapping.mapper.num_threads = threads
     mapping.mapper.random_seed = seed
     mapping.triangulation.random_seed = seed
+    # The explicit mid-flight pair is 4-6 frames apart: 16 deg (default) is more than it always has.
+    mapping.mapper.init_min_tri_angle = 8.0
     if relaxed:
-        # Forward/downward motion gives small baselines at the start of a hop.
-        mapping.mapper.init_min_tri_angle = 4.0
+        mapping.mapper.init_min_tri_angle = 4.0  # forward/downward motion: small angles early in a hop
         mapping.mapper.init_min_num_inliers = 50
         mapping.mapper.abs_pose_min_num_inliers = 15
         mapping.min_model_size = 3
     return extraction, matching, pairing, verification, mapping
+
+
+def _image_ids(db_path: Path) -> dict[str, int]:
+    import pycolmap
+
+    db = pycolmap.Database.open(db_path)
+    try:
+        return {im.name: int(im.image_id) for im in db.read_all_images()}
+    finally:
+        db.close()
+
+
+def _init_pairs(db_path: Path, names: list[str], relaxed: bool) -> list[tuple[int, int]]:
+    """Initial image pairs to try, in order; (-1, -1) lets COLMAP choose.
+
+    Seeding the model mid-flight, a few frames apart, puts the first baseline where it is wide and mostly
+    sideways to the view. Letting COLMAP pick sometimes chose the first frames (short baseline, near-planar
+    ground) and converged to a warped model (1.3 px error, 30 % spread of the scale along the path) that
+    only the parabola fit caught. The relaxed retry lets COLMAP choose first.
+    """
+    if relaxed or len(names) < 5:
+        return [(-1, -1)]
+    ids = _image_ids(db_path)
+    mid = len(names) // 2
+    pairs = []
+    for gap in (4, 6):
+        i1, i2 = max(mid - gap // 2, 0), min(mid + gap // 2, len(names) - 1)
+        if names[i1] in ids and names[i2] in ids:
+            pairs.append((ids[names[i1]], ids[names[i2]]))
+    return [*pairs, (-1, -1)]
 
 
 def run_sfm(
@@ -94,6 +125,7 @@ def run_sfm(
     import pycolmap
 
     t0 = time.perf_counter()
+    pycolmap.logging.minloglevel = 1  # warnings and up: COLMAP's per-image INFO lines flood the mission log
     work_dir.mkdir(parents=True, exist_ok=True)
     db_path = work_dir / "database.db"
     sparse_dir = work_dir / "sparse"
@@ -102,7 +134,7 @@ def run_sfm(
     sparse_dir.mkdir(parents=True)
     if cfg.deterministic:
         pycolmap.set_random_seed(cfg.seed)
-    extraction, matching, pairing, verification, mapping = _options(cfg, relaxed)
+    extraction, matching, pairing, verification, _ = _options(cfg, relaxed)
 
     reader = pycolmap.ImageReaderOptions()
     reader.camera_model = "PINHOLE"
@@ -123,15 +155,40 @@ def run_sfm(
         verification_options=verification,
         device=pycolmap.Device.cpu,
     )
-    models = pycolmap.incremental_mapping(db_path, image_dir, sparse_dir, options=mapping)
+    result = map_database(db_path, image_dir, names, cfg, sparse_dir, relaxed=relaxed)
+    result.seconds = time.perf_counter() - t0
+    return result
+
+
+def map_database(
+    db_path: Path, image_dir: Path, names: list[str], cfg: VisionConfig, sparse_dir: Path, *, relaxed: bool = False
+) -> SfmResult:
+    """Incremental mapping of a matched COLMAP database; the model is written to ``sparse_dir/0``."""
+    import pycolmap
+
+    t0 = time.perf_counter()
+    sparse_dir.mkdir(parents=True, exist_ok=True)
+    if cfg.deterministic:
+        pycolmap.set_random_seed(cfg.seed)
+    mapping = _options(cfg, relaxed)[-1]
+    models = {}
+    for attempt in _init_pairs(db_path, names, relaxed):
+        mapping.init_image_id1, mapping.init_image_id2 = attempt
+        out = sparse_dir / f"try_{attempt[0]}_{attempt[1]}"
+        out.mkdir()
+        models = pycolmap.incremental_mapping(db_path, image_dir, out, options=mapping)
+        if models and max(m.num_reg_images() for m in models.values()) >= 0.6 * len(names):
+            break
     seconds = time.perf_counter() - t0
     if not models:
         return SfmResult(False, "incremental mapping produced no model", len(names), seconds=seconds)
     # Keep the model with the most registered images (there is one unless mapping split the sequence).
-    key, rec = max(models.items(), key=lambda kv: kv[1].num_reg_images())
-    model_dir = sparse_dir / str(key)
+    rec = max(models.values(), key=lambda m: m.num_reg_images())
+    model_dir = sparse_dir / "0"
     model_dir.mkdir(parents=True, exist_ok=True)
     rec.write(model_dir)
+    for tried in sparse_dir.glob("try_*"):
+        shutil.rmtree(tried, ignore_errors=True)
     rec.export_PLY(sparse_dir / "points3D.ply")
 
     poses: dict[str, np.ndarray] = {}

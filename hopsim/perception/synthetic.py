@@ -40,9 +40,7 @@ class SyntheticTerrain:
         f = (n - 1) / self.size_m
         cols = (np.asarray(x, float) + self.size_m / 2) * f
         rows = (np.asarray(y, float) + self.size_m / 2) * f
-        return map_coordinates(self.heights, [rows.ravel(), cols.ravel()], order=1, mode="nearest").reshape(
-            np.shape(x)
-        )
+        return map_coordinates(self.heights, [rows.ravel(), cols.ravel()], order=1, mode="nearest").reshape(np.shape(x))
 
     def normal(self, x: np.ndarray, y: np.ndarray, footprint_m: float = 0.5) -> np.ndarray:
         """Unit up-normal of the plane through the heights over a ``footprint_m`` cross, (..., 3)."""

@@ -3,13 +3,16 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal, Protocol
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import PlannerConfig
 from hopsim.registry import Registry
+
+if TYPE_CHECKING:
+    from hopsim.config import ScenarioConfig
 
 
 @dataclass(frozen=True)
@@ -21,6 +24,8 @@ class PlanContext:
     sigma_theta_rad: float  # ΔΘ
     sigma_speed_mps: float  # Δv
     sigma_position_m: float  # Δs
+    # Height of the position estimate above the ground it stands on: h = z_est - offset - z_target.
+    ground_offset_m: float = 0.0
 
 
 @dataclass
@@ -48,6 +53,20 @@ class Planner(Protocol):
 
 
 PLANNERS: Registry[Any] = Registry("planner")
+
+
+def plan_context(cfg: ScenarioConfig) -> PlanContext:
+    """The planner's physical context from a scenario: launch angle, gravity and the 1-σ errors.
+
+    The ellipse uses the same error magnitudes the simulator injects (``noise.*``).
+    """
+    return PlanContext(
+        launch_angle_rad=float(np.radians(cfg.rover.launch_angle_deg)),
+        gravity_mps2=float(cfg.gravity_mps2),
+        sigma_theta_rad=float(np.radians(cfg.noise.launch_angle_deg)),
+        sigma_speed_mps=float(cfg.noise.launch_speed_mps),
+        sigma_position_m=float(cfg.noise.position_m),
+    )
 
 
 def make_planner(cfg: PlannerConfig, ctx: PlanContext) -> Planner:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pydantic import model_validator
+
 from hopsim.configbase import Section, param
 
 
@@ -24,3 +26,31 @@ class PlannerConfig(Section):
     weights: SelectionWeights = param(SelectionWeights, unit="-", doc="selection-map weights")
     pyramid_levels: tuple[int, ...] = param((100, 200, 400, 800), unit="px", doc="variable-resolution image sides")
     map_margin: float = param(1.2, unit="-", doc="map half-width as a multiple of d_max", ge=1)
+    # --- error ellipse (Sec. III-B) ---
+    ellipse_sigma: float = param(1.0, unit="sigma", doc="ellipse semi-axes as multiples of Eqs. (2)-(3)", gt=0)
+    footprint_radius_m: float = param(0.0, unit="m", doc="rover radius added to both ellipse semi-axes", ge=0)
+    ellipse_margin_px: float = param(0.5, unit="px", doc="added to both semi-axes before quantisation "
+                                     "(a pixel counts as covered when its centre is inside)", ge=0)
+    ellipse_axis_step_px: float = param(0.5, unit="px", doc="semi-axes are rounded up to this step", gt=0)
+    ellipse_orientations: int = param(36, unit="bins", doc="orientation bins over 180°; each kernel is "
+                                      "the union of the ellipse over its bin", ge=4, le=720)
+    ellipse_max_m: float = param(1.5, unit="m", doc="a pixel whose ellipse semi-axis exceeds this is no "
+                                 "candidate", gt=0)
+    # --- protrusion planner (the previous method, Sec. III) ---
+    protrusion_threshold_m: float = param(0.1, unit="m", doc="distance from the ground plane beyond which "
+                                          "a pixel is an obstacle", gt=0)
+    ransac_radius_m: float = param(10.0, unit="m", doc="R: points within this distance of the rover fit the "
+                                   "ground plane", gt=0)
+    ransac_inlier_m: float = param(0.05, unit="m", doc="RANSAC inlier distance", gt=0)
+    ransac_iterations: int = param(256, unit="-", doc="RANSAC hypotheses", ge=1)
+    ransac_sample_points: int = param(5000, unit="points", doc="hypotheses are scored on this many "
+                                      "points drawn at random", ge=3)
+    ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0)
+
+    @model_validator(mode="after")
+    def _check(self) -> PlannerConfig:
+        if self.d_max_m <= self.d_min_m:
+            raise ValueError("d_max_m must be > d_min_m")
+        if not self.pyramid_levels or min(self.pyramid_levels) < 2:
+            raise ValueError("pyramid_levels must be a non-empty list of sides >= 2 px")
+        return self

@@ -37,11 +37,43 @@ class BodyCamera:
         self.renderer = mujoco.Renderer(self.model, self.cfg.height, self.cfg.width)
         self.intrinsics = PinholeIntrinsics.from_fovy(self.cfg.width, self.cfg.height,
                                                       float(self.model.camera(self.camera).fovy[0]))
+        self._scratch = mujoco.MjData(self.model)
+
+    def _render_ahead(self, data: mujoco.MjData, dt: float) -> np.ndarray:
+        """RGB as seen ``dt`` seconds after ``data`` (a scratch copy is stepped; ``data`` is untouched)."""
+        if dt <= 0:
+            self.renderer.update_scene(data, camera=self.camera)
+            return self.renderer.render().astype(np.float32)
+        mujoco.mj_copyData(self._scratch, self.model, data)
+        for _ in range(max(1, round(dt / self.model.opt.timestep))):
+            mujoco.mj_step(self.model, self._scratch)
+        mujoco.mj_forward(self.model, self._scratch)
+        self.renderer.update_scene(self._scratch, camera=self.camera)
+        return self.renderer.render().astype(np.float32)
+
+    def _render_effects(self, data: mujoco.MjData) -> np.ndarray:
+        """Motion blur (exposure averaged over sub-frames) and rolling shutter (row bands read later)."""
+        blur, readout = self.cfg.motion_blur, self.cfg.rolling_shutter_s
+        n_blur = 5 if blur > 0 else 1
+        n_bands = 8 if readout > 0 else 1
+        rows = np.linspace(0, self.cfg.height, n_bands + 1).astype(int)
+        out = np.zeros((self.cfg.height, self.cfg.width, 3), np.float32)
+        for b in range(n_bands):
+            t_band = readout * (b + 0.5) / n_bands if n_bands > 1 else 0.0
+            acc = sum(self._render_ahead(data, t_band + blur * k / max(n_blur - 1, 1)) for k in range(n_blur))
+            out[rows[b]:rows[b + 1]] = (acc / n_blur)[rows[b]:rows[b + 1]]
+        return out
 
     def capture(self, data: mujoco.MjData, index: int, time_s: float, rng: np.random.Generator | None = None) -> Frame:
-        """Render the current state (call after mj_forward) into a Frame stamped with ``time_s``."""
-        self.renderer.update_scene(data, camera=self.camera)
-        image = self.renderer.render().copy()
+        """Render the current state (call after mj_forward) into a Frame stamped with ``time_s``.
+
+        With motion blur or rolling shutter on, the stamp is the start of the exposure of the first row.
+        """
+        if self.cfg.motion_blur > 0 or self.cfg.rolling_shutter_s > 0:
+            image = np.clip(np.rint(self._render_effects(data)), 0, 255).astype(np.uint8)
+        else:
+            self.renderer.update_scene(data, camera=self.camera)
+            image = self.renderer.render().copy()
         if self.cfg.noise_std > 0 and rng is not None:
             noisy = image.astype(np.float32) + rng.normal(0.0, self.cfg.noise_std, image.shape)
             image = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)

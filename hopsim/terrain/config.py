@@ -14,6 +14,44 @@ class RockConfig(Section):
     max_radius_m: float = param(0.8, unit="m", doc="largest rock radius drawn", gt=0)
     burial_fraction: float = param(0.3, unit="-", doc="fraction of the radius buried below ground", ge=0, le=0.9)
     roughness: float = param(0.2, unit="-", doc="relative radial noise of the noisy sphere", ge=0, le=0.6)
+    flattening: float = param(
+        0.3, unit="-", doc="max relative shortening of a rock's minor axes (0 = round)", ge=0, le=0.7
+    )
+    start_clear_radius_m: float = param(
+        1.0, unit="m", doc="no rock reaches within this distance of the start point (0, 0)", ge=0
+    )
+
+
+class CraterConfig(Section):
+    """Bowl-shaped craters with raised rims (used by the crater_field generator)."""
+
+    count: int = param(8, unit="-", doc="number of craters", ge=0, le=200)
+    min_diameter_m: float = param(3.0, unit="m", doc="smallest rim-to-rim diameter", gt=0)
+    max_diameter_m: float = param(8.0, unit="m", doc="largest rim-to-rim diameter", gt=0)
+    depth_ratio: float = param(0.15, unit="-", doc="bowl depth below the surroundings / diameter", ge=0, le=0.4)
+    rim_ratio: float = param(0.04, unit="-", doc="rim height above the surroundings / diameter", ge=0, le=0.2)
+    start_clearance_m: float = param(2.0, unit="m", doc="crater rims stay this far from the start", ge=0)
+    spread_m: float = param(22.0, unit="m", doc="crater centres lie within ±spread in x and y", gt=0)
+
+
+class PlateauConfig(Section):
+    """The valley/plateau scene of the paper's Figs. 3 and 15 (valley_plateau generator).
+
+    The plateau top is a wedge starting at x = edge_x_m, widening toward +x, with steep front and side
+    flanks; behind it a gentle ramp leads back down toward the goal. The valley floor (z = 0)
+    continues sideways until the valley walls at |y| > valley_half_width_m.
+    """
+
+    height_m: float = param(2.0, unit="m", doc="plateau height above the valley floor", gt=0)
+    edge_x_m: float = param(5.0, unit="m", doc="x of the plateau's near edge (top of the front flank)", gt=0)
+    length_m: float = param(7.0, unit="m", doc="plateau top extent along +x", gt=0)
+    half_width_m: float = param(1.5, unit="m", doc="plateau half-width at its near edge", gt=0)
+    spread_deg: float = param(25.0, unit="deg", doc="half-angle at which the plateau widens toward +x", ge=0, lt=80)
+    flank_slope_deg: float = param(38.0, unit="deg", doc="slope of the front and side flanks", gt=0, lt=80)
+    back_slope_deg: float = param(9.0, unit="deg", doc="slope of the ramp beyond the plateau", gt=0, lt=80)
+    valley_half_width_m: float = param(13.0, unit="m", doc="|y| where the valley walls start", gt=0)
+    wall_height_m: float = param(3.0, unit="m", doc="height the valley walls rise to", ge=0)
+    wall_slope_deg: float = param(15.0, unit="deg", doc="slope of the valley walls", gt=0, lt=80)
 
 
 class TerrainConfig(Section):
@@ -25,4 +63,15 @@ class TerrainConfig(Section):
     hill_height_m: float = param(2.0, unit="m", doc="amplitude of the large-scale hills", ge=0)
     hill_wavelength_m: float = param(20.0, unit="m", doc="typical horizontal scale of hills", gt=0)
     roughness_m: float = param(0.05, unit="m", doc="amplitude of the fractal small-scale roughness", ge=0)
+    roughness_wavelength_m: float = param(
+        4.0, unit="m", doc="largest wavelength of the fractal roughness (octaves halve it)", gt=0
+    )
+    edge_taper_m: float = param(
+        5.0, unit="m", doc="large-scale relief fades to zero over this band at the terrain's edges", ge=0
+    )
+    texture_px: int = param(4096, unit="px", doc="albedo texture side length (60 m / 4096 ≈ 1.5 cm/px)",
+                            ge=64, le=8192)
+    texture_contrast: float = param(1.0, unit="-", doc="scale of the albedo texture's variations", ge=0, le=3)
     rocks: RockConfig = param(RockConfig, unit="-", doc="rock field")
+    craters: CraterConfig = param(CraterConfig, unit="-", doc="craters (crater_field generator)")
+    plateau: PlateauConfig = param(PlateauConfig, unit="-", doc="valley and plateau (valley_plateau generator)")

@@ -78,11 +78,8 @@ def grid_fbm(
         cells = base_cells * 2**k
         if cells > n:
             break
-        lattice = rng.standard_normal((cells + 1, cells + 1)).astype(np.float32)
-        if cells == n:
-            layer = lattice[:n, :n]
-        else:
-            layer = cv2.resize(lattice, (n, n), interpolation=cv2.INTER_CUBIC)
+        lattice = rng.standard_normal((cells + 1, cells + 1), dtype=np.float32)
+        layer = lattice[:n, :n] if cells == n else cv2.resize(lattice, (n, n), interpolation=cv2.INTER_CUBIC)
         total += amp * layer
         norm += amp**2
         amp *= gain

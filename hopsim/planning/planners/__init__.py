@@ -1,3 +1,3 @@
 """Importing this package registers every planner."""
 
-from hopsim.planning.planners import blind  # noqa: F401
+from hopsim.planning.planners import blind, normal, protrusion  # noqa: F401

@@ -19,7 +19,8 @@ class BlindPlanner:
     def __init__(self, cfg: PlannerConfig, ctx: PlanContext) -> None:
         self.cfg, self.ctx = cfg, ctx
 
-    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray, distance: float | None = None) -> PlanResult:
+    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray,
+             distance: float | None = None) -> PlanResult:
         delta = np.asarray(goal[:2], float) - np.asarray(position[:2], float)
         heading = float(np.arctan2(delta[1], delta[0]))
         d = float(np.clip(np.linalg.norm(delta), self.cfg.d_min_m, self.cfg.d_max_m)) if distance is None else distance

@@ -1,0 +1,162 @@
+"""``hopsim batch``: run the scenario × planner × seed grid, store each result as it arrives, resume.
+
+Resume works at mission granularity: a mission is either in the store (committed in one
+transaction when it finished) or it is run again from an empty directory. Nothing in between
+can exist, so a SIGKILL at any moment loses only the missions that were still running.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from collections import Counter, defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hopsim.batch.spec import DEFAULT_TIMEOUT_S, BatchSpec, MissionKey, make_spec, mission_overrides
+from hopsim.batch.store import SUCCESS, Store
+from hopsim.batch.worker import MissionFn, MissionOutcome, MissionTask
+
+DEFAULT_PRELOAD = ("hopsim.mission.loop",)  # imported once in the forkserver, not once per mission
+
+
+@dataclass
+class BatchSummary:
+    """What a batch did (the CLI prints it; tests check it)."""
+
+    run_dir: Path
+    n_total: int  # missions in the grid
+    n_skipped: int  # already in the store (resume)
+    n_run: int  # run by this call
+    statuses: dict[str, int] = field(default_factory=dict)  # of the missions run by this call
+
+    def line(self) -> str:
+        st = ", ".join(f"{k} {v}" for k, v in sorted(self.statuses.items())) or "nothing to run"
+        return (f"{self.run_dir}: {self.n_run} run, {self.n_skipped} already done, "
+                f"{self.n_total} in the grid ({st})")
+
+
+class _Progress:
+    """tqdm bar with ETA and running success rates per planner (over all scenarios)."""
+
+    def __init__(self, total: int, initial: int, planners: Sequence[str], enabled: bool,
+                 prior: dict[str, list[int]]) -> None:
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, initial=initial, unit="mission", disable=not enabled,
+                        dynamic_ncols=True, file=sys.stderr, smoothing=0.1)
+        self.planners = list(planners)
+        self.wins: dict[str, list[int]] = defaultdict(lambda: [0, 0], {k: list(v) for k, v in prior.items()})
+        self._postfix()
+
+    def _postfix(self) -> None:
+        parts = []
+        for p in self.planners:
+            ok, n = self.wins[p]
+            parts.append(f"{p} {ok}/{n}" + (f" {100 * ok / n:.0f}%" if n else ""))
+        self.bar.set_postfix_str(" | ".join(parts), refresh=False)
+
+    def update(self, outcome: MissionOutcome) -> None:
+        w = self.wins[outcome.key.planner]
+        w[0] += int(outcome.status == SUCCESS)
+        w[1] += 1
+        self._postfix()
+        self.bar.update(1)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def _module_of(fn: MissionFn | None) -> tuple[str, ...]:
+    if fn is None:
+        return DEFAULT_PRELOAD
+    while isinstance(fn, functools.partial):
+        fn = fn.func
+    mod = getattr(fn, "__module__", None)
+    return (mod,) if mod and mod != "__main__" else ()
+
+
+def build_tasks(spec: BatchSpec, done: set[MissionKey]) -> list[MissionTask]:
+    """Resolve every missing cell's config now, so a bad --set fails before any mission starts."""
+    from hopsim.config import load_scenario
+
+    src = {label: s for s, label in spec.labels.items()}
+    root = spec.run_dir.resolve()
+    tasks = []
+    for key in spec.grid():
+        if key in done:
+            continue
+        cfg = load_scenario(src[key.scenario], mission_overrides(spec, key))
+        if cfg.name != key.scenario:  # the scenario file may name itself; paths/tables use the label
+            cfg = cfg.model_copy(update={"name": key.scenario})
+        tasks.append(MissionTask(key, spec.perception, cfg, str(root / key.rel_dir()), spec.save_artifacts))
+    return tasks
+
+
+def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progress: bool = True,
+                 threads_per_worker: int = 1) -> BatchSummary:
+    """Run (or resume) a validated batch."""
+    if spec.executor == "ray":
+        from hopsim.batch.ray_executor import require_ray
+
+        require_ray()  # fail with the install hint before touching the run directory
+    if mission_fn is None:
+        from hopsim.render.gl import select_gl_backend
+
+        select_gl_backend()  # the workers (forkserver, Ray) inherit MUJOCO_GL before importing mujoco
+    with Store(spec.run_dir) as store:
+        store.bind_spec(spec)
+        done = store.done_keys(retry_failed=spec.retry_failed)
+        grid = spec.grid()
+        in_grid_done = [k for k in grid if k in done]
+        done_here = set(in_grid_done)
+        prior: dict[str, list[int]] = defaultdict(lambda: [0, 0])
+        for row in store.missions():  # the bar's success rates start from the resumed results
+            k = MissionKey(row["scenario"], row["planner"], int(row["seed"]))
+            if k in done_here:
+                prior[k.planner][0] += int(row["success"])
+                prior[k.planner][1] += 1
+        tasks = build_tasks(spec, done)
+        statuses: Counter[str] = Counter()
+        bar = _Progress(len(grid), len(in_grid_done), spec.planners, progress, prior)
+
+        def on_done(outcome: MissionOutcome) -> None:
+            store.put(outcome, spec.perception, str(outcome.key.rel_dir()))
+            statuses[outcome.status] += 1
+            bar.update(outcome)
+
+        try:
+            if not tasks:
+                pass
+            elif spec.executor == "ray":
+                from hopsim.batch.ray_executor import run_ray
+
+                run_ray(tasks, mission_fn, workers=spec.workers, timeout_s=spec.timeout_s, on_done=on_done,
+                        address=spec.address, threads_per_worker=threads_per_worker)
+            else:
+                from hopsim.batch.executors import run_local
+
+                run_local(tasks, mission_fn, workers=spec.workers, timeout_s=spec.timeout_s, on_done=on_done,
+                          preload=_module_of(mission_fn), threads_per_worker=threads_per_worker)
+        finally:
+            bar.close()
+    return BatchSummary(spec.run_dir, len(grid), len(in_grid_done), sum(statuses.values()), dict(statuses))
+
+
+def run_batch(scenarios: Sequence[str], planners: str | Sequence[str] = "normal,protrusion",
+              seeds: str | Sequence[int] = "0-99", *, perception: str = "oracle", workers: int = 1,
+              executor: str = "local", timeout_s: float = DEFAULT_TIMEOUT_S, out: str | Path | None = None,
+              overrides: Sequence[str] = (), address: str | None = None, retry_failed: bool = False,
+              save_artifacts: bool = True, progress: bool = True, mission_fn: MissionFn | None = None,
+              valid_planners: Sequence[str] | None = None, threads_per_worker: int = 1) -> BatchSummary:
+    """The ``hopsim batch`` command as a function (user mistakes raise :class:`UserError`).
+
+    ``mission_fn`` replaces the real mission loop (tests, benchmarks); it must be importable by
+    name in worker processes (a module-level function or a functools.partial of one).
+    ``valid_planners`` overrides the planner registry for validation (tests with fake planners).
+    """
+    spec = make_spec(scenarios, planners, seeds, perception=perception, overrides=overrides, workers=workers,
+                     executor=executor, timeout_s=timeout_s, address=address, run_dir=out,
+                     save_artifacts=save_artifacts, retry_failed=retry_failed, valid_planners=valid_planners)
+    return execute_spec(spec, mission_fn=mission_fn, progress=progress, threads_per_worker=threads_per_worker)

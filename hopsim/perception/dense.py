@@ -1,0 +1,237 @@
+"""Dense reconstruction on the CPU: multi-view plane sweep + TSDF fusion + PCA normals.
+
+COLMAP's patch-match stereo needs CUDA, and rectified two-view stereo does not suit a hop: in the
+descending half the epipole lies inside the image. So each registered frame gets a depth map from a
+fronto-parallel plane sweep (planes uniform in inverse depth over the range the sparse points give;
+7x7 ZNCC against neighbours i+-1, i+-2; the best two views averaged so one occluded or out-of-view
+neighbour does not veto a pixel; sub-plane parabola refinement), a cross-view consistency filter, and
+Open3D's tensor VoxelBlockGrid TSDF (the legacy ScalableTSDFVolume returned almost no points).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from hopsim.perception.cloud import PointCloud
+from hopsim.perception.config import PerceptionConfig, VisionConfig
+from hopsim.render.frames import PinholeIntrinsics
+
+NEIGHBOUR_OFFSETS = (-2, -1, 1, 2)
+
+
+@dataclass
+class DenseResult:
+    ok: bool
+    reason: str
+    cloud: PointCloud = field(default_factory=PointCloud.empty)
+    depth_maps: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (h, w) m, 0 = no depth
+    intrinsics: PinholeIntrinsics | None = None  # of the depth maps
+    timing_s: dict[str, float] = field(default_factory=dict)
+
+
+def scaled_intrinsics(intr: PinholeIntrinsics, width: int) -> PinholeIntrinsics:
+    """Intrinsics of the image resized to ``width`` (pixel-centre convention: c scales with the size)."""
+    f = width / intr.width
+    h = round(intr.height * f)
+    fy = h / intr.height
+    return PinholeIntrinsics(width, h, intr.fx * f, intr.fy * fy, intr.cx * f, intr.cy * fy)
+
+
+def _box(img: np.ndarray, k: int) -> np.ndarray:
+    return cv2.boxFilter(img, cv2.CV_32F, (k, k), borderType=cv2.BORDER_REFLECT)
+
+
+def sweep_depth(
+    ref: np.ndarray,
+    srcs: list[np.ndarray],
+    K: np.ndarray,
+    ref_cam_from_world: np.ndarray,
+    src_cam_from_world: list[np.ndarray],
+    depth_range: tuple[float, float],
+    cfg: VisionConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Plane-sweep depth map of ``ref`` (grey float32). Returns (depth m, 0 = invalid; best score)."""
+    k = cfg.zncc_window
+    h, w = ref.shape
+    Kinv = np.linalg.inv(K)
+    inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], cfg.dense_planes)
+    mu_r = _box(ref, k)
+    var_r = np.maximum(_box(ref * ref, k) - mu_r**2, 0)
+    rel = [S @ np.linalg.inv(ref_cam_from_world) for S in src_cam_from_world]  # src_from_ref
+    n = np.array([0.0, 0.0, 1.0])
+    ones = np.ones_like(ref)
+    scores = np.empty((len(inv_d), h, w), np.float32)
+    for p, q in enumerate(inv_d):
+        per_view = np.full((max(len(srcs), 2), h, w), -1.0, np.float32)
+        for v, (src, T) in enumerate(zip(srcs, rel, strict=True)):
+            H = K @ (T[:3, :3] + np.outer(T[:3, 3], n) * q) @ Kinv
+            # warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would
+            # poison boxFilter's running sums along the whole row).
+            warped = cv2.warpPerspective(src, H, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+            inside = cv2.warpPerspective(ones, H, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+            mu_s = _box(warped, k)
+            var_s = _box(warped * warped, k) - mu_s**2
+            cov = _box(ref * warped, k) - mu_r * mu_s
+            z = cov / np.sqrt(np.maximum(var_r * var_s, 1e-6))
+            per_view[v] = np.where(_box(inside, k) > 0.999, z, -1.0)
+        # Best two views averaged: robust to one occluded / out-of-view neighbour.
+        per_view.sort(axis=0)
+        scores[p] = 0.5 * (per_view[-1] + per_view[-2])
+    best = scores.argmax(0)
+    rows, cols = np.indices((h, w))
+    s0 = scores[best, rows, cols]
+    inner = (best > 0) & (best < len(inv_d) - 1)
+    bm, bp = np.clip(best - 1, 0, None), np.clip(best + 1, None, len(inv_d) - 1)
+    sm, sp = scores[bm, rows, cols], scores[bp, rows, cols]
+    denom = sm - 2 * s0 + sp
+    off = np.where(inner & (denom < -1e-6), 0.5 * (sm - sp) / np.where(denom < -1e-6, denom, -1.0), 0.0)
+    q = np.interp(best + np.clip(off, -0.5, 0.5), np.arange(len(inv_d)), inv_d)
+    depth = (1.0 / q).astype(np.float32)
+    texture = np.sqrt(var_r) >= cfg.min_texture_std / 255.0
+    good = inner & (s0 >= cfg.min_zncc) & texture
+    depth[~good] = 0.0
+    return depth, s0
+
+
+def consistency_filter(
+    depths: list[np.ndarray], K: np.ndarray, cam_from_world: list[np.ndarray], rel_tol: float, min_agree: int = 1
+) -> list[np.ndarray]:
+    """Keep a pixel only if at least ``min_agree`` neighbouring depth maps see the same 3-D point."""
+    h, w = depths[0].shape
+    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    rays = np.stack([u, v, np.ones_like(u)], -1) @ np.linalg.inv(K).T  # z = 1
+    out = []
+    for i, D in enumerate(depths):
+        valid = D > 0
+        X = rays[valid] * D[valid, None]
+        world = X @ np.linalg.inv(cam_from_world[i])[:3, :3].T + np.linalg.inv(cam_from_world[i])[:3, 3]
+        agree = np.zeros(len(X), int)
+        for o in NEIGHBOUR_OFFSETS:
+            j = i + o
+            if not 0 <= j < len(depths):
+                continue
+            Y = world @ cam_from_world[j][:3, :3].T + cam_from_world[j][:3, 3]
+            z = Y[:, 2]
+            with np.errstate(divide="ignore", invalid="ignore"):
+                px = Y @ K.T
+                uj = np.floor(px[:, 0] / z).astype(np.int64)
+                vj = np.floor(px[:, 1] / z).astype(np.int64)
+            inside = (z > 0) & (uj >= 0) & (uj < w) & (vj >= 0) & (vj < h)
+            dj = np.zeros(len(X), np.float32)
+            dj[inside] = depths[j][vj[inside], uj[inside]]
+            agree += (dj > 0) & (np.abs(dj - z) < rel_tol * z)
+        keep = np.zeros_like(valid)
+        keep[valid] = agree >= min_agree
+        out.append(np.where(keep, D, 0.0).astype(np.float32))
+    return out
+
+
+def fuse_tsdf(
+    depths: list[np.ndarray],
+    colors: list[np.ndarray],
+    K: np.ndarray,
+    cam_from_world: list[np.ndarray],
+    cfg: VisionConfig,
+    depth_max: float,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Integrate depth maps into a VoxelBlockGrid TSDF and extract surface points and colours."""
+    import open3d as o3d
+    import open3d.core as o3c
+
+    vbg = o3d.t.geometry.VoxelBlockGrid(
+        attr_names=("tsdf", "weight", "color"),
+        attr_dtypes=(o3c.float32, o3c.float32, o3c.float32),
+        attr_channels=((1), (1), (3)),
+        voxel_size=cfg.tsdf_voxel_m,
+        block_resolution=8,
+        block_count=20000,  # initial capacity: the CPU hash map grows when needed
+        device=o3c.Device("CPU:0"),
+    )
+    Kt = o3c.Tensor(K, o3c.float64)
+    for D, C, T in zip(depths, colors, cam_from_world, strict=True):
+        if not (D > 0).any():
+            continue  # Open3D aborts on a frame that touches no block
+        depth = o3d.t.geometry.Image(o3c.Tensor(np.ascontiguousarray(D[..., None], np.float32)))
+        color = o3d.t.geometry.Image(o3c.Tensor(np.ascontiguousarray(C, np.float32)))
+        ext = o3c.Tensor(T, o3c.float64)
+        coords = vbg.compute_unique_block_coordinates(depth, Kt, ext, 1.0, depth_max, cfg.tsdf_trunc_voxels)
+        vbg.integrate(coords, depth, color, Kt, ext, 1.0, depth_max, cfg.tsdf_trunc_voxels)
+    pcd = vbg.extract_point_cloud(cfg.tsdf_min_weight)
+    if "positions" not in pcd.point or len(pcd.point.positions) == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    pts = pcd.point.positions.numpy().astype(np.float64)
+    cols = pcd.point.colors.numpy().astype(np.float64) if "colors" in pcd.point else np.full_like(pts, 0.5)
+    return pts, np.clip(cols, 0, 1)
+
+
+def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float) -> PointCloud:
+    """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z)."""
+    import open3d as o3d
+
+    pcd = o3d.geometry.PointCloud()
+    pcd.points = o3d.utility.Vector3dVector(points)
+    pcd.colors = o3d.utility.Vector3dVector(colors)
+    pcd = pcd.voxel_down_sample(voxel_m)
+    if len(pcd.points) < 3:
+        return PointCloud.empty()
+    # max_nn bounds the cost; at 5 cm spacing 0.5 m holds ~300 points, 200 of them span most of it.
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=200))
+    nrm = np.asarray(pcd.normals).copy()
+    nrm[nrm[:, 2] < 0] *= -1  # the world frame is gravity-aligned: up = +z
+    return PointCloud(np.asarray(pcd.points).copy(), nrm, np.asarray(pcd.colors).copy())
+
+
+def reconstruct_dense(
+    images: list[np.ndarray],
+    names: list[str],
+    intrinsics: PinholeIntrinsics,
+    world_from_cam: list[np.ndarray],
+    sparse_points: np.ndarray,
+    cfg: PerceptionConfig,
+) -> DenseResult:
+    """Depth maps for the registered frames (time order), fused into a metric world cloud with normals."""
+    vc = cfg.vision
+    t0 = time.perf_counter()
+    n = len(images)
+    if n < 3:
+        return DenseResult(False, f"dense: {n} registered frames, need >= 3")
+    di = scaled_intrinsics(intrinsics, min(vc.dense_width, intrinsics.width))
+    K = di.matrix
+    size = (di.width, di.height)
+    rgb = [cv2.resize(im, size, interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0 for im in images]
+    grey = [cv2.cvtColor(c, cv2.COLOR_RGB2GRAY) for c in rgb]
+    cfw = [np.linalg.inv(T) for T in world_from_cam]
+    depths: list[np.ndarray] = []
+    for i in range(n):
+        if i % vc.dense_stride and i != n - 1:
+            depths.append(np.zeros(grey[i].shape, np.float32))
+            continue
+        # Depth range from the sparse points in front of this camera (robust percentiles, padded).
+        Y = sparse_points @ cfw[i][:3, :3].T + cfw[i][:3, 3]
+        Y = Y[Y[:, 2] > 1e-3]
+        px = Y @ K.T
+        inside = (px[:, 0] >= 0) & (px[:, 0] < di.width * px[:, 2])
+        inside &= (px[:, 1] >= 0) & (px[:, 1] < di.height * px[:, 2])
+        z = Y[inside, 2]  # only points this camera sees bound its depth range
+        if len(z) < 10:
+            depths.append(np.zeros(grey[i].shape, np.float32))
+            continue
+        lo = max(float(np.percentile(z, 1)) * 0.7, 0.05)
+        hi = min(float(np.percentile(z, 99)) * 1.3, cfg.max_range_m)
+        nb = [i + o for o in NEIGHBOUR_OFFSETS if 0 <= i + o < n]
+        d, _ = sweep_depth(grey[i], [grey[j] for j in nb], K, cfw[i], [cfw[j] for j in nb], (lo, hi), vc)
+        depths.append(d)
+    t1 = time.perf_counter()
+    depths = consistency_filter(depths, K, cfw, vc.consistency_rel)
+    pts, cols = fuse_tsdf(depths, rgb, K, cfw, vc, cfg.max_range_m)
+    t2 = time.perf_counter()
+    cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m)
+    t3 = time.perf_counter()
+    timing = {"depth_maps": t1 - t0, "fusion": t2 - t1, "normals": t3 - t2}
+    if len(cloud) == 0:
+        return DenseResult(False, "dense: TSDF fusion returned no points", timing_s=timing)
+    return DenseResult(True, "", cloud, dict(zip(names, depths, strict=True)), di, timing)

@@ -1,0 +1,142 @@
+"""Per-hop vision metrics against ground truth (evaluation only: the pipeline never reads the truth).
+
+Ground truth comes in as plain arrays and callables -- true poses from the FrameSet, and
+``ground_height(x, y)`` / ``ground_normal(x, y)`` (vectorised; e.g. hopsim.terrain.groundtruth
+partially applied to a terrain) -- so this module depends on no terrain implementation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopsim.perception.types import PerceptionResult
+from hopsim.perception.vision import load_estimated_poses
+from hopsim.render.frames import FrameSet
+
+HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+NormalFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
+
+
+def _umeyama(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray, np.ndarray]:
+    """Similarity dst ~ s R src + t (least squares)."""
+    ms, md = src.mean(0), dst.mean(0)
+    a, b = src - ms, dst - md
+    U, S, Vt = np.linalg.svd(b.T @ a / len(src))
+    D = np.eye(3)
+    if np.linalg.det(U) * np.linalg.det(Vt) < 0:
+        D[2, 2] = -1
+    R = U @ D @ Vt
+    s = float(np.trace(np.diag(S) @ D) / ((a**2).sum() / len(src)))
+    return s, R, md - s * R @ ms
+
+
+def _normals_from_height(height: HeightFn, footprint_m: float) -> NormalFn:
+    def normal(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+        d = footprint_m / 2
+        gx = (height(x + d, y) - height(x - d, y)) / (2 * d)
+        gy = (height(x, y + d) - height(x, y - d)) / (2 * d)
+        n = np.stack([-gx, -gy, np.ones_like(gx)], axis=-1)
+        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+
+    return normal
+
+
+def vision_metrics(
+    result: PerceptionResult,
+    frames: FrameSet,
+    work_dir: Path,
+    ground_height: HeightFn,
+    *,
+    ground_normal: NormalFn | None = None,
+    alpha_deg: float = 20.0,
+    d_max_m: float = 5.0,
+    normal_footprint_m: float = 0.5,
+    true_landing: np.ndarray | None = None,
+    true_launch: np.ndarray | None = None,
+    cell_m: float = 0.25,
+) -> dict[str, Any]:
+    """Registered/total, reprojection error, scale %, gravity deg, camera RMSE, dense accuracy, slopes, odometry.
+
+    Near-field figures (``*_near``) use the points within ``d_max_m`` (horizontally) of the true
+    camera ground track; completeness is the fraction of ``cell_m`` cells there holding a point.
+    With ``true_launch`` the reconstruction is judged anchored on the true launch point (its own
+    quality, without the odometry error of the launch estimate, which the landing errors report).
+    """
+    m: dict[str, Any] = {
+        "status": result.status,
+        "num_images": len(frames.frames),
+        "num_registered": result.metrics.get("num_registered", 0),
+        "mean_reproj_error_px": result.metrics.get("mean_reproj_error_px", float("nan")),
+    }
+    if result.status != "ok":
+        return m
+    est = load_estimated_poses(work_dir)
+    launch_before = np.asarray(result.metrics.get("launch_before_icp", [0, 0, 0]), float)
+    # Shift that undoes what is not the reconstruction's doing: the ICP correction, or, with the true
+    # launch known, the whole launch-estimate error.
+    corr = np.asarray(result.metrics.get("launch_corrected", [0, 0, 0])) - launch_before
+    if true_launch is not None:
+        corr = corr + launch_before - np.asarray(true_launch, float)
+    fr = [f for f in frames.frames if f.name in est]
+    C_est = np.array([est[f.name][:3, 3] - corr for f in fr])  # before ICP: the fit's own accuracy
+    C_true = np.array([f.world_from_cam[:3, 3] for f in fr])
+    s, R, _ = _umeyama(C_est, C_true)
+    m["scale_error_pct"] = 100.0 * abs(1.0 / s - 1.0)
+    m["gravity_error_deg"] = float(np.degrees(np.arccos(np.clip((R @ [0, 0, 1.0])[2], -1, 1))))
+    yaw = np.arctan2(R[1, 0], R[0, 0])
+    m["heading_error_deg"] = float(np.degrees(abs(yaw)))
+    m["camera_rmse_m"] = float(np.sqrt(((C_est - C_true) ** 2).sum(1).mean()))
+    rot_err = [
+        np.degrees(np.arccos(np.clip((np.trace(est[f.name][:3, :3].T @ f.world_from_cam[:3, :3]) - 1) / 2, -1, 1)))
+        for f in fr
+    ]
+    m["camera_rot_error_deg"] = float(np.mean(rot_err))
+
+    P = result.cloud.points - corr
+    nrm = result.cloud.normals
+    h = ground_height(P[:, 0], P[:, 1])
+    normal_fn = ground_normal or _normals_from_height(ground_height, normal_footprint_m)
+    n_true = normal_fn(P[:, 0], P[:, 1])
+    # Distance to the surface, to first order: vertical offset times the normal's z (exact for planes).
+    dist = np.abs((P[:, 2] - h) * n_true[:, 2])
+    slope_true = np.degrees(np.arccos(np.clip(n_true[:, 2], -1, 1)))
+    slope_est = np.degrees(np.arccos(np.clip(nrm[:, 2], -1, 1)))
+    agree = (slope_true > alpha_deg) == (slope_est > alpha_deg)
+    track = C_true[:, :2]
+    seg = np.linspace(track[0], track[-1], 50)
+    from scipy.spatial import cKDTree
+
+    near = cKDTree(seg).query(P[:, :2])[0] <= d_max_m
+    for suffix, sel in (("", np.ones(len(P), bool)), ("_near", near)):
+        if not sel.any():
+            continue
+        m[f"dense_median_m{suffix}"] = float(np.median(dist[sel]))
+        m[f"dense_p90_m{suffix}"] = float(np.percentile(dist[sel], 90))
+        m[f"slope_error_deg{suffix}"] = float(np.median(np.abs(slope_true[sel] - slope_est[sel])))
+        m[f"slope_agreement{suffix}"] = float(agree[sel].mean())
+        m[f"steep_fraction_true{suffix}"] = float((slope_true[sel] > alpha_deg).mean())
+    lo, hi = seg.min(0) - d_max_m, seg.max(0) + d_max_m
+    gx, gy = np.meshgrid(np.arange(lo[0], hi[0], cell_m) + cell_m / 2, np.arange(lo[1], hi[1], cell_m) + cell_m / 2)
+    cells = np.stack([gx.ravel(), gy.ravel()], 1)
+    cells = cells[cKDTree(seg).query(cells)[0] <= d_max_m]
+    hit = cKDTree(P[:, :2]).query(cells, distance_upper_bound=cell_m / 2)[0] < np.inf
+    m["completeness_near"] = float(hit.mean()) if len(cells) else float("nan")
+    m["num_points"] = len(P)
+    if true_landing is not None:
+        tl = np.asarray(true_landing, float)
+        before = np.asarray(result.metrics.get("landing_before_icp", result.landing_estimate))
+        if true_launch is not None:
+            m["launch_error_m"] = float(np.linalg.norm(launch_before - np.asarray(true_launch, float)))
+            m["launch_error_after_icp_m"] = float(
+                np.linalg.norm(np.asarray(result.metrics["launch_corrected"]) - np.asarray(true_launch, float))
+            )
+        m["landing_error_m"] = float(np.linalg.norm(before - tl))
+        m["landing_error_xy_m"] = float(np.linalg.norm((before - tl)[:2]))
+        if result.landing_estimate is not None:
+            m["landing_error_after_icp_m"] = float(np.linalg.norm(result.landing_estimate - tl))
+    m["timing_s"] = dict(result.timing_s)
+    return m

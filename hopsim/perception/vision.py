@@ -1,0 +1,194 @@
+"""Monocular vision perception for one hop: SfM -> parabola scale -> dense cloud -> (ICP) -> landing.
+
+Entry point :func:`perceive_vision`. It never raises for a failed reconstruction: too few registered
+images or a degenerate parabola fit is retried once with relaxed SfM settings, then reported as
+status "failed" with a reason. Artefacts stay in ``work_dir``: ``images/``, ``database.db``,
+``sparse/0`` (COLMAP model), ``sparse/points3D.ply``, ``cloud.ply`` and ``vision_poses.json``.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import cv2
+import numpy as np
+from scipy.spatial import cKDTree
+
+from hopsim.perception.cloud import PointCloud
+from hopsim.perception.config import PerceptionConfig
+from hopsim.perception.dense import reconstruct_dense
+from hopsim.perception.icp import correct_position
+from hopsim.perception.scale import ScaleResult, fit_trajectory, predict_landing
+from hopsim.perception.sfm import SfmResult, run_sfm
+from hopsim.perception.types import PerceptionResult
+from hopsim.render.frames import FrameSet
+
+POSES_FILE = "vision_poses.json"
+
+
+def _write_images(frames: FrameSet, image_dir: Path) -> list[str]:
+    image_dir.mkdir(parents=True, exist_ok=True)
+    for fr in frames.frames:
+        path = image_dir / fr.name
+        if not path.exists():
+            cv2.imwrite(str(path), cv2.cvtColor(fr.image, cv2.COLOR_RGB2BGR))
+    return [fr.name for fr in frames.frames]
+
+
+def _cloud_ground(cloud: PointCloud, radius_m: float = 0.3):  # -> Callable[[float, float], float]
+    """Ground height from the cloud: median z of the points within ``radius_m`` horizontally, else NaN."""
+    tree = cKDTree(cloud.points[:, :2])
+
+    def height(x: float, y: float) -> float:
+        idx = tree.query_ball_point([x, y], radius_m)
+        return float(np.median(cloud.points[idx, 2])) if len(idx) >= 3 else float("nan")
+
+    return height
+
+
+def _sfm_and_fit(
+    frames: FrameSet,
+    names: list[str],
+    launch: np.ndarray,
+    heading_rad: float,
+    cfg: PerceptionConfig,
+    gravity: float,
+    work_dir: Path,
+    relaxed: bool,
+) -> tuple[SfmResult, ScaleResult | None, str, float]:
+    """SfM then the parabola fit; returns (sfm, fit or None, failure reason or "", fit seconds)."""
+    vc = cfg.vision
+    sfm = run_sfm(work_dir / "images", names, frames.intrinsics, vc, work_dir, relaxed=relaxed)
+    if not sfm.ok:
+        return sfm, None, sfm.reason, 0.0
+    need = max(vc.min_registered, int(np.ceil(vc.min_registered_fraction * len(names))))
+    if sfm.num_registered < need:
+        return sfm, None, f"only {sfm.num_registered}/{len(names)} images registered (need {need})", 0.0
+    reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam]
+    times = np.array([fr.time_s for fr in reg])
+    poses = np.array([sfm.world_from_cam[fr.name] for fr in reg])
+    t0 = time.perf_counter()
+    fit = fit_trajectory(times, poses, frames.cog_from_cam, gravity, heading_rad, launch, vc)
+    return sfm, fit, "" if fit.ok else fit.reason, time.perf_counter() - t0
+
+
+def perceive_vision(
+    frames: FrameSet,
+    launch_estimate: np.ndarray,
+    heading_rad: float,
+    cfg: PerceptionConfig,
+    gravity_mps2: float,
+    work_dir: Path,
+    *,
+    prev_cloud: PointCloud | None = None,
+) -> PerceptionResult:
+    """Reconstruct one hop into a metric, gravity-aligned world cloud anchored at ``launch_estimate``.
+
+    ``launch_estimate`` is the CoG position at spring release (t = 0) in the world frame; the SfM
+    frame's heading is fixed by ``heading_rad`` (the commanded launch heading). With ``prev_cloud``
+    (the previous hop's cloud) the position is corrected by ICP; the correction is in metrics.
+    """
+    t_start = time.perf_counter()
+    work_dir = Path(work_dir)
+    work_dir.mkdir(parents=True, exist_ok=True)
+    launch = np.asarray(launch_estimate, float)
+    vc = cfg.vision
+    timing: dict[str, float] = {}
+    names = _write_images(frames, work_dir / "images")
+    metrics: dict = {"num_images": len(names)}
+    if len(names) < vc.min_registered:
+        return PerceptionResult("failed", PointCloud.empty(), None, f"only {len(names)} frames", metrics, timing)
+
+    sfm, fit, reason, t_fit = _sfm_and_fit(frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, False)
+    timing["sfm"], timing["scale"] = sfm.seconds, t_fit
+    metrics["retried"] = False
+    if reason and vc.retry_relaxed:
+        metrics["first_try_reason"] = reason
+        metrics["retried"] = True
+        sfm, fit, reason, t_fit = _sfm_and_fit(frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, True)
+        timing["sfm"] += sfm.seconds
+        timing["scale"] += t_fit
+    metrics.update(
+        num_registered=sfm.num_registered,
+        mean_reproj_error_px=sfm.mean_reproj_error_px,
+        num_sparse_points=len(sfm.points),
+    )
+    if reason or fit is None:
+        timing["total"] = time.perf_counter() - t_start
+        return PerceptionResult("failed", PointCloud.empty(), None, reason, metrics, timing)
+
+    reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam]
+    poses_w = [fit.pose_to_world(sfm.world_from_cam[fr.name]) for fr in reg]
+    sparse_w = fit.points_to_world(sfm.points)
+    metrics.update(
+        scale_m_per_unit=fit.scale_m_per_unit,
+        fit_rms_m=fit.rms_residual_m,
+        curvature_snr=fit.curvature_snr,
+        v0_estimate=fit.v0_world.tolist(),
+    )
+
+    dense = reconstruct_dense(
+        [fr.image for fr in reg], [fr.name for fr in reg], frames.intrinsics, poses_w, sparse_w, cfg
+    )
+    timing.update({f"dense_{k}": v for k, v in dense.timing_s.items()})
+    if not dense.ok:
+        timing["total"] = time.perf_counter() - t_start
+        return PerceptionResult("failed", PointCloud.empty(), None, dense.reason, metrics, timing)
+    cloud = dense.cloud
+
+    t0 = time.perf_counter()
+    interval = float(np.median(np.diff([f.time_s for f in frames.frames]))) if len(frames.frames) > 1 else 0.1
+    landing, t_land, method = predict_landing(fit, _cloud_ground(cloud), reg[-1].time_s, gravity_mps2, interval)
+    timing["landing"] = time.perf_counter() - t0
+    metrics.update(
+        landing_method=method,
+        flight_time_estimate_s=t_land,
+        landing_before_icp=landing.tolist(),
+        launch_before_icp=launch.tolist(),
+    )
+
+    correction = np.zeros(3)
+    if prev_cloud is not None and vc.icp_enabled and len(prev_cloud):
+        t0 = time.perf_counter()
+        # Both hops see the ground ahead of the new launch point (the old one on its descent).
+        ahead = launch[:2] + vc.icp_lead_m * np.array([np.cos(heading_rad), np.sin(heading_rad)])
+        icp = correct_position(prev_cloud, cloud, ahead, vc)
+        timing["icp"] = time.perf_counter() - t0
+        metrics.update(
+            icp_applied=icp.applied,
+            icp_reason=icp.reason,
+            icp_fitness=icp.fitness,
+            icp_rmse_m=icp.rmse_m,
+            icp_translation=icp.translation.tolist(),
+        )
+        if icp.applied:
+            correction = icp.translation
+            cloud = cloud.translated(correction)
+            landing = landing + correction
+            poses_w = [np.vstack([np.hstack([T[:3, :3], (T[:3, 3] + correction)[:, None]]), T[3:]]) for T in poses_w]
+    metrics["launch_corrected"] = (launch + correction).tolist()
+
+    cloud.save_ply(work_dir / "cloud.ply")
+    (work_dir / POSES_FILE).write_text(
+        json.dumps(
+            {
+                "world_from_cam": {fr.name: T.tolist() for fr, T in zip(reg, poses_w, strict=True)},
+                "time_s": {fr.name: fr.time_s for fr in reg},
+                "scale_m_per_unit": fit.scale_m_per_unit,
+                "gravity_dir_sfm": fit.gravity_dir_sfm.tolist(),
+                "icp_correction": correction.tolist(),
+            },
+            indent=1,
+        )
+    )
+    metrics["num_points"] = len(cloud)
+    timing["total"] = time.perf_counter() - t_start
+    return PerceptionResult("ok", cloud, landing, "", metrics, timing)
+
+
+def load_estimated_poses(work_dir: Path) -> dict[str, np.ndarray]:
+    """The metric world poses ``perceive_vision`` estimated (image name -> (4, 4)), for evaluation."""
+    data = json.loads((Path(work_dir) / POSES_FILE).read_text())
+    return {k: np.array(v) for k, v in data["world_from_cam"].items()}

@@ -1,0 +1,115 @@
+"""The image-based planners' shared pipeline: pyramid -> flat mask -> safe mask -> selection -> target.
+
+Only the flat-mask stage differs between ``normal`` and ``protrusion``; subclasses provide it.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+
+from hopsim.perception.cloud import PointCloud
+from hopsim.planning.base import PlanContext, PlanResult
+from hopsim.planning.config import PlannerConfig
+from hopsim.planning.ellipse import ellipse_field, safe_mask
+from hopsim.planning.geometry import MapGeometry, polar_grids
+from hopsim.planning.masks import FlatMask
+from hopsim.planning.pyramid import PyramidImage, build_pyramid
+from hopsim.planning.selection import TERMS, select, static_terms
+
+
+class ImagePlanner:
+    """Base of the variable-resolution-image planners (paper Sec. III)."""
+
+    needs_cloud = True
+    criterion = "abstract"
+
+    def __init__(self, cfg: PlannerConfig, ctx: PlanContext) -> None:
+        self.cfg, self.ctx = cfg, ctx
+        self.n_px = max(cfg.pyramid_levels)
+        self.half_size_m = cfg.map_margin * cfg.d_max_m
+        # The image is rover-centred and goal-up, so these grids are the same for every hop.
+        self.polar = polar_grids(self.n_px, self.half_size_m)
+        self.static_maps = static_terms(self.polar, cfg)
+
+    def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry,
+                  position: np.ndarray) -> FlatMask:
+        raise NotImplementedError
+
+    def geometry(self, position: np.ndarray, goal: np.ndarray) -> MapGeometry:
+        return MapGeometry.facing(position, goal, self.half_size_m, self.n_px)
+
+    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray) -> PlanResult:
+        cfg, ctx = self.cfg, self.ctx
+        position = np.asarray(position, float)
+        timing: dict[str, float] = {}
+        t0 = time.perf_counter()
+
+        def lap(name: str) -> None:
+            nonlocal t0
+            t1 = time.perf_counter()
+            timing[name] = t1 - t0
+            t0 = t1
+
+        geom = self.geometry(position, goal)
+        pyr = build_pyramid(cloud, geom, cfg.pyramid_levels)
+        lap("pyramid")
+        fm = self.flat_mask(cloud, pyr, geom, position)
+        lap("flat_mask")
+        z_launch = float(position[2]) - ctx.ground_offset_m
+        ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx)
+        lap("ellipse")
+        sm = safe_mask(fm.flat, ef)
+        lap("safe_mask")
+        sel = select(sm.safe, self.polar, cfg, self.static_maps)
+        lap("selection")
+
+        maps: dict[str, np.ndarray] = {
+            "color": pyr.color, "height": pyr.height, "n_v": pyr.n_v, "count": pyr.count,
+            "level": pyr.level, "valid": pyr.valid, "flat": fm.flat, "candidate": ef.candidate,
+            "ellipse_major_m": ef.full("major_m"), "ellipse_minor_m": ef.full("minor_m"),
+            "safe": sm.safe, "selection": sel.score, **sel.maps,
+        }
+        extras: dict[str, Any] = {
+            "geometry": geom, "ellipse_field": ef, "criterion": self.criterion, "timing_s": timing,
+            "d_range_m": (cfg.d_min_m, cfg.d_max_m),
+            "n_points": len(cloud), "n_points_in_map": pyr.n_points_used,
+            "safe_fraction": float(sm.safe.mean()), **fm.info,
+            "safe_mask_stats": sm.stats, "score_terms": sel.log_terms, "weights": dict(zip(
+                TERMS, (cfg.weights.safety, cfg.weights.angular, cfg.weights.distance), strict=True)),
+        }
+        if fm.plane is not None:
+            extras["ground_plane"] = fm.plane.tolist()
+        result = PlanResult("no_safe_target", launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras)
+        if sel.pixel is None:
+            result.reason = ("no safe pixel" if not sm.safe.any()
+                             else "no safe pixel within 90° of the goal direction")
+            if len(cloud) == 0:
+                result.reason = "empty cloud"
+            lap("target")
+            return result
+
+        r, c = sel.pixel
+        x, y = geom.pixel_to_world(c + 0.5, r + 0.5)
+        z = float(pyr.height[r, c])
+        target = np.array([float(x), float(y), z])
+        delta = target[:2] - position[:2]
+        result.status = "ok"
+        result.target = target
+        result.heading_rad = float(np.arctan2(delta[1], delta[0]))
+        i = ef.at(r, c)
+        result.launch_speed_mps = float(ef.speed_mps[i])
+        result.ellipse_major_m = float(ef.major_m[i])
+        result.ellipse_minor_m = float(ef.minor_m[i])
+        f = geom.forward  # deviation: + = counter-clockwise of the goal direction
+        dev = np.degrees(np.arctan2(f[0] * delta[1] - f[1] * delta[0], f @ delta))
+        extras.update({
+            "target_pixel": [int(r), int(c)], "distance_m": float(np.hypot(*delta)),
+            "deviation_deg": float(dev), "h_m": float(ef.h_m[i]), "score": float(sel.score[r, c]),
+            "ellipse_axes_px": [float(ef.a_q[i] * ef.axis_step_px), float(ef.b_q[i] * ef.axis_step_px)],
+            "ellipse_orientation_bin": int(ef.o_q[i]),
+        })
+        lap("target")
+        return result

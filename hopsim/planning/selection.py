@@ -1,0 +1,101 @@
+"""Stage 4: the selection map and the chosen target (Sec. III-C, Figs. 11-14).
+
+selection = Π_i t_i^(w_i / Σw) over the normalised terms t_i in [0, 1]:
+  safety   -- Euclidean distance transform of the safe mask (Fig. 11), divided by its maximum;
+  angular  -- cosine of the angle between the goal direction and the pixel's direction (Fig. 12);
+  distance -- 1 - exp(-g_dist (d - d_min)/(d_max - d_min)) (Eq. 5, Fig. 13), divided by its maximum.
+The angular and distance maps are 0 outside [d_min, d_max]; the angular map is also 0 beyond 90°.
+
+Note on Eq. (4): the printed equation defines cos Θ_h as the distance normalisation of Eq. (5)
+again, which contradicts its own text; we implement what the text says (cos of the angle to the
+goal direction), which is also what makes Fig. 12 an angular map.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from hopsim.planning.config import PlannerConfig
+from hopsim.planning.geometry import PolarGrids
+
+TERMS = ("safety", "angular", "distance")
+
+
+def angular_map(polar: PolarGrids, d_min: float, d_max: float) -> np.ndarray:
+    """cos(angle to the goal direction) in the annulus, 0 beyond 90° and outside it."""
+    ring = (polar.dist_m >= d_min) & (polar.dist_m <= d_max)
+    return np.where(ring, np.clip(polar.cos_goal, 0.0, 1.0), 0.0)
+
+
+def distance_map(polar: PolarGrids, d_min: float, d_max: float, g_dist: float) -> np.ndarray:
+    """Eq. (5) in the annulus, 0 outside it (not yet normalised)."""
+    d = polar.dist_m
+    ring = (d >= d_min) & (d <= d_max)
+    return np.where(ring, 1.0 - np.exp(-g_dist * (d - d_min) / (d_max - d_min)), 0.0)
+
+
+def safety_image(safe: np.ndarray) -> np.ndarray:
+    """Euclidean distance (px) from each safe pixel to the nearest non-safe one (0 on non-safe)."""
+    if not safe.any():
+        return np.zeros(safe.shape, np.float32)
+    # Pad with non-safe so the map border counts as the edge of the known area.
+    padded = np.pad(safe, 1, constant_values=False).view(np.uint8)
+    return cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+
+
+def _normalise(a: np.ndarray) -> np.ndarray:
+    m = float(np.max(a)) if a.size else 0.0
+    return (a / m).astype(np.float32) if m > 0 else np.zeros(a.shape, np.float32)
+
+
+@dataclass
+class Selection:
+    """The selection map, its named terms, and the chosen pixel (None when nothing scores > 0)."""
+
+    maps: dict[str, np.ndarray]  # normalised terms t_i, (n, n) float32 in [0, 1]
+    log_terms: dict[str, np.ndarray]  # (w_i/Σw)·log t_i; their sum is log(score)
+    score: np.ndarray  # (n, n) float32, the weighted geometric mean, 0 on non-safe pixels
+    pixel: tuple[int, int] | None  # (row, col) of the maximum
+
+
+def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
+           static_maps: dict[str, np.ndarray] | None = None) -> Selection:
+    """Weighted geometric mean of the normalised terms, restricted to safe pixels, and its argmax.
+
+    ``static_maps`` may hold the hop-independent normalised angular/distance maps and their logs
+    (``log_angular``...): they depend only on the config, as the image is rover-centred and goal-up.
+    """
+    static = static_maps or static_terms(polar, cfg)
+    maps = {"safety": _normalise(safety_image(safe)), "angular": static["angular"],
+            "distance": static["distance"]}
+    logs: dict[str, np.ndarray | None] = {k: static.get(f"log_{k}") for k in ("angular", "distance")}
+    w = {"safety": cfg.weights.safety, "angular": cfg.weights.angular, "distance": cfg.weights.distance}
+    total = sum(w.values())
+    log_terms: dict[str, np.ndarray] = {}
+    log_score = np.zeros(safe.shape, np.float32)
+    with np.errstate(divide="ignore"):
+        for name in TERMS:
+            if w[name] == 0 or total == 0:  # weight 0 removes the term (no 0·log 0 = NaN)
+                log_terms[name] = np.zeros(safe.shape, np.float32)
+                continue
+            lg = logs.get(name)
+            log_terms[name] = np.float32(w[name] / total) * (np.log(maps[name]) if lg is None else lg)
+            log_score += log_terms[name]
+    score = np.where(safe, np.exp(log_score), 0.0).astype(np.float32)
+    flat_idx = int(np.argmax(score))  # first maximum in row-major order: deterministic ties
+    pixel = None
+    if score.flat[flat_idx] > 0:
+        pixel = divmod(flat_idx, safe.shape[1])
+    return Selection(maps, log_terms, score, pixel)
+
+
+def static_terms(polar: PolarGrids, cfg: PlannerConfig) -> dict[str, np.ndarray]:
+    """The normalised angular and distance maps for this config, and their logs."""
+    out = {"angular": _normalise(angular_map(polar, cfg.d_min_m, cfg.d_max_m)),
+           "distance": _normalise(distance_map(polar, cfg.d_min_m, cfg.d_max_m, cfg.g_dist))}
+    with np.errstate(divide="ignore"):
+        out.update({f"log_{k}": np.log(v) for k, v in list(out.items())})
+    return out

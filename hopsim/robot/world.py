@@ -1,0 +1,287 @@
+"""Build the MuJoCo world (rover + terrain) from the config, with cached ids.
+
+The hopper model is loaded from ``models/hopper/hopper.xml`` through mjSpec; everything that depends
+on the config (launch geometry, masses, contact restitution, camera, rendering buffers) is set here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hopsim.render.config import CameraConfig
+from hopsim.robot import constants as names
+from hopsim.robot.config import RoverConfig
+from hopsim.robot.geometry import FixedGeometry, LaunchLayout, launch_layout, shell_inertia
+from hopsim.sim.config import PhysicsConfig
+from hopsim.terrain.types import Terrain
+
+HOPPER_XML = Path(__file__).resolve().parents[2] / "models" / "hopper" / "hopper.xml"
+NEAR_CLIP_M = 0.01  # absolute near clipping distance of the renderer
+FAR_CLIP_M = 400.0  # absolute far clipping distance (keeps depth precision reasonable)
+# MuJoCo cameras look along their -z with y up; OpenCV looks along +z with y down.
+MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
+
+
+def damping_for_restitution(stiffness: float, restitution: float) -> float:
+    """Damping b (1/s) of the mass-normalised contact oscillator a = -k r - b v giving restitution e.
+
+    A linear damped oscillator released at the end of a half period rebounds with
+    e = exp(-ζπ/√(1-ζ²)), ζ = b / (2√k)  =>  ζ = -ln e / √(π² + ln² e).
+    """
+    e = min(max(restitution, 1e-4), 0.999)
+    zeta = -np.log(e) / np.sqrt(np.pi**2 + np.log(e) ** 2)
+    return float(2.0 * zeta * np.sqrt(stiffness))
+
+
+def contact_solref(rover: RoverConfig) -> tuple[float, float]:
+    """Direct-format solref (-stiffness, -damping); the positive format cannot go above e ≈ 0.25."""
+    k = rover.contact_stiffness
+    return (-k, -damping_for_restitution(k, rover.restitution))
+
+
+@dataclass
+class WorldIds:
+    """Ids looked up once (names from hopsim.robot.constants)."""
+
+    rover_body: int
+    foot_body: int
+    wheel_body: int
+    free_qpos: int  # qpos address of the free joint (7 values)
+    free_dof: int  # dof address of the free joint (6 values)
+    spring_qpos: int
+    spring_dof: int
+    spring_joint: int
+    wheel_qpos: int
+    wheel_dof: int
+    wheel_actuator: int
+    latch_eq: int
+    camera: int
+    terrain_geom: int
+    foot_geoms: frozenset[int]
+    wheel_geom: int
+    rover_geoms: frozenset[int]
+    rock_geoms: frozenset[int]
+    cog_pos_adr: int
+    cog_vel_adr: int
+
+
+@dataclass
+class World:
+    """A compiled world: MuJoCo model/data, the terrain it was built from and cached ids."""
+
+    model: mujoco.MjModel
+    data: mujoco.MjData
+    terrain: Terrain
+    rover: RoverConfig
+    camera: CameraConfig
+    physics: PhysicsConfig
+    gravity_mps2: float
+    ids: WorldIds
+    fixed: FixedGeometry
+    masses: tuple[float, float, float]  # (shell, wheel, foot) kg
+    layout: LaunchLayout
+    calibration: object | None = field(default=None)  # hopsim.sim.calibration.Calibration, set lazily
+
+    @property
+    def theta_rad(self) -> float:
+        return float(np.deg2rad(self.rover.launch_angle_deg))
+
+    @property
+    def standing_cog_height(self) -> float:
+        """Height of the CoG above flat ground when the rover stands on its foot and wheel, m."""
+        return float(-self.fixed.ground_z)
+
+    def cog_position(self) -> np.ndarray:
+        """Whole-rover centre of mass now (world frame, m; valid after mj_forward / mj_step)."""
+        return self.data.subtree_com[self.ids.rover_body].copy()
+
+    @property
+    def cog_from_cam(self) -> np.ndarray:
+        """Camera pose (OpenCV convention) in the CoG frame now; HopResult.cog_from_cam is the value
+        with that hop's launch errors applied (they move the CoG by a few mm)."""
+        return cog_from_cam(self)
+
+
+def _camera_quat(pitch_down_deg: float) -> np.ndarray:
+    """Camera orientation in the body: looks along body x pitched down; image x = body -y."""
+    p = np.deg2rad(pitch_down_deg)
+    forward = np.array([np.cos(p), 0.0, -np.sin(p)])
+    x_cam = np.array([0.0, -1.0, 0.0])
+    z_cam = -forward
+    y_cam = np.cross(z_cam, x_cam)
+    quat = np.zeros(4)
+    mujoco.mju_mat2Quat(quat, np.column_stack([x_cam, y_cam, z_cam]).ravel())
+    return quat
+
+
+def _fixed_geometry(spec: mujoco.MjSpec) -> FixedGeometry:
+    wheel = spec.body(names.WHEEL_BODY)
+    shell = spec.geom(names.SHELL_GEOM)
+    return FixedGeometry(
+        wheel_pos=np.array(wheel.pos, float),
+        wheel_radius=float(spec.geom(names.WHEEL_GEOM).size[0]),
+        pad_radius=float(spec.geom(names.FOOT_PAD_GEOMS[0]).size[0]),
+        shell_half=np.array(shell.size, float),
+        shell_pos=np.array(shell.pos, float),
+    )
+
+
+def _add_terrain(spec: mujoco.MjSpec, terrain: Terrain, friction: float, solref: tuple[float, float]) -> None:
+    try:
+        from hopsim.terrain.mjcf import add_terrain_to_spec
+    except ImportError:  # terrain package not there yet: plain hfield
+        from hopsim.robot._hfield_fallback import add_terrain_to_spec
+    add_terrain_to_spec(spec, terrain, friction=friction, solref=solref)
+
+
+def build_world(
+    terrain: Terrain, rover: RoverConfig, camera: CameraConfig, physics: PhysicsConfig, gravity_mps2: float
+) -> World:
+    """Compile hopper + terrain for this config; the rover starts 1 m above the origin (use place_rover)."""
+    m_shell = rover.body_mass_kg - rover.wheel_mass_kg - rover.foot_mass_kg
+    if m_shell <= 0.05:
+        raise ValueError("rover.body_mass_kg must exceed foot_mass_kg + wheel_mass_kg")
+    spec = mujoco.MjSpec.from_file(str(HOPPER_XML))
+    spec.option.timestep = physics.timestep_s
+    spec.option.gravity = [0.0, 0.0, -gravity_mps2]
+    fixed = _fixed_geometry(spec)
+    masses = (m_shell, rover.wheel_mass_kg, rover.foot_mass_kg)
+    theta = np.deg2rad(rover.launch_angle_deg)
+    layout = launch_layout(fixed, theta, masses)
+
+    solref = contact_solref(rover)
+    for geom in spec.geoms:
+        if geom.contype == 2:  # rover collision geoms (class "rover")
+            geom.solref = list(solref)
+    spec.geom(names.SHELL_GEOM).friction = [rover.friction, 0.005, 0.0001]
+    for name in names.FOOT_PAD_GEOMS:
+        spec.geom(name).friction = [rover.foot_friction, 0.005, 0.0001]
+    spec.geom(names.WHEEL_GEOM).friction = [rover.wheel_friction, 0.005, 0.0001]
+
+    body = spec.body(names.ROVER_BODY)
+    body.mass = m_shell
+    body.ipos = layout.shell_ipos
+    body.inertia = shell_inertia(fixed, m_shell)
+    body.pos = [0.0, 0.0, 1.0]
+    foot = spec.body(names.FOOT_BODY)
+    foot.pos = layout.foot_pos
+    foot.mass = rover.foot_mass_kg
+    foot.ipos = layout.foot_ipos
+    spring = spec.joint(names.FOOT_SLIDE)
+    spring.axis = -layout.direction
+    stiffness = np.array(spring.stiffness, float)
+    stiffness[0] = rover.spring_stiffness_npm
+    spring.stiffness = stiffness
+    spring.range = [0.0, 2.0 * rover.max_compression_m]
+    spec.body(names.WHEEL_BODY).mass = rover.wheel_mass_kg
+    spec.geom(names.LEG_GEOM).fromto = [0.0, 0.0, 0.0, *layout.foot_pos]
+
+    cam = spec.camera(names.CAMERA)
+    cam.fovy = camera.fovy_deg
+    cam.quat = _camera_quat(camera.pitch_down_deg)
+    cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
+
+    spec.visual.quality.shadowsize = 0  # no shadow maps: faster offscreen rendering
+    spec.visual.global_.offwidth = max(camera.width, 640)
+    spec.visual.global_.offheight = max(camera.height, 480)
+    spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
+    spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
+    spec.worldbody.add_light(
+        name=names.SUN_LIGHT, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0.0, 0.0, 50.0],
+        dir=[0.4, 0.3, -1.0], diffuse=[0.8, 0.8, 0.78], specular=[0.1, 0.1, 0.1], castshadow=False,
+    )
+    _add_terrain(spec, terrain, rover.friction, solref)
+
+    model = spec.compile()
+    # clipping planes are relative to the model extent: convert the wanted absolute distances
+    model.vis.map.znear = NEAR_CLIP_M / model.stat.extent
+    model.vis.map.zfar = FAR_CLIP_M / model.stat.extent
+    data = mujoco.MjData(model)
+    ids = _lookup_ids(model)
+    world = World(model, data, terrain, rover, camera, physics, gravity_mps2, ids, fixed, masses, layout)
+    mujoco.mj_forward(model, data)
+    return world
+
+
+def _lookup_ids(model: mujoco.MjModel) -> WorldIds:
+    def jid(name: str) -> int:
+        return mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name)
+
+    def sensor_adr(name: str) -> int:
+        return int(model.sensor_adr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SENSOR, name)])
+
+    rover_body = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.ROVER_BODY)
+    rover_bodies = {b for b in range(model.nbody) if model.body_rootid[b] == rover_body}
+    rover_geoms = frozenset(
+        g for g in range(model.ngeom) if model.geom_bodyid[g] in rover_bodies and model.geom_contype[g] != 0
+    )
+    rock_geoms = frozenset(
+        g for g in range(model.ngeom)
+        if (mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_GEOM, g) or "").startswith(names.ROCK_GEOM_PREFIX)
+    )
+    free, spring, wheel = jid(names.ROVER_FREEJOINT), jid(names.FOOT_SLIDE), jid(names.WHEEL_JOINT)
+    return WorldIds(
+        rover_body=rover_body,
+        foot_body=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.FOOT_BODY),
+        wheel_body=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, names.WHEEL_BODY),
+        free_qpos=int(model.jnt_qposadr[free]),
+        free_dof=int(model.jnt_dofadr[free]),
+        spring_qpos=int(model.jnt_qposadr[spring]),
+        spring_dof=int(model.jnt_dofadr[spring]),
+        spring_joint=spring,
+        wheel_qpos=int(model.jnt_qposadr[wheel]),
+        wheel_dof=int(model.jnt_dofadr[wheel]),
+        wheel_actuator=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, names.WHEEL_ACTUATOR),
+        latch_eq=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_EQUALITY, names.LATCH_EQUALITY),
+        camera=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, names.CAMERA),
+        terrain_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.TERRAIN_GEOM),
+        foot_geoms=frozenset(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, n) for n in names.FOOT_PAD_GEOMS),
+        wheel_geom=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, names.WHEEL_GEOM),
+        rover_geoms=rover_geoms,
+        rock_geoms=rock_geoms,
+        cog_pos_adr=sensor_adr(names.COG_POS_SENSOR),
+        cog_vel_adr=sensor_adr(names.COG_VEL_SENSOR),
+    )
+
+
+def apply_layout(world: World, layout: LaunchLayout) -> None:
+    """Change the launch axis at run time (tilt errors): slide axis, foot and shell mass centres."""
+    m, ids = world.model, world.ids
+    m.jnt_axis[ids.spring_joint] = -layout.direction
+    m.body_ipos[ids.foot_body] = layout.foot_ipos
+    m.body_ipos[ids.rover_body] = layout.shell_ipos
+    world.layout = layout
+
+
+def nominal_layout(world: World) -> LaunchLayout:
+    return launch_layout(world.fixed, world.theta_rad, world.masses)
+
+
+def camera_pose_world(world: World) -> np.ndarray:
+    """4×4 world_from_cam of the body camera, OpenCV convention (x right, y down, z forward).
+
+    Reads data.cam_xpos / cam_xmat, so call it after mj_forward (on_frame is).
+    """
+    d, cid = world.data, world.ids.camera
+    T = np.eye(4)
+    T[:3, :3] = d.cam_xmat[cid].reshape(3, 3) @ MJ_TO_CV
+    T[:3, 3] = d.cam_xpos[cid]
+    return T
+
+
+def cog_pose_world(world: World) -> np.ndarray:
+    """4×4 world_from_cog: rover body orientation at the whole-rover centre of mass."""
+    d, ids = world.data, world.ids
+    T = np.eye(4)
+    T[:3, :3] = d.xmat[ids.rover_body].reshape(3, 3)
+    T[:3, 3] = d.subtree_com[ids.rover_body]
+    return T
+
+
+def cog_from_cam(world: World) -> np.ndarray:
+    """4×4 camera pose (OpenCV convention) in the CoG frame; constant while the foot is latched."""
+    return np.linalg.inv(cog_pose_world(world)) @ camera_pose_world(world)

@@ -1,0 +1,176 @@
+"""Compression → launch-speed curve, measured by the simulator on flat ground and cached on disk.
+
+Cache: ``$HOPSIM_CACHE`` (or ``.cache/hopsim/``) / ``launch_calibration_<hash>.json``, keyed by the
+rover and physics configs, gravity and the hopper.xml contents; written atomically.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import tempfile
+from dataclasses import dataclass
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from hopsim.render.config import CameraConfig
+from hopsim.robot.config import RoverConfig
+from hopsim.robot.world import HOPPER_XML, World, build_world
+from hopsim.sim.config import PhysicsConfig
+from hopsim.terrain.types import Terrain
+
+CALIBRATION_VERSION = 4  # bump when the launch procedure changes
+N_POINTS = 17
+_FIELDS = ("compressions", "speeds", "elevations_deg", "trims_m")
+
+
+@dataclass(frozen=True)
+class Calibration:
+    """Monotone table of spring compression (m) vs CoG speed at lift-off (m/s) on flat ground."""
+
+    compressions: np.ndarray
+    speeds: np.ndarray
+    elevations_deg: np.ndarray  # measured launch elevation at each point (diagnostic)
+    trims_m: np.ndarray  # CoG lift above the thrust axis that cancels the measured pitch rate
+
+    def trim_for_compression(self, compression_m: float) -> float:
+        return float(np.interp(compression_m, self.compressions, self.trims_m))
+
+    def compression_for_speed(self, speed_mps: float) -> float:
+        """Compression giving ``speed_mps`` (linear interpolation; extrapolated along the end slope)."""
+        c, v = self.compressions, self.speeds
+        if speed_mps <= v[0]:
+            return float(max(0.0, c[0] + (speed_mps - v[0]) / self.slope(v[0])))
+        if speed_mps >= v[-1]:
+            return float(c[-1] + (speed_mps - v[-1]) / self.slope(v[-1]))
+        return float(np.interp(speed_mps, v, c))
+
+    def speed_for_compression(self, compression_m: float) -> float:
+        return float(np.interp(compression_m, self.compressions, self.speeds))
+
+    def slope(self, speed_mps: float) -> float:
+        """dv/dc (1/s) of the curve at ``speed_mps``."""
+        i = int(np.clip(np.searchsorted(self.speeds, speed_mps) - 1, 0, len(self.speeds) - 2))
+        return float((self.speeds[i + 1] - self.speeds[i]) / (self.compressions[i + 1] - self.compressions[i]))
+
+    @property
+    def mean_slope(self) -> float:
+        """dv/dc (1/s) of a straight-line fit over the whole table (the curve is nearly linear)."""
+        return float(np.polyfit(self.compressions, self.speeds, 1)[0])
+
+    @property
+    def max_speed(self) -> float:
+        return float(self.speeds[-1])
+
+
+def compression_std_for_speed_std(calibration: Calibration, speed_std_mps: float, speed_mps: float) -> float:
+    """Compression error std (m) that gives a launch-speed error std of ``speed_std_mps``."""
+    return float(speed_std_mps / calibration.slope(speed_mps))
+
+
+def cache_dir() -> Path:
+    return Path(os.environ.get("HOPSIM_CACHE", ".cache/hopsim"))
+
+
+def calibration_key(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2: float) -> str:
+    payload = json.dumps(
+        {
+            "v": CALIBRATION_VERSION,
+            "rover": rover.model_dump(mode="json"),
+            "physics": physics.model_dump(mode="json"),
+            "g": gravity_mps2,
+            "xml": hashlib.sha256(HOPPER_XML.read_bytes()).hexdigest(),
+        },
+        sort_keys=True,
+    )
+    return hashlib.sha256(payload.encode()).hexdigest()[:16]
+
+
+def _flat_terrain(size_m: float = 10.0, n: int = 33) -> Terrain:
+    return Terrain(heights=np.zeros((n, n)), size_m=size_m, texture=np.full((4, 4, 3), 128, np.uint8))
+
+
+def measure_calibration(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2: float) -> Calibration:
+    """Launch on flat ground at N_POINTS compressions and record the lift-off speed."""
+    from hopsim.sim.launch import NO_ERRORS, arm, push
+    from hopsim.sim.readouts import body_angular_velocity, body_rotation
+    from hopsim.sim.stance import place_rover
+
+    world = build_world(_flat_terrain(), rover, CameraConfig(), physics, gravity_mps2)
+    cs = np.linspace(0.05, 1.0, N_POINTS) * rover.max_compression_m
+    speeds, elev, trims = [], [], []
+
+    def launch(c: float, trim: float) -> tuple[np.ndarray, float]:
+        place_rover(world, 0.0, 0.0, 0.0)
+        arm(world, c, NO_ERRORS, trim)
+        lo = push(world, c)
+        return lo.velocity, float((body_rotation(world).T @ body_angular_velocity(world))[1])
+
+    for c in cs:
+        place_rover(world, 0.0, 0.0, 0.0)
+        i_pitch = _pitch_inertia(world)
+        v, w0 = launch(float(c), 0.0)
+        speed = float(np.linalg.norm(v))
+        speeds.append(speed)
+        elev.append(float(np.degrees(np.arctan2(v[2], np.hypot(v[0], v[1])))))
+        # first guess from the angular impulse J·trim = I ω, then one secant step on the measured rate
+        t1 = w0 * i_pitch / (rover.body_mass_kg * max(speed, 1e-3))
+        _, w1 = launch(float(c), t1)
+        trims.append(t1 * w0 / (w0 - w1) if abs(w0 - w1) > 1e-9 else t1)
+    sp = np.maximum.accumulate(np.array(speeds))  # guard monotonicity for the inverse
+    return Calibration(cs, sp, np.array(elev), np.array(trims))
+
+
+def _pitch_inertia(world: World) -> float:
+    """Whole-rover moment of inertia about the body y axis through the CoG (kg m²)."""
+    m, d = world.model, world.data
+    mujoco.mj_forward(m, d)
+    com = d.subtree_com[world.ids.rover_body]
+    axis = d.xmat[world.ids.rover_body].reshape(3, 3)[:, 1]
+    total = 0.0
+    for b in range(1, m.nbody):
+        if m.body_rootid[b] != world.ids.rover_body:
+            continue
+        R = d.ximat[b].reshape(3, 3)
+        a_local = R.T @ axis
+        r = d.xipos[b] - com
+        r_perp = r - np.dot(r, axis) * axis
+        total += float(a_local @ (m.body_inertia[b] * a_local)) + m.body_mass[b] * float(r_perp @ r_perp)
+    return total
+
+
+def _load(path: Path) -> Calibration | None:
+    try:
+        raw = json.loads(path.read_text())
+        return Calibration(*(np.array(raw[k]) for k in _FIELDS))
+    except (OSError, ValueError, KeyError):
+        return None
+
+
+def _save(path: Path, cal: Calibration) -> None:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    text = json.dumps({k: getattr(cal, k).tolist() for k in _FIELDS})
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
+    with os.fdopen(fd, "w") as f:
+        f.write(text)
+    os.replace(tmp, path)  # atomic: concurrent readers see the old file or the new one
+
+
+def get_calibration(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2: float) -> Calibration:
+    """Cached calibration for this rover/physics/gravity (measured once, ~0.2 s)."""
+    path = cache_dir() / f"launch_calibration_{calibration_key(rover, physics, gravity_mps2)}.json"
+    cal = _load(path)
+    if cal is None:
+        cal = measure_calibration(rover, physics, gravity_mps2)
+        _save(path, cal)
+    return cal
+
+
+def world_calibration(world: World) -> Calibration:
+    """The world's calibration, loaded once per world."""
+    if world.calibration is None:
+        world.calibration = get_calibration(world.rover, world.physics, world.gravity_mps2)
+    return world.calibration  # type: ignore[return-value]

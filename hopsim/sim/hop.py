@@ -1,0 +1,206 @@
+"""One hop: arm the launcher, release, fly (with camera frames), land, bounce, settle, classify.
+
+Points and frames: every position in :class:`HopResult` is the whole-rover centre of mass (CoG,
+``data.subtree_com`` of the rover) in the world frame, except ``trajectory`` which holds the body
+frame origin (the nominal CoG, within a few mm of it) and orientation for videos.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+
+from hopsim.robot.world import World, cog_from_cam
+from hopsim.sim import outcomes
+from hopsim.sim import readouts as ro
+from hopsim.sim.calibration import world_calibration
+from hopsim.sim.launch import NO_ERRORS, LaunchErrors, arm, push
+from hopsim.sim.stance import TurnResult, place_rover, turn_to
+
+__all__ = ["HopResult", "LaunchErrors", "TurnResult", "execute_hop", "launch_errors", "place_rover", "turn_to"]
+
+TRAJECTORY_HZ = 20.0
+MIN_BOUNCE_AIRTIME_S = 0.03  # shorter contact gaps are chatter, not bounces
+GROUND_CHECK_S = 0.01  # after touchdown, outcome / settle checks run at this interval
+FOOTPRINT_M = 0.3  # ground patch used for the resting slope
+
+
+@dataclass
+class HopResult:
+    """What happened in one hop (world frame; positions are the rover CoG)."""
+
+    start_true: np.ndarray  # (3,) CoG at rest before the hop
+    heading_actual_rad: float  # azimuth of the actual launch velocity, ccw from +x
+    speed_commanded: float  # m/s
+    speed_actual: float  # m/s, |CoG velocity| at lift-off
+    launch_direction_actual: np.ndarray  # (3,) unit CoG velocity at lift-off
+    launch_angle_actual_rad: float  # elevation of that velocity above the horizontal
+    release_time_s: float  # absolute sim time of the release (frame times count from here)
+    liftoff_time_s: float  # s after release when the foot left the ground
+    flight_time_s: float  # s from lift-off to first touchdown
+    liftoff_true: np.ndarray  # (3,) CoG at lift-off (start of the ballistic flight)
+    touchdown_true: np.ndarray  # (3,) CoG at the first contact after lift-off
+    rest_true: np.ndarray  # (3,) CoG at rest
+    rest_tilt_deg: float  # body tilt from vertical at rest
+    rest_slope_deg: float  # ground slope (no rocks) under the rest point
+    n_bounces: int  # airborne phases after the first touchdown
+    outcome: str  # one of hopsim.sim.outcomes.ALL_OUTCOMES
+    compression_m: float  # spring compression used (errors included)
+    cog_from_cam: np.ndarray = field(default_factory=lambda: np.eye(4))  # camera pose (OpenCV) in CoG frame
+    trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))  # (K, 8) t, x, y, z, qw, qx, qy, qz
+
+
+def launch_errors(world: World, speed_error_mps: float, tilt_rad: float, tilt_azimuth_rad: float) -> LaunchErrors:
+    """LaunchErrors from a speed error (m/s, turned into a compression error with the calibration's
+    mean slope, so it does not depend on the hop) and a tilt of the launch direction by ``tilt_rad``
+    towards ``tilt_azimuth_rad`` (0 = up in the launch plane, π/2 = left)."""
+    compression = speed_error_mps / world_calibration(world).mean_slope
+    return LaunchErrors.from_tilt(compression, tilt_rad, tilt_azimuth_rad, world.theta_rad)
+
+
+def _rest_slope(world: World, xyz: np.ndarray) -> float:
+    try:
+        from hopsim.terrain.groundtruth import ground_normal
+
+        n = np.asarray(ground_normal(world.terrain, float(xyz[0]), float(xyz[1]), FOOTPRINT_M), float)
+        return float(np.degrees(np.arccos(np.clip(abs(n[2]) / np.linalg.norm(n), -1.0, 1.0))))
+    except ImportError:
+        return ro.ground_slope_deg(world.terrain, float(xyz[0]), float(xyz[1]), FOOTPRINT_M)
+
+
+def execute_hop(
+    world: World,
+    speed_mps: float,
+    errors: LaunchErrors = NO_ERRORS,
+    *,
+    frame_interval_s: float,
+    on_frame: Callable[[int, float], None] | None = None,
+    max_slope_deg: float,
+) -> HopResult:
+    """Hop at ``speed_mps`` along the rover's launch axis from where it rests now.
+
+    ``on_frame(index, t)`` is called after ``mj_forward`` at t = 0, Δ, 2Δ ... since release until
+    the first touchdown (frames are on the physics time grid; frames due during the ~11 ms push
+    other than t = 0 are skipped).
+    """
+    m, d, ids = world.model, world.data, world.ids
+    p = world.physics
+    dt = m.opt.timestep
+    cal = world_calibration(world)
+    warnings0 = ro.warning_count(world)
+    mujoco.mj_forward(m, d)
+    start = ro.cog_position(world)
+    compression = max(0.0, cal.compression_for_speed(speed_mps) + errors.compression_m)
+    arm(world, compression, errors, cal.trim_for_compression(compression))
+    mujoco.mj_forward(m, d)
+    cam_in_cog = cog_from_cam(world)
+    t_rel = d.time
+    if on_frame is not None:
+        on_frame(0, 0.0)
+    n_frames = 1
+    lo = push(world, compression)
+
+    q0 = ids.free_qpos
+    traj_every = max(1, round(1.0 / (TRAJECTORY_HZ * dt)))
+    traj: list[np.ndarray] = []
+    chunk = max(1, round(GROUND_CHECK_S / dt))
+    need_still = int(np.ceil(p.settle_time_s / (chunk * dt)))
+    n_limit = int(np.ceil(p.hop_time_limit_s / dt))
+    touchdown, t_touch = None, float("nan")
+    collision = physics_error = out_of_bounds = time_limit = False
+    bounces = still = 0
+    airborne_s = 0.0
+    qpos, sensordata = d.qpos, d.sensordata  # views: cheap per-step access
+    step = 0
+
+    def record() -> None:
+        traj.append(np.concatenate([[d.time - t_rel], qpos[q0 : q0 + 7]]))
+
+    # flight: single steps, checking for the first contact (touchdown precision = one step)
+    while d.ncon == 0 or step == 0:
+        t = d.time - t_rel
+        if on_frame is not None and t >= n_frames * frame_interval_s - 0.5 * dt:
+            mujoco.mj_forward(m, d)
+            on_frame(n_frames, float(t))
+            n_frames += 1
+        mujoco.mj_step(m, d)
+        step += 1
+        if step % traj_every == 0:
+            record()
+            if not ro.state_is_finite(world):
+                physics_error = True
+                break
+            if not ro.in_bounds(world, qpos[q0 : q0 + 3]):
+                out_of_bounds = True
+                break
+            if step > n_limit:
+                time_limit = True
+                break
+        if d.ncon > 0:  # contacts and subtree_com both describe the pre-step state
+            collision = ro.contact_state(world).rock
+            touchdown = d.subtree_com[ids.rover_body].copy()
+            t_touch = d.time - dt - t_rel
+            break
+    # ground: bounces and settling, checked every GROUND_CHECK_S
+    while touchdown is not None and not (physics_error or out_of_bounds or time_limit):
+        for _ in range(chunk):
+            mujoco.mj_step(m, d)
+            step += 1
+            if step % traj_every == 0:
+                record()
+        if not ro.state_is_finite(world):
+            physics_error = True
+        elif not ro.in_bounds(world, qpos[q0 : q0 + 3]):
+            out_of_bounds = True
+        elif step > n_limit:
+            time_limit = True
+        if d.ncon == 0:
+            airborne_s += chunk * dt
+        else:
+            if airborne_s >= MIN_BOUNCE_AIRTIME_S:
+                bounces += 1
+            airborne_s = 0.0
+        still = still + 1 if ro.settle_speed(world) < p.settle_speed_mps else 0
+        if still >= need_still:
+            break
+    if ro.warning_count(world) > warnings0:
+        physics_error = True
+    del sensordata
+
+    mujoco.mj_forward(m, d)
+    rest = ro.cog_position(world)
+    if touchdown is None:
+        touchdown = rest.copy()
+    finite = ro.state_is_finite(world)
+    tilt = ro.tilt_deg(world) if finite else float("nan")
+    slope = _rest_slope(world, rest) if finite and not out_of_bounds else float("nan")
+    outcome = outcomes.classify(
+        physics_error=physics_error, out_of_bounds=out_of_bounds, time_limit=time_limit, collision=collision,
+        rest_tilt_deg=tilt, max_tip_deg=world.rover.max_tip_deg, rest_slope_deg=slope, max_slope_deg=max_slope_deg,
+    )
+    v = lo.velocity
+    speed = float(np.linalg.norm(v))
+    return HopResult(
+        start_true=start,
+        heading_actual_rad=float(np.arctan2(v[1], v[0])),
+        speed_commanded=float(speed_mps),
+        speed_actual=speed,
+        launch_direction_actual=v / speed if speed > 0 else np.zeros(3),
+        launch_angle_actual_rad=float(np.arctan2(v[2], np.hypot(v[0], v[1]))),
+        release_time_s=float(t_rel),
+        liftoff_time_s=float(lo.time_s),
+        flight_time_s=float(t_touch - lo.time_s),
+        liftoff_true=lo.cog,
+        touchdown_true=touchdown,
+        rest_true=rest,
+        rest_tilt_deg=tilt,
+        rest_slope_deg=slope,
+        n_bounces=bounces,
+        outcome=outcome,
+        compression_m=float(compression),
+        cog_from_cam=cam_in_cog,
+        trajectory=np.array(traj) if traj else np.zeros((0, 8)),
+    )

@@ -1,0 +1,142 @@
+"""The spring launcher: injected errors, arming (tilt + preload), release and re-latch.
+
+The spring is preloaded by moving its rest position (``model.qpos_spring`` = springref) to the
+compression while the latch equality holds the foot at q = 0, so the stance does not change with the
+compression. Releasing deactivates the latch; the foot pushes on the ground until it lifts off.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hopsim.robot.geometry import launch_layout
+from hopsim.robot.world import World, apply_layout
+from hopsim.sim.config import NoiseConfig
+
+ARM_HOLD_S = 0.1  # let the latch take the preload before releasing (same in calibration and hops)
+PUSH_TIMEOUT_S = 0.3  # the foot must leave the ground within this time after release
+
+
+@dataclass(frozen=True)
+class LaunchErrors:
+    """Execution errors injected into one launch (drawn by the caller from seeded streams).
+
+    ``compression_m`` is added to the spring compression (so the speed error, via the calibration
+    slope, does not depend on the hop distance). The launch direction is turned by
+    ``d_elevation_rad`` (elevation change, up positive) and ``d_azimuth_rad`` (yaw change,
+    counter-clockwise about the body's up axis; the angular deviation it causes is d_azimuth·cosΘ).
+    """
+
+    compression_m: float = 0.0
+    d_elevation_rad: float = 0.0
+    d_azimuth_rad: float = 0.0
+
+    @staticmethod
+    def from_tilt(compression_m: float, tilt_rad: float, tilt_azimuth_rad: float, theta_rad: float) -> LaunchErrors:
+        """A tilt of angle ``tilt_rad`` around the nominal direction, towards ``tilt_azimuth_rad``
+        (0 = upwards in the launch plane, +π/2 = to the left)."""
+        return LaunchErrors(
+            compression_m,
+            float(tilt_rad * np.cos(tilt_azimuth_rad)),
+            float(tilt_rad * np.sin(tilt_azimuth_rad) / np.cos(theta_rad)),
+        )
+
+
+NO_ERRORS = LaunchErrors()
+
+
+def sample_launch_errors(
+    rng: np.random.Generator, noise: NoiseConfig, compression_std_m: float, theta_rad: float
+) -> LaunchErrors:
+    """Draw errors: compression ~ N(0, compression_std_m); tilt components ~ N(0, Δθ) each.
+
+    ``compression_std_m`` comes from :func:`hopsim.sim.calibration.compression_std_for_speed_std`.
+    """
+    sigma = np.deg2rad(noise.launch_angle_deg)
+    c, up, left = rng.normal(0.0, 1.0, 3)
+    return LaunchErrors(float(c * compression_std_m), float(up * sigma), float(left * sigma / np.cos(theta_rad)))
+
+
+def arm(world: World, compression_m: float, errors: LaunchErrors, trim_m: float = 0.0) -> None:
+    """Tilt the axis by the errors (and the pitch trim), latch the foot and preload the spring."""
+    m, d, ids = world.model, world.data, world.ids
+    layout = launch_layout(
+        world.fixed, world.theta_rad, world.masses, errors.d_elevation_rad, errors.d_azimuth_rad, trim_m
+    )
+    apply_layout(world, layout)
+    d.eq_active[ids.latch_eq] = 1
+    m.qpos_spring[ids.spring_qpos] = float(np.clip(compression_m, 0.0, 2.0 * world.rover.max_compression_m))
+    d.ctrl[ids.wheel_actuator] = d.qpos[ids.wheel_qpos]
+    for _ in range(round(ARM_HOLD_S / m.opt.timestep)):
+        mujoco.mj_step(m, d)
+
+
+def release(world: World) -> None:
+    world.data.eq_active[world.ids.latch_eq] = 0
+
+
+def relatch(world: World) -> None:
+    """Re-engage the latch after lift-off; it pulls the foot back to q = 0 (internal force only)."""
+    world.data.eq_active[world.ids.latch_eq] = 1
+
+
+PUSH_DT_S = 5e-5  # sub-step during the push: the light foot on the stiff spring needs it (no spin)
+
+
+@dataclass(frozen=True)
+class Liftoff:
+    """State when the last contact broke after release."""
+
+    ok: bool  # False if the foot never left the ground within PUSH_TIMEOUT_S
+    time_s: float  # since release
+    cog: np.ndarray  # (3,) CoG at lift-off
+    velocity: np.ndarray  # (3,) CoG velocity at lift-off
+
+
+def push(world: World, compression_m: float) -> Liftoff:
+    """Run the push from release to lift-off in sub-steps, then re-latch the foot.
+
+    Runs whole main time steps (groups of sub-steps) so frame times stay on the main grid. When the
+    spring reaches its free length the foot is unloaded: its spikes stop gripping and the latch pulls
+    it back in, so it does not drag on the ground while leaving it.
+    """
+    m, d, ids = world.model, world.data, world.ids
+    dt = m.opt.timestep
+    n_sub = max(1, round(dt / PUSH_DT_S))
+    saved_friction = m.geom_friction[:, 0].copy()
+    # The wheel leaves the ground at once in rigid physics, but MuJoCo's convex contact model lets a
+    # sliding contact build up normal force to supply friction: 0.25 ms of that at the wheel pitches
+    # the rover by ~0.1 rad/s. No grip at the wheel during the push removes the artifact.
+    m.geom_friction[ids.wheel_geom, 0] = 0.0
+    t0 = d.time
+    release(world)
+    unloaded = False
+    result = None
+    m.opt.timestep = dt / n_sub
+    try:
+        for _ in range(int(PUSH_TIMEOUT_S / dt)):
+            for _ in range(n_sub):
+                mujoco.mj_step(m, d)
+                if not unloaded and d.qpos[ids.spring_qpos] >= compression_m:
+                    m.geom_friction[list(ids.foot_geoms), 0] = 0.0
+                    relatch(world)
+                    m.qpos_spring[ids.spring_qpos] = 0.0
+                    unloaded = True
+                if result is None and d.ncon == 0:  # sensors/contacts of the same (pre-step) state
+                    a = ids.cog_vel_adr
+                    result = Liftoff(True, d.time - m.opt.timestep - t0, d.subtree_com[ids.rover_body].copy(),
+                                     d.sensordata[a : a + 3].copy())
+            if result is not None:
+                break
+    finally:
+        m.opt.timestep = dt
+        m.geom_friction[:, 0] = saved_friction
+        relatch(world)
+        m.qpos_spring[ids.spring_qpos] = 0.0
+    if result is None:
+        a = ids.cog_vel_adr
+        return Liftoff(False, d.time - t0, d.subtree_com[ids.rover_body].copy(), d.sensordata[a : a + 3].copy())
+    return result

@@ -1,0 +1,142 @@
+"""Physics readouts of the rover: CoG, velocity, attitude, contacts, ground under it.
+
+Timing rule: after ``mj_step`` the contacts, sensors and ``subtree_com`` describe the state at the
+*start* of that step (they are computed before integration) while qpos/qvel are already advanced.
+Functions here read the derived quantities, so pair them consistently (or call mj_forward first).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from hopsim.robot.world import World
+from hopsim.terrain.types import Terrain
+
+ROVER_RADIUS_M = 0.15  # lever used to turn angular speed into a point speed for the settle test
+
+
+def cog_position(world: World) -> np.ndarray:
+    """Whole-rover centre of mass (foot and wheel included), world frame, m."""
+    return world.data.subtree_com[world.ids.rover_body].copy()
+
+
+def cog_velocity(world: World) -> np.ndarray:
+    """Whole-rover centre-of-mass velocity (subtreelinvel sensor), m/s."""
+    a = world.ids.cog_vel_adr
+    return world.data.sensordata[a : a + 3].copy()
+
+
+def body_rotation(world: World) -> np.ndarray:
+    """3×3 world_from_body rotation of the rover shell."""
+    return world.data.xmat[world.ids.rover_body].reshape(3, 3).copy()
+
+
+def body_angular_velocity(world: World) -> np.ndarray:
+    """Angular velocity of the shell in the world frame, rad/s (free joint's qvel is body-local)."""
+    dof = world.ids.free_dof
+    return body_rotation(world) @ world.data.qvel[dof + 3 : dof + 6]
+
+
+def tilt_deg(world: World) -> float:
+    """Angle between the body's up axis and world up, deg."""
+    zz = float(np.clip(world.data.xmat[world.ids.rover_body][8], -1.0, 1.0))
+    return float(np.degrees(np.arccos(zz)))
+
+
+def heading_rad(world: World) -> float:
+    """Yaw of the body's forward axis, counter-clockwise from +x."""
+    R = world.data.xmat[world.ids.rover_body]
+    return float(np.arctan2(R[3], R[0]))
+
+
+def wrap_angle(a: float) -> float:
+    """Angle wrapped to (-π, π]."""
+    return float((a + np.pi) % (2 * np.pi) - np.pi)
+
+
+def settle_speed(world: World) -> float:
+    """max(|v_cog|, |ω|·ROVER_RADIUS): the rover is still when this is small."""
+    dof = world.ids.free_dof
+    v = world.data.qvel
+    lin = float(np.sqrt(v[dof] ** 2 + v[dof + 1] ** 2 + v[dof + 2] ** 2))
+    ang = float(np.sqrt(v[dof + 3] ** 2 + v[dof + 4] ** 2 + v[dof + 5] ** 2))
+    return max(lin, ang * ROVER_RADIUS_M)
+
+
+@dataclass(frozen=True)
+class ContactState:
+    """Which kinds of world geometry touch the rover now."""
+
+    n: int
+    terrain: bool
+    rock: bool
+    foot: bool
+
+
+def contact_state(world: World) -> ContactState:
+    """Summarise ``data.contact`` (every contact involves the rover: static geoms never collide)."""
+    d, ids = world.data, world.ids
+    n = int(d.ncon)
+    if n == 0:
+        return ContactState(0, False, False, False)
+    g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+    pairs = list(zip(g1.tolist(), g2.tolist(), strict=True))
+    rock = any(a in ids.rock_geoms or b in ids.rock_geoms for a, b in pairs)
+    terrain = any(ids.terrain_geom in (a, b) for a, b in pairs)
+    foot = any(a in ids.foot_geoms or b in ids.foot_geoms for a, b in pairs)
+    return ContactState(n, terrain, rock, foot)
+
+
+def state_is_finite(world: World) -> bool:
+    d = world.data
+    return bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
+
+
+def warning_count(world: World) -> int:
+    """Total MuJoCo warnings raised so far on this data (instability, contact overflow...)."""
+    return int(sum(w.number for w in world.data.warning))
+
+
+def in_bounds(world: World, xyz: np.ndarray, margin_m: float = 0.3) -> bool:
+    """Inside the terrain square (minus a margin) and not fallen below it."""
+    half = world.terrain.size_m / 2 - margin_m
+    return bool(abs(xyz[0]) <= half and abs(xyz[1]) <= half and xyz[2] > float(world.terrain.heights.min()) - 1.0)
+
+
+def surface_height_ray(world: World, x: float, y: float) -> float:
+    """Height of the first static surface (ground or rock) below (x, y), by ray cast; NaN if none.
+
+    The rover must not be above (x, y) (place_rover moves it away first).
+    """
+    top = float(world.terrain.heights.max()) + 10.0
+    gid = np.zeros(1, np.int32)
+    dist = mujoco.mj_ray(world.model, world.data, np.array([x, y, top]), np.array([0.0, 0.0, -1.0]), None, 1, -1, gid)
+    return top - dist if dist >= 0 else float("nan")
+
+
+def terrain_height(terrain: Terrain, x: float, y: float) -> float:
+    """Bilinear ground height of the height grid (no rocks)."""
+    c = terrain.coords
+    n = terrain.n
+    fx = np.clip((x - c[0]) / terrain.cell_m, 0, n - 1 - 1e-9)
+    fy = np.clip((y - c[0]) / terrain.cell_m, 0, n - 1 - 1e-9)
+    j, i = int(fx), int(fy)
+    tx, ty = fx - j, fy - i
+    h = terrain.heights
+    return float(
+        (1 - ty) * ((1 - tx) * h[i, j] + tx * h[i, j + 1]) + ty * ((1 - tx) * h[i + 1, j] + tx * h[i + 1, j + 1])
+    )
+
+
+def ground_slope_deg(terrain: Terrain, x: float, y: float, footprint_m: float = 0.3) -> float:
+    """Slope of the plane fitted to the ground grid (no rocks) over the rover's footprint, deg."""
+    r = max(footprint_m / 2, terrain.cell_m)
+    u = np.linspace(-r, r, 5)
+    X, Y = np.meshgrid(u + x, u + y)
+    Z = np.array([terrain_height(terrain, a, b) for a, b in zip(X.ravel(), Y.ravel(), strict=True)])
+    A = np.column_stack([X.ravel() - x, Y.ravel() - y, np.ones(Z.size)])
+    (gx, gy, _), *_ = np.linalg.lstsq(A, Z, rcond=None)
+    return float(np.degrees(np.arctan(np.hypot(gx, gy))))

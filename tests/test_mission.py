@@ -1,0 +1,73 @@
+"""The whole loop on a reduced config: it runs, writes its record, and the same seed gives the same record."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from hopsim.config import load_scenario
+from hopsim.mission.loop import run_mission
+from hopsim.mission.outcomes import MISSION_STATUSES
+from hopsim.mission.records import strip_timings
+
+REDUCED = [
+    "camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3", "max_hops=3",
+    "planner.pyramid_levels=[50,100,200]",
+]
+HOP_KEYS = {
+    "index", "start_true", "start_estimate", "target", "heading_deg", "launch_angle_deg", "speed_commanded",
+    "speed_actual", "touchdown_true", "rest_true", "rest_estimate", "outcome", "timing_s",
+}
+TOP_KEYS = {
+    "status", "scenario", "planner", "perception", "seed", "goal", "final_distance_to_goal", "wall_time_s", "hops",
+}
+
+
+@pytest.fixture(scope="module")
+def two_runs(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, dict, Path]:
+    cfg = load_scenario("valley-plateau", [*REDUCED, "seed=3"])
+    out_a = tmp_path_factory.mktemp("a")
+    out_b = tmp_path_factory.mktemp("b")
+    a = run_mission(cfg, out_a, save_artifacts=True)
+    b = run_mission(cfg, out_b, save_artifacts=False)
+    return a, b, out_a
+
+
+def test_record_schema(two_runs: tuple[dict, dict, Path]) -> None:
+    _, _, out = two_runs
+    on_disk = json.loads((out / "record.json").read_text())
+    assert set(on_disk) >= TOP_KEYS
+    assert on_disk["status"] in MISSION_STATUSES
+    assert on_disk["hops"], "at least the bootstrap hop runs"
+    for hop in on_disk["hops"]:
+        assert set(hop) >= HOP_KEYS
+    assert (out / "config.yaml").is_file() and (out / "trajectory.png").is_file()
+    hop0 = out / "hop_00"
+    assert (hop0 / "frames" / "frames.json").is_file() and list((hop0 / "frames").glob("*.png"))
+    assert (hop0 / "cloud.ply").is_file()
+
+
+def test_same_seed_same_record(two_runs: tuple[dict, dict, Path]) -> None:
+    a, b, _ = two_runs
+    ja = json.dumps(strip_timings(json.loads(json.dumps(a, default=_np))))
+    jb = json.dumps(strip_timings(json.loads(json.dumps(b, default=_np))))
+    assert ja == jb
+
+
+def test_bootstrap_hop_is_blind_at_d_min(two_runs: tuple[dict, dict, Path]) -> None:
+    a, _, _ = two_runs
+    h0 = a["hops"][0]
+    start, target = np.asarray(h0["start_estimate"]), np.asarray(h0["target"])
+    assert h0["planner_used"] == "blind"
+    assert np.linalg.norm(target[:2] - start[:2]) == pytest.approx(2.0, abs=1e-6)
+
+
+def _np(o: object) -> object:
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    raise TypeError(type(o))

@@ -1,0 +1,225 @@
+"""Planner stages in isolation: geometry, pyramid, masks, ellipse/safe mask, selection maps."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from hopsim.perception.cloud import PointCloud
+from hopsim.planning.base import PlanContext
+from hopsim.planning.config import PlannerConfig, SelectionWeights
+from hopsim.planning.ellipse import EllipseField, ellipse_field, kernel, safe_mask, safe_mask_naive
+from hopsim.planning.geometry import MapGeometry, polar_grids
+from hopsim.planning.masks import fit_ground_plane, normal_flat_mask
+from hopsim.planning.pyramid import build_pyramid
+from hopsim.planning.selection import angular_map, distance_map, select
+
+CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), 0.05, 0.1)
+
+
+def test_geometry_round_trip_and_goal_up() -> None:
+    geom = MapGeometry.facing(np.array([3.0, -2.0, 0.0]), np.array([3.0, 10.0]), 8.0, 160)  # goal +y
+    u, v = geom.world_to_pixel(3.0, 0.0)  # 2 m toward the goal: straight up from the centre
+    assert u == pytest.approx(80.0) and v == pytest.approx(80.0 - 2.0 / geom.px_m)
+    u, v = geom.world_to_pixel(4.0, -2.0)  # +x is to the right when facing +y
+    assert u > 80.0 and v == pytest.approx(80.0)
+    rng = np.random.default_rng(0)
+    x, y = rng.uniform(-5, 5, 50), rng.uniform(-5, 5, 50)
+    xb, yb = geom.pixel_to_world(*geom.world_to_pixel(x, y))
+    np.testing.assert_allclose(xb, x, atol=1e-12)
+    np.testing.assert_allclose(yb, y, atol=1e-12)
+
+
+def _cloud(xy: list[tuple[float, float]], z: list[float], nz: list[float] | None = None) -> PointCloud:
+    pts = np.array([[x, y, h] for (x, y), h in zip(xy, z, strict=True)], float)
+    nrm = np.zeros_like(pts)
+    nrm[:, 2] = 1.0 if nz is None else nz
+    return PointCloud(pts, nrm, np.full_like(pts, 0.5))
+
+
+def test_pyramid_means_and_fill_order() -> None:
+    # 8 px over 8 m: 1 m pixels; goal +x so image up = +x, right = -y.
+    geom = MapGeometry.facing(np.zeros(3), np.array([10.0, 0.0]), 4.0, 8)
+    pts = [(0.5, -0.5), (0.6, -0.4), (3.5, 3.5), (-3.5, -3.5), (-3.6, -3.4), (-3.5, 3.5)]
+    cloud = _cloud(pts, [1.0, 3.0, 5.0, 7.0, 9.0, 0.0])
+    pyr = build_pyramid(cloud, geom, (2, 4, 8))
+    u, v = geom.world_to_pixel(0.5, -0.5)
+    r, c = int(v), int(u)
+    assert pyr.level[r, c] == 8 and pyr.count[r, c] == 2 and pyr.height[r, c] == pytest.approx(2.0)
+    # (3.5, 3.5) sits alone in a top pixel; its 4x4 level cell is 2x2 top pixels, filled at level 4
+    u, v = geom.world_to_pixel(3.5, 3.5)
+    r, c = int(v), int(u)
+    assert pyr.level[r, c] == 8
+    block = pyr.level[(r // 2) * 2:(r // 2) * 2 + 2, (c // 2) * 2:(c // 2) * 2 + 2]
+    assert sorted(block.ravel().tolist()) == [4, 4, 4, 8]
+    np.testing.assert_allclose(pyr.height[(r // 2) * 2:(r // 2) * 2 + 2, (c // 2) * 2:(c // 2) * 2 + 2], 5.0)
+    # every pixel gets data from the 2x2 level at the latest, since all four quadrants have points
+    assert pyr.valid.all() and set(np.unique(pyr.level)) == {2, 4, 8}
+    assert pyr.n_points_used == 6
+
+
+def test_pyramid_empty_cloud_and_points_outside() -> None:
+    geom = MapGeometry.facing(np.zeros(3), np.array([10.0, 0.0]), 4.0, 8)
+    pyr = build_pyramid(PointCloud.empty(), geom, (4, 8))
+    assert not pyr.valid.any() and np.isnan(pyr.height).all()
+    pyr = build_pyramid(_cloud([(40.0, 0.0), (-4.0, 0.0)], [0.0, 0.0]), geom, (4, 8))
+    assert pyr.n_points_used == 0 and not pyr.valid.any()  # x = -4 is the open far edge
+
+
+def test_pyramid_non_dividing_level_falls_back_to_direct_binning() -> None:
+    geom = MapGeometry.facing(np.zeros(3), np.array([10.0, 0.0]), 4.0, 9)
+    pyr = build_pyramid(_cloud([(3.9, 3.9)], [2.0]), geom, (4, 9))
+    assert pyr.level[0, 0] == 9 and pyr.height[0, 0] == pytest.approx(2.0)
+    # its 2 m cell covers the top pixels whose centres lie in it: 2 x 2 of the 8/9 m pixels
+    assert pyr.valid.sum() == 4 and set(np.unique(pyr.level)) == {0, 4, 9}
+
+
+def test_normal_mask_threshold_and_no_data() -> None:
+    geom = MapGeometry.facing(np.zeros(3), np.array([10.0, 0.0]), 4.0, 8)
+    cfg = PlannerConfig(max_slope_deg=20.0, pyramid_levels=(8,))
+    c20 = np.cos(np.radians(20.0))
+    cloud = _cloud([(0.5, 0.5), (1.5, 0.5), (2.5, 0.5)], [0, 0, 0], [c20 + 1e-4, c20 - 1e-4, -1.0])
+    fm = normal_flat_mask(build_pyramid(cloud, geom, (8,)), cfg)
+    flat_at = [bool(fm.flat[int(v), int(u)]) for u, v in (geom.world_to_pixel(x, 0.5) for x in (0.5, 1.5, 2.5))]
+    assert flat_at == [True, False, True]  # a flipped normal (n_z = -1) on flat ground is still flat
+    assert fm.flat.sum() == 2  # pixels without points are never flat
+
+
+def test_ransac_plane_is_deterministic_and_ignores_outliers() -> None:
+    rng = np.random.default_rng(3)
+    xy = rng.uniform(-8, 8, (5000, 2))
+    ground = np.c_[xy, 0.1 * xy[:, 0] + rng.normal(0, 0.01, 5000)]
+    boulders = np.c_[rng.uniform(-8, 8, (1500, 2)), rng.uniform(0.5, 2.0, 1500)]
+    pts = np.vstack([ground, boulders])
+    fits = [fit_ground_plane(pts, inlier_m=0.05, iterations=200, sample_points=3000, seed=7) for _ in range(2)]
+    assert fits[0] is not None and fits[1] is not None
+    np.testing.assert_array_equal(fits[0].normal, fits[1].normal)
+    n = fits[0].normal
+    np.testing.assert_allclose(n / n[2], [-0.1, 0.0, 1.0], atol=5e-3)
+    assert fit_ground_plane(pts[:2], inlier_m=0.05, iterations=10, sample_points=10, seed=0) is None
+
+
+# ---------------------------------------------------------------- ellipse / safe mask
+
+
+def _field(n: int, half: float, cfg: PlannerConfig, seed: int) -> tuple[EllipseField, np.ndarray]:
+    rng = np.random.default_rng(seed)
+    height = rng.normal(0.0, 0.6, (n, n)).astype(np.float32)  # varied h -> many (a, b) bins
+    valid = rng.random((n, n)) > 0.02
+    return ellipse_field(height, valid, polar_grids(n, half), 2 * half / n, 0.0, cfg, CTX), valid
+
+
+@pytest.mark.parametrize(("seed", "unsafe_frac", "sigma"), [(0, 0.002, 3.0), (1, 0.01, 2.0), (2, 0.05, 1.0),
+                                                            (3, 0.0005, 5.0)])
+def test_safe_mask_identical_to_naive_reference(seed: int, unsafe_frac: float, sigma: float) -> None:
+    n, half = 150, 8.4
+    cfg = PlannerConfig(ellipse_sigma=sigma, ellipse_orientations=24)
+    ef, valid = _field(n, half, cfg, seed)
+    rng = np.random.default_rng(100 + seed)
+    flat = valid & (rng.random((n, n)) > unsafe_frac)
+    fast = safe_mask(flat, ef)
+    ref = safe_mask_naive(flat, ef)
+    np.testing.assert_array_equal(fast.safe, ref)
+    assert fast.safe.any() and (ef.candidate & ~fast.safe).any()
+    assert fast.stats["band"] > 0  # the exact band check ran, not only the distance shortcut
+
+
+def test_kernel_contains_every_ellipse_of_its_bin() -> None:
+    """Conservative quantisation: the bin kernel covers the exact ellipse at any orientation in the bin."""
+    rng = np.random.default_rng(5)
+    step, n_orient = 0.5, 36
+    for _ in range(200):
+        a, b = rng.uniform(1.0, 12.0, 2)
+        psi = rng.uniform(0, np.pi)
+        k = int(np.rint(psi / (np.pi / n_orient))) % n_orient
+        ker = kernel(int(np.ceil(a / step)), int(np.ceil(b / step)), k, step, n_orient)
+        w = ker.mask.shape[0] // 2
+        dy, dx = np.mgrid[-w - 2:w + 3, -w - 2:w + 3]
+        along = dx * np.cos(psi) + dy * np.sin(psi)
+        across = -dx * np.sin(psi) + dy * np.cos(psi)
+        inside = (along / a) ** 2 + (across / b) ** 2 <= 1.0
+        covered = np.zeros_like(inside)
+        covered[2:-2, 2:-2] = ker.mask
+        assert not (inside & ~covered).any()
+
+
+def test_ellipse_axes_follow_eqs_2_and_3() -> None:
+    n, half = 101, 8.4
+    cfg = PlannerConfig()
+    ef = ellipse_field(np.zeros((n, n), np.float32), np.ones((n, n), bool), polar_grids(n, half), 2 * half / n,
+                       0.0, cfg, CTX)
+    i = int(np.argmax(ef.d_m))
+    d = ef.d_m[i]
+    v = np.sqrt(1.62 * d)  # 45°, flat: v² = g d
+    assert ef.speed_mps[i] == pytest.approx(v)
+    # at 45° on flat ground ∂d/∂Θ = 0 and ∂d/∂v = 2d/v
+    assert ef.major_m[i] == pytest.approx(np.hypot(2 * d / v * 0.05, 0.1))
+    assert ef.minor_m[i] == pytest.approx(np.hypot(d * np.sin(np.radians(2.0)), 0.1))
+    assert ef.d_m.min() >= cfg.d_min_m and ef.d_m.max() <= cfg.d_max_m
+
+
+# ---------------------------------------------------------------- selection
+
+
+def test_angular_map_at_0_45_and_90_degrees() -> None:
+    n, half = 101, 8.4  # odd side: the rover is at the centre of pixel (50, 50)
+    polar = polar_grids(n, half)
+    ang = angular_map(polar, 2.0, 7.0)
+    px = 2 * half / n
+    k = round(4.0 / px)
+    assert ang[50 - k, 50] == pytest.approx(1.0)  # straight at the goal
+    kk = round(4.0 / px / np.sqrt(2))
+    assert ang[50 - kk, 50 + kk] == pytest.approx(np.cos(np.radians(45.0)))
+    assert ang[50, 50 + k] == pytest.approx(0.0, abs=1e-12)  # 90° to the side
+    assert ang[50 + kk, 50 + kk] == 0.0  # behind
+    assert ang[50 - 5, 50] == 0.0  # closer than d_min
+
+
+def test_distance_map_at_d_min_and_d_max() -> None:
+    n, half = 101, 8.4
+    polar = polar_grids(n, half)
+    dm = distance_map(polar, 2.0, 7.0, 3.0)
+    d = polar.dist_m
+    ring = (d >= 2.0) & (d <= 7.0)
+    i_min = np.unravel_index(np.argmin(np.where(ring, d, np.inf)), d.shape)
+    i_max = np.unravel_index(np.argmax(np.where(ring, d, -np.inf)), d.shape)
+    assert dm[i_min] == pytest.approx(0.0, abs=0.05)  # ≈ 1 - e^0
+    assert dm[i_max] == pytest.approx(1 - np.exp(-3.0), abs=0.01)
+    np.testing.assert_allclose(dm[ring], 1 - np.exp(-3.0 * (d[ring] - 2.0) / 5.0))
+    assert (dm[~ring] == 0).all()
+
+
+def _safe_ring(n: int, half: float) -> np.ndarray:
+    d = polar_grids(n, half).dist_m
+    safe = (d >= 2.0) & (d <= 7.0)
+    safe[: n // 3, : n // 2] = False  # an unsafe region ahead-left
+    return safe
+
+
+def test_score_terms_sum_to_the_log_score() -> None:
+    n, half = 120, 8.4
+    cfg = PlannerConfig(weights=SelectionWeights(safety=2.0, angular=1.0, distance=0.5))
+    sel = select(_safe_ring(n, half), polar_grids(n, half), cfg)
+    pos = sel.score > 0
+    total = sum(sel.log_terms.values())
+    np.testing.assert_allclose(total[pos], np.log(sel.score[pos]), rtol=1e-4, atol=1e-5)
+    w = {"safety": 2.0, "angular": 1.0, "distance": 0.5}
+    expected = np.prod([sel.maps[k] ** (w[k] / 3.5) for k in w], axis=0)
+    np.testing.assert_allclose(sel.score[pos], expected[pos], rtol=1e-4)
+    assert sel.pixel is not None and sel.score[sel.pixel] == sel.score.max()
+
+
+def test_weight_zero_removes_a_term() -> None:
+    n, half = 120, 8.4
+    safe, polar = _safe_ring(n, half), polar_grids(n, half)
+    no_ang = select(safe, polar, PlannerConfig(weights=SelectionWeights(angular=0.0)))
+    assert (no_ang.log_terms["angular"] == 0).all()
+    expected = np.sqrt(no_ang.maps["safety"] * no_ang.maps["distance"])
+    np.testing.assert_allclose(no_ang.score[safe], expected[safe], rtol=1e-4)
+    # without the angular term, pixels behind the rover can win; with it they score 0
+    full = select(safe, polar, PlannerConfig())
+    behind = polar.cos_goal < 0
+    assert (full.score[behind] == 0).all() and (no_ang.score[behind & safe] > 0).any()
+    only_safety = select(safe, polar, PlannerConfig(weights=SelectionWeights(angular=0.0, distance=0.0)))
+    assert only_safety.pixel is not None
+    assert only_safety.maps["safety"][only_safety.pixel] == pytest.approx(1.0)
