@@ -223,3 +223,40 @@ def test_weight_zero_removes_a_term() -> None:
     only_safety = select(safe, polar, PlannerConfig(weights=SelectionWeights(angular=0.0, distance=0.0)))
     assert only_safety.pixel is not None
     assert only_safety.maps["safety"][only_safety.pixel] == pytest.approx(1.0)
+
+
+def test_pyramid_fill_at_holes_matches_cv2_resize() -> None:
+    """The few-holes path (bilinear at the holes) reproduces cv2.resize's INTER_LINEAR/NEAREST_EXACT."""
+    import cv2
+
+    from hopsim.planning.pyramid import _bilinear_at
+
+    rng = np.random.default_rng(0)
+    img = rng.random((100, 100, 6)).astype(np.float32)
+    idx = rng.integers(0, 800 * 800, 5000)
+    r, c = np.divmod(idx, 800)
+    up = cv2.resize(img, (800, 800), interpolation=cv2.INTER_LINEAR).reshape(-1, 6)[idx]
+    np.testing.assert_allclose(_bilinear_at(img, r, c, 800), up, atol=1e-6)
+    for m in (100, 300):
+        cnt = rng.integers(0, 3, (m, m)).astype(np.float32)
+        near = cv2.resize(cnt, (800, 800), interpolation=cv2.INTER_NEAREST_EXACT).ravel()[idx]
+        cr, cc = (np.minimum(((i + 0.5) * m / 800).astype(int), m - 1) for i in (r, c))
+        np.testing.assert_array_equal(near, cnt[cr, cc])
+
+
+def test_truth_is_rotated_into_the_goal_up_frame() -> None:
+    from hopsim.planning.base import PlanResult
+    from hopsim.planning.scoring import truth_on_plan_grid
+    from hopsim.terrain.types import Terrain
+
+    xs = np.linspace(-20, 20, 401)
+    heights = np.where(xs[None, :] > 4.0, (xs[None, :] - 4.0) * 1.5, 0.0) * np.ones((401, 1))  # 56° east of x=4
+    terrain = Terrain(heights, 40.0, np.zeros((4, 4, 3), np.uint8))
+    geom = MapGeometry.facing(np.zeros(3), np.array([0.0, 10.0]), 8.4, 200)  # goal +y: +x is image right
+    res = PlanResult("no_safe_target", extras={"geometry": geom})
+    safe, known = truth_on_plan_grid(terrain, res, 20.0, 0.3)
+    assert known.all()
+    x, _ = geom.pixel_centers_world()
+    clear = np.abs(x - 4.0) > 0.3  # away from the footprint-wide edge of the slope
+    np.testing.assert_array_equal(safe[clear], (x < 4.0)[clear])
+    assert safe[:, :90].all() and not safe[:, 160:].any()

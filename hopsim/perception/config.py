@@ -27,10 +27,10 @@ class VisionConfig(Section):
     min_registered: int = param(5, unit="frames", doc="absolute minimum of registered images", ge=3)
     # --- scale (hopsim/perception/scale.py)
     max_fit_residual_frac: float = param(
-        0.05, unit="-", doc="parabola fit RMS residual / trajectory extent above which the fit is degenerate", gt=0
+        0.003, unit="-", doc="parabola fit RMS residual / path extent above which the fit is degenerate", gt=0
     )
     min_curvature_snr: float = param(
-        20.0, unit="-", doc="|c| / std(c) below which the parabola's curvature (hence scale) is unreliable", gt=0
+        200.0, unit="-", doc="|c| / std(c) below which the parabola's curvature (hence scale) is unreliable", gt=0
     )
     # --- dense (hopsim/perception/dense.py)
     dense_width: int = param(320, unit="px", doc="image width the plane sweep runs at (frames are downscaled)", ge=32)

@@ -22,7 +22,7 @@ from hopsim.robot.world import HOPPER_XML, World, build_world
 from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.types import Terrain
 
-CALIBRATION_VERSION = 4  # bump when the launch procedure changes
+CALIBRATION_VERSION = 5  # bump when the launch procedure changes
 N_POINTS = 17
 _FIELDS = ("compressions", "speeds", "elevations_deg", "trims_m")
 

@@ -20,7 +20,7 @@ from hopsim.terrain.config import TerrainConfig
 from hopsim.terrain.types import Rock, Terrain
 
 # Bump whenever generated output changes for the same config and seed (invalidates old entries).
-GENERATOR_VERSION = 1
+GENERATOR_VERSION = 2
 
 _REPO_ROOT = Path(__file__).resolve().parents[2]
 
@@ -45,7 +45,6 @@ def store(terrain: Terrain) -> Path:
     rocks = terrain.rocks
     arrays = {
         "heights": terrain.heights,
-        "texture": terrain.texture,
         "size_m": np.float64(terrain.size_m),
         "seed": np.int64(terrain.seed),
         "rock_center": np.array([r.center for r in rocks], np.float64).reshape(-1, 3),
@@ -61,7 +60,7 @@ def store(terrain: Terrain) -> Path:
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{terrain.cache_key}.", suffix=".tmp")
     try:
         with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)  # uncompressed: the noisy texture barely compresses, loads fast
+            np.savez(f, **arrays)  # heights and rocks only: the texture is rebuilt on load (generators.py)
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
@@ -93,6 +92,6 @@ def load(key: str) -> Terrain | None:
         for i in range(len(nv))
     )
     return Terrain(
-        heights=data["heights"], size_m=float(data["size_m"]), texture=data["texture"], rocks=rocks,
+        heights=data["heights"], size_m=float(data["size_m"]), texture=np.zeros((1, 1, 3), np.uint8), rocks=rocks,
         seed=int(data["seed"]), cache_key=key,
     )

@@ -7,6 +7,7 @@ the start (0, 0) on level ground and its interesting relief inside ±25 m, taper
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 
 import numpy as np
@@ -187,7 +188,11 @@ def generate_terrain(cfg: TerrainConfig, seed: int, *, use_cache: bool = True) -
     if use_cache:
         hit = cache.load(cache.cache_key(cfg, seed))
         if hit is not None:
-            return hit
+            # The texture is not cached (~50 MB per seed would fill the disk in a batch); it is a
+            # deterministic function of the heights and the seed, so rebuild it (~1 s).
+            texture = ground_texture(hit.heights, cfg.size_m, cfg.texture_px, cfg.texture_contrast,
+                                     stream(seed, STREAM_TEXTURE))
+            return dataclasses.replace(hit, texture=texture)
     terrain = build_terrain(cfg, seed)
     if use_cache:
         cache.store(terrain)
