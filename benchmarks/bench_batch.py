@@ -35,6 +35,22 @@ def run_one(scenario: str, perception: str, workers: int, n: int, overrides: lis
     return time.perf_counter() - t0, s.statuses
 
 
+def warm_up(scenario: str, n: int, overrides: list[str], fake_work: float | None, root: Path) -> None:
+    """Untimed: generate (disk-cache) every seed's terrain and start the forkserver with its preload.
+
+    Otherwise the first configuration alone pays terrain generation, the GL probe and the imports.
+    """
+    from hopsim.config import load_scenario
+
+    if not fake_work:
+        from hopsim.terrain.generators import generate_terrain
+
+        for seed in range(n):
+            cfg = load_scenario(scenario, [*overrides, f"seed={seed}"])
+            generate_terrain(cfg.terrain, cfg.seed)
+    run_one(scenario, "oracle", 1, 1, [*overrides, "max_hops=1"], fake_work, root / "warmup")
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default="valley-plateau")
@@ -47,6 +63,7 @@ def main() -> int:
     workers = [int(w) for w in args.workers.split(",")]
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
+        warm_up(args.scenario, args.missions, args.overrides, args.fake_work, Path(tmp))
         for perception in args.perception.split(","):
             base = None
             for w in workers:

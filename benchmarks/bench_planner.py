@@ -44,6 +44,7 @@ def main() -> None:
         res = planner.plan(cloud, pos, goal)
         cold = time.perf_counter() - t
         rows: dict[str, list[float]] = {}
+        cpu_rows: dict[str, list[float]] = {}
         totals, cpu = [], []
         for _ in range(args.repeats):
             t, c = time.perf_counter(), time.process_time()
@@ -52,34 +53,53 @@ def main() -> None:
             cpu.append(time.process_time() - c)
             for k, v in res.extras["timing_s"].items():
                 rows.setdefault(k, []).append(v)
+                cpu_rows.setdefault(k, []).append(res.extras["cpu_s"][k])
         print(f"\n{name}: status={res.status} target={np.round(res.target, 2) if res.target is not None else None} "
               f"d={res.extras.get('distance_m', 0):.2f} m dev={res.extras.get('deviation_deg', 0):+.1f} deg "
               f"safe-mask stats={res.extras['safe_mask_stats']}")
-        print(f"  {'stage':12s} {'min ms':>8s} {'median ms':>10s}")
+        print(f"  {'stage':12s} {'wall min ms':>12s} {'wall median':>12s} {'CPU min ms':>11s}")
         for k, v in rows.items():
-            print(f"  {k:12s} {1e3 * min(v):8.1f} {1e3 * float(np.median(v)):10.1f}")
-        print(f"  {'TOTAL':12s} {1e3 * min(totals):8.1f} {1e3 * float(np.median(totals)):10.1f}"
-              f"   (CPU time min {1e3 * min(cpu):.1f} ms; first hop, cold kernel cache: {1e3 * cold:.0f} ms)")
+            print(f"  {k:12s} {1e3 * min(v):12.1f} {1e3 * float(np.median(v)):12.1f} {1e3 * min(cpu_rows[k]):11.1f}")
+        print(f"  {'TOTAL':12s} {1e3 * min(totals):12.1f} {1e3 * float(np.median(totals)):12.1f} "
+              f"{1e3 * min(cpu):11.1f}   (first hop, cold kernel cache: {1e3 * cold:.0f} ms wall)")
 
+    import tempfile
+    from pathlib import Path
+
+    from hopsim.planning.figures import plan_colour, write_plan_figures
+
+    t = time.perf_counter()
+    plan_colour(res)
+    t_col = time.perf_counter() - t
+    with tempfile.TemporaryDirectory() as tmp:
+        t = time.perf_counter()
+        write_plan_figures(res, Path(tmp))
+        t_fig = time.perf_counter() - t
+    print(f"\nfigures (not part of planning): colour image on demand {1e3 * t_col:.0f} ms, "
+          f"7 PNGs {1e3 * t_fig:.0f} ms")
     if args.no_naive:
         return
     # Safe-mask stage against the naive reference, on the normal planner's last inputs.
     res = make_planner(PlannerConfig(name="normal"), CTX).plan(cloud, pos, goal)
-    ef, flat = res.extras["ellipse_field"], res.maps["flat"]
-    fast_t = []
+    ef, flat = res.details["ellipse_field"], res.maps["flat"]
+    fast_t, fast_c = [], []
     for _ in range(args.repeats):
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         fast = safe_mask(flat, ef)
         fast_t.append(time.perf_counter() - t)
-    t = time.perf_counter()
-    ref = safe_mask_naive(flat, ef)
-    naive_t = time.perf_counter() - t
-    same = bool(np.array_equal(fast.safe, ref))
-    print(f"load average while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
-    print(f"\nsafe mask on {ef.idx.size} candidate pixels: fast {1e3 * min(fast_t):.1f} ms, "
-          f"naive {naive_t:.2f} s, speed-up {naive_t / min(fast_t):.0f}x, identical={same}")
-    if not same:
-        raise SystemExit("safe mask differs from the naive reference")
+        fast_c.append(time.process_time() - c)
+    print(f"\nload average while measuring: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+    print(f"safe mask on {ef.idx.size} candidate pixels: fast {1e3 * min(fast_t):.1f} ms wall / "
+          f"{1e3 * min(fast_c):.1f} ms CPU (min of {args.repeats})")
+    for label, cached in (("naive, cached bin kernels", True), ("naive, ellipse rebuilt per pixel", False)):
+        t, c = time.perf_counter(), time.process_time()
+        ref = safe_mask_naive(flat, ef, cached_kernels=cached)
+        naive_t, naive_c = time.perf_counter() - t, time.process_time() - c
+        same = bool(np.array_equal(fast.safe, ref))
+        print(f"  {label}: {naive_t:.2f} s wall / {naive_c:.2f} s CPU -> speed-up {naive_t / min(fast_t):.0f}x wall, "
+              f"{naive_c / max(min(fast_c), 1e-9):.0f}x CPU, identical={same}")
+        if not same:
+            raise SystemExit("safe mask differs from the naive reference")
 
 
 if __name__ == "__main__":

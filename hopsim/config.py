@@ -49,6 +49,8 @@ class ScenarioConfig(Section):
     seed: int = param(0, unit="-", doc="master seed: terrain and every noise stream derive from it", ge=0)
     gravity_mps2: float = param(1.62, unit="m/s^2", doc="gravity magnitude (lunar by default)", gt=0)
     max_hops: int = param(12, unit="hops", doc="hop limit of the mission", ge=1)
+    bootstrap_distance_m: float = param(
+        4.0, unit="m", doc="length of the first, blind hop toward the goal that yields the first map", gt=0)
     terrain: TerrainConfig = param(TerrainConfig, unit="-", doc="terrain generator")
     start: StartConfig = param(StartConfig, unit="-", doc="rover start")
     goal: GoalConfig = param(GoalConfig, unit="-", doc="goal")

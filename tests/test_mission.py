@@ -62,7 +62,7 @@ def test_bootstrap_hop_is_blind_at_d_min(two_runs: tuple[dict, dict, Path]) -> N
     h0 = a["hops"][0]
     start, target = np.asarray(h0["start_estimate"]), np.asarray(h0["target"])
     assert h0["planner_used"] == "blind"
-    assert np.linalg.norm(target[:2] - start[:2]) == pytest.approx(2.0, abs=1e-6)
+    assert np.linalg.norm(target[:2] - start[:2]) == pytest.approx(4.0, abs=1e-6)
 
 
 def _np(o: object) -> object:

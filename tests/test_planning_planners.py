@@ -39,7 +39,7 @@ def _plan(name: str, cloud: PointCloud, **kw: object) -> PlanResult:
 
 
 def _rock_truth(result: PlanResult) -> np.ndarray:
-    geom = result.extras["geometry"]
+    geom = result.geometry
     x, y = geom.pixel_centers_world()
     return np.hypot(x - ROCK[0], y - ROCK[1]) > ROCK[2]
 
@@ -83,7 +83,7 @@ def test_plateau_normal_lands_on_it_protrusion_rejects_it(plateau_cloud: PointCl
     on_plateau = (prot.target[0] > 3.9) & (abs(prot.target[1]) < 3.1)
     assert not on_plateau
     # the plane fits the valley floor, so the plateau top is an obstacle for protrusion only
-    geom = prot.extras["geometry"]
+    geom = prot.geometry
     u, v = geom.world_to_pixel(6.0, 0.0)
     assert normal.maps["flat"][int(v), int(u)] and not prot.maps["flat"][int(v), int(u)]
     assert prot.extras["plane_tilt_deg"] < 1.0
@@ -164,7 +164,7 @@ def test_comparison_figure(plateau_cloud: PointCloud, tmp_path: Path) -> None:
 def test_score_plan_rates() -> None:
     cloud = terrain_cloud(flat_ground, 40_000, seed=4)
     res = _plan("normal", cloud, pyramid_levels=(100, 200))
-    n = res.extras["geometry"].n_px
+    n = res.geometry.n_px
     truth = np.ones((n, n), bool)
     s = score_plan(res, truth)
     assert s["miss_rate"] == 0.0 and s["target_truly_safe"]
@@ -175,3 +175,17 @@ def test_score_plan_rates() -> None:
     assert not s["target_truly_safe"] and s["misses"] == 1 and s["miss_rate"] == 1.0
     with pytest.raises(ValueError):
         score_plan(res, np.ones((n + 1, n + 1), bool))
+
+
+def test_extras_are_json_and_the_score_terms_sum_to_the_selection(rock_cloud: PointCloud) -> None:
+    res = _plan("normal", rock_cloud)
+    json.dumps(res.extras)  # the mission record can store extras as they are
+    terms = res.details["score_terms"]
+    assert set(terms) == {"safety", "angular", "distance"}
+    sel = res.maps["selection"]
+    pos = sel > 0
+    np.testing.assert_allclose(sum(terms.values())[pos], np.log(sel[pos]), rtol=1e-4, atol=1e-5)
+    r, c = res.extras["target_pixel"]
+    assert sel[r, c] == sel.max() and res.maps["safe"][r, c]
+    x, y = res.geometry.pixel_to_world(c + 0.5, r + 0.5)
+    np.testing.assert_allclose([x, y], res.target[:2])

@@ -253,10 +253,59 @@ def test_truth_is_rotated_into_the_goal_up_frame() -> None:
     heights = np.where(xs[None, :] > 4.0, (xs[None, :] - 4.0) * 1.5, 0.0) * np.ones((401, 1))  # 56° east of x=4
     terrain = Terrain(heights, 40.0, np.zeros((4, 4, 3), np.uint8))
     geom = MapGeometry.facing(np.zeros(3), np.array([0.0, 10.0]), 8.4, 200)  # goal +y: +x is image right
-    res = PlanResult("no_safe_target", extras={"geometry": geom})
+    res = PlanResult("no_safe_target", geometry=geom)
     safe, known = truth_on_plan_grid(terrain, res, 20.0, 0.3)
     assert known.all()
     x, _ = geom.pixel_centers_world()
     clear = np.abs(x - 4.0) > 0.3  # away from the footprint-wide edge of the slope
     np.testing.assert_array_equal(safe[clear], (x < 4.0)[clear])
     assert safe[:, :90].all() and not safe[:, 160:].any()
+
+
+def test_safety_image_is_the_exact_edt() -> None:
+    from scipy.ndimage import distance_transform_edt
+
+    from hopsim.planning.selection import safety_image
+
+    safe = _safe_ring(120, 8.4)
+    ref = distance_transform_edt(np.pad(safe, 1))[1:-1, 1:-1]
+    np.testing.assert_allclose(safety_image(safe), ref, atol=1e-4)
+    assert not safety_image(np.zeros((5, 5), bool)).any()
+
+
+def test_colour_pass_has_the_same_support_as_the_planning_pass() -> None:
+    from hopsim.planning.pyramid import COLOR_CHANNELS, GEOMETRY_CHANNELS
+    from hopsim.planning.synthetic import flat_ground, terrain_cloud
+
+    cloud = terrain_cloud(flat_ground, 20_000, seed=9)
+    geom = MapGeometry.facing(np.zeros(3), np.array([5.0, 5.0]), 8.4, 200)
+    geo = build_pyramid(cloud, geom, (50, 100, 200), GEOMETRY_CHANNELS)
+    col = build_pyramid(cloud, geom, (50, 100, 200), COLOR_CHANNELS)
+    full = build_pyramid(cloud, geom, (50, 100, 200))
+    np.testing.assert_array_equal(geo.level, col.level)
+    np.testing.assert_array_equal(geo.height, full.height)
+    np.testing.assert_allclose(col.color, full.color, atol=1e-6)  # cv2 SIMD paths differ per channel count
+    assert geo.color is None and col.color.shape == (200, 200, 3)
+
+
+def test_naive_reference_with_rebuilt_ellipses_agrees() -> None:
+    n, half = 70, 8.4
+    cfg = PlannerConfig(ellipse_sigma=3.0, ellipse_orientations=12)
+    ef, valid = _field(n, half, cfg, 7)
+    flat = valid & (np.random.default_rng(8).random((n, n)) > 0.01)
+    np.testing.assert_array_equal(safe_mask_naive(flat, ef, cached_kernels=False), safe_mask(flat, ef).safe)
+
+
+def test_chamfer_bounds_used_by_the_safe_mask() -> None:
+    import cv2
+    from scipy.ndimage import distance_transform_edt
+
+    from hopsim.planning.ellipse import CHAMFER_HI, CHAMFER_LO
+
+    for seed, p in enumerate((0.0003, 0.003, 0.03, 0.3)):
+        m = (np.random.default_rng(seed).random((300, 300)) > p).astype(np.uint8)
+        dc = cv2.distanceTransform(m, cv2.DIST_L2, cv2.DIST_MASK_5).astype(np.float64)
+        de = distance_transform_edt(m)
+        ok = de > 0
+        ratio = dc[ok] / de[ok]
+        assert ratio.min() >= CHAMFER_LO and ratio.max() <= CHAMFER_HI

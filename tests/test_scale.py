@@ -50,17 +50,18 @@ def test_exact_parabola_with_lever_and_rotation() -> None:
 
 
 def test_ignoring_the_lever_biases_the_fit() -> None:
-    t, world, sfm, cog_from_cam, p0, _, s_true = _flight(lever=(0.4, 0.0, 0.3), spin_dps=(0, 40.0, 0))
+    t, _world, sfm, cog_from_cam, p0, _, s_true = _flight(lever=(0.4, 0.0, 0.3), spin_dps=(0, 40.0, 0))
     no_lever = cog_from_cam.copy()
     no_lever[:3, 3] = 0
     good = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
     bad = fit_trajectory(t, sfm, no_lever, G, 0.3, p0, VisionConfig())
     assert abs(good.scale_m_per_unit / s_true - 1) < 1e-8
-    assert abs(bad.scale_m_per_unit / s_true - 1) > 1e-3
+    # Without the lever the CoG path is not a parabola: biased scale, or flagged as degenerate.
+    assert not bad.ok or abs(bad.scale_m_per_unit / s_true - 1) > 1e-3
 
 
 def test_noisy_fit_tolerance() -> None:
-    t, world, sfm, cog_from_cam, p0, v0, s_true = _flight(noise=0.003)  # ~1 mm in metres
+    t, _world, sfm, cog_from_cam, p0, v0, s_true = _flight(noise=0.003)  # ~1 mm in metres
     fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
     assert fit.ok
     assert abs(fit.scale_m_per_unit / s_true - 1) < 0.01
@@ -70,7 +71,7 @@ def test_noisy_fit_tolerance() -> None:
 
 
 def test_degenerate_fits_are_detected() -> None:
-    t, world, sfm, cog_from_cam, p0, _, _ = _flight(n=4)
+    t, _world, sfm, cog_from_cam, p0, _, _ = _flight(n=4)
     assert not fit_trajectory(t, sfm, cog_from_cam, G, 0.0, p0, VisionConfig()).ok
     # A straight line at constant velocity: no curvature, no scale.
     t = np.arange(12) * 0.15
@@ -81,7 +82,7 @@ def test_degenerate_fits_are_detected() -> None:
 
 
 def test_landing_on_flat_ground() -> None:
-    t, world, sfm, cog_from_cam, p0, v0, _ = _flight()
+    t, _world, sfm, cog_from_cam, p0, v0, _ = _flight()
     fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
     ground = p0[2] - 0.25
     point, t_land, method = predict_landing(fit, lambda x, y: ground, t[-1], G, 0.15)

@@ -63,7 +63,7 @@ def add_batch_parsers(subparsers: Any) -> None:
     p.add_argument("--planners", default="normal,protrusion", help="comma-separated planner names")
     p.add_argument("--seeds", default="0-9", help="seeds: N, A-B (inclusive) or a comma list of those")
     p.add_argument("--perception", default="oracle", help="oracle | vision")
-    p.add_argument("--workers", type=int, default=1, help="missions run in parallel")
+    p.add_argument("--workers", type=int, default=1, help="missions run in parallel (Ray: missions in flight)")
     p.add_argument("--executor", default="local", help="local | ray")
     p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
     p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",

@@ -106,8 +106,9 @@ def compare_store(run_dir: str | Path) -> Comparison:
     with open_run(run_dir) as store:
         meta = store.meta()
         missions = store.missions()
-        sigs = {(r["scenario"], r["planner"], r["seed"]): pairing_signature(rec)
-                for r, rec in zip(missions, store.records(), strict=True)}
+        # keyed by the record's own identity: a batch may be adding rows while we read (WAL)
+        sigs = {(rec.get("scenario"), rec.get("planner"), rec.get("seed")): pairing_signature(rec)
+                for rec in store.records()}
     planners = [p for p in meta.get("planners", []) if any(m["planner"] == p for m in missions)]
     planners += sorted({m["planner"] for m in missions} - set(planners))
     scenarios = [s for s in meta.get("scenarios", []) if any(m["scenario"] == s for m in missions)]
@@ -122,8 +123,10 @@ def compare_store(run_dir: str | Path) -> Comparison:
         outcomes = {p: {(m["scenario"], m["seed"]): bool(m["success"]) for m in by_planner[p]} for p in planners}
         for a, b in combinations(planners, 2):
             common = set(outcomes[a]) & set(outcomes[b])
-            mism = sum(1 for s, seed in common
-                       if sigs[(s, a, seed)] and sigs[(s, b, seed)] and sigs[(s, a, seed)] != sigs[(s, b, seed)])
+            mism = 0
+            for s, seed in common:
+                sa, sb = sigs.get((s, a, seed)), sigs.get((s, b, seed))
+                mism += int(bool(sa and sb and sa != sb))
             pairs.append(PairStats(scen, a, b, mcnemar_from_outcomes(outcomes[a], outcomes[b]), mism))
     statuses = sorted({s for r in rows for s in r.failures}, key=_status_rank)
     return Comparison(Path(run_dir), planners, scenarios, rows, pairs, statuses)

@@ -50,6 +50,7 @@ def _draw_and_fly(world: Any, camera: BodyCamera, plan: PlanResult, noise: HopNo
     errors = launch_errors(world, noise.speed_error_mps, noise.tilt_rad, noise.tilt_azimuth_rad)
     hop = execute_hop(world, plan.launch_speed_mps, errors, frame_interval_s=cfg.camera.frame_interval_s,
                       on_frame=on_frame, max_slope_deg=cfg.planner.max_slope_deg)
+    frames.cog_from_cam = hop.cog_from_cam  # with this hop's trim and tilt applied (they move the CoG)
     return turn, hop, frames
 
 
@@ -123,7 +124,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
             ground = state.estimate - np.array([0.0, 0.0, world.standing_cog_height])
             if index == 0 or not planner.needs_cloud:
                 # Bootstrap: a short blind hop toward the goal yields the first map.
-                distance = cfg.planner.d_min_m if index == 0 else None
+                distance = cfg.bootstrap_distance_m if index == 0 else None
                 plan = blind.plan(PointCloud.empty(), ground, goal, distance=distance)
                 plan.extras["planner"] = "blind"
             else:
@@ -144,7 +145,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
             perceived = None
             if fatal is None:
                 t0 = time.perf_counter()
-                perceived = perceive_hop(cfg, frames, hop, state, noise, hop_dir)
+                perceived = perceive_hop(cfg, frames, hop, state, noise, plan.heading_rad, terrain, hop_dir)
                 timing["perceive"] = time.perf_counter() - t0
                 timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
             rest_est = perceived.estimate if perceived is not None else state.estimate

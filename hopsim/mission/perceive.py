@@ -12,6 +12,7 @@ from hopsim.mission.noise import HopNoise
 from hopsim.perception.oracle import perceive_oracle
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
+from hopsim.terrain.types import Terrain
 
 if TYPE_CHECKING:
     from hopsim.config import ScenarioConfig
@@ -28,7 +29,7 @@ class PerceivedHop:
 
 
 def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState, noise: HopNoise,
-                 hop_dir: Path) -> PerceivedHop:
+                 heading_rad: float, terrain: Terrain, hop_dir: Path) -> PerceivedHop:
     """Build this flight's cloud and update the position estimate.
 
     Oracle: exact displacement plus the injected Δs (the paper's position uncertainty).
@@ -42,29 +43,41 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
         metrics = dict(res.metrics)
         metrics["position_error_m"] = float(np.linalg.norm(estimate - hop.rest_true))
         return PerceivedHop(res, estimate, metrics)
-    return _perceive_vision(cfg, frames, hop, state, hop_dir)
+    return _perceive_vision(cfg, frames, hop, state, heading_rad, terrain, hop_dir)
 
 
-def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState,
-                     hop_dir: Path) -> PerceivedHop:
-    from hopsim.perception.icp import correct_position
+def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState, heading_rad: float,
+                     terrain: Terrain, hop_dir: Path) -> PerceivedHop:
+    """SfM + dense + parabola scale; ICP against the previous cloud corrects this hop's launch point.
+
+    The heading handed to the pipeline is the commanded one (the rover knows what it asked the
+    wheel for; the true launch azimuth, with its injected error, stays hidden).
+    """
+    from hopsim.perception.metrics import vision_metrics
     from hopsim.perception.vision import perceive_vision
+    from hopsim.terrain.groundtruth import ground_height, ground_normal
 
-    heading = float(hop.heading_actual_rad)
-    res = perceive_vision(frames, state.estimate, heading, cfg.perception, cfg.gravity_mps2, hop_dir / "sfm")
-    metrics: dict[str, Any] = dict(res.metrics)
+    work_dir = hop_dir / "vision"
+    res = perceive_vision(frames, state.estimate, heading_rad, cfg.perception, cfg.gravity_mps2, work_dir,
+                          prev_cloud=state.cloud)
+    metrics: dict[str, Any] = {k: v for k, v in res.metrics.items() if not isinstance(v, list)}
+    try:
+        metrics.update(vision_metrics(
+            res, frames, work_dir,
+            lambda x, y: ground_height(terrain, x, y),
+            ground_normal=lambda x, y, r: ground_normal(terrain, x, y, r),
+            alpha_deg=cfg.planner.max_slope_deg, d_max_m=cfg.planner.d_max_m,
+            true_landing=hop.touchdown_true, true_launch=hop.start_true,
+        ))
+    except Exception as exc:  # evaluation must never cost the mission its results
+        metrics["metrics_error"] = f"{type(exc).__name__}: {exc}"
     metrics["status"] = res.status
     if res.status != "ok" or res.landing_estimate is None:
         metrics["reason"] = res.reason
         return PerceivedHop(res, state.estimate, metrics)
     estimate = np.asarray(res.landing_estimate, float)
-    metrics["position_error_before_icp_m"] = float(np.linalg.norm(estimate - hop.rest_true))
-    if state.cloud is not None and len(state.cloud) > 0:
-        icp = correct_position(state.cloud, res.cloud)
-        metrics["icp"] = {k: v for k, v in vars(icp).items() if isinstance(v, int | float | bool | str)}
-        if icp.accepted:
-            shift = np.asarray(icp.translation, float)
-            estimate = estimate + shift
-            res.cloud = res.cloud.translated(shift)
+    launch_corrected = np.asarray(res.metrics.get("launch_corrected", state.estimate), float)
+    metrics["launch_error_before_icp_m"] = float(np.linalg.norm(state.estimate - hop.start_true))
+    metrics["launch_error_after_icp_m"] = float(np.linalg.norm(launch_corrected - hop.start_true))
     metrics["position_error_m"] = float(np.linalg.norm(estimate - hop.rest_true))
     return PerceivedHop(res, estimate, metrics)

@@ -26,6 +26,9 @@ class VisionConfig(Section):
     )
     min_registered: int = param(5, unit="frames", doc="absolute minimum of registered images", ge=3)
     # --- scale (hopsim/perception/scale.py)
+    fit_min_time_s: float = param(
+        0.05, unit="s", doc="frames before this time after release (spring still pushing) are not fitted", ge=0
+    )
     max_fit_residual_frac: float = param(
         0.003, unit="-", doc="parabola fit RMS residual / path extent above which the fit is degenerate", gt=0
     )

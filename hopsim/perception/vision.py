@@ -66,7 +66,9 @@ def _sfm_and_fit(
     need = max(vc.min_registered, int(np.ceil(vc.min_registered_fraction * len(names))))
     if sfm.num_registered < need:
         return sfm, None, f"only {sfm.num_registered}/{len(names)} images registered (need {need})", 0.0
-    reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam]
+    # Frames during the spring push (t ~ 0) are not ballistic: on the mission renderer's frames, keeping
+    # the t = 0 frame gave a 0.5 % scale error from the true poses alone (2.2 % end to end).
+    reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam and fr.time_s >= vc.fit_min_time_s]
     times = np.array([fr.time_s for fr in reg])
     poses = np.array([sfm.world_from_cam[fr.name] for fr in reg])
     t0 = time.perf_counter()

@@ -9,6 +9,7 @@ import numpy as np
 
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import PlannerConfig
+from hopsim.planning.geometry import MapGeometry
 from hopsim.registry import Registry
 
 if TYPE_CHECKING:
@@ -41,7 +42,9 @@ class PlanResult:
     ellipse_minor_m: float = 0.0
     reason: str = ""
     maps: dict[str, np.ndarray] = field(default_factory=dict)  # named intermediate images for figures
-    extras: dict[str, Any] = field(default_factory=dict)  # planner-specific numbers for the record
+    extras: dict[str, Any] = field(default_factory=dict)  # planner-specific numbers for the record (JSON-able)
+    geometry: MapGeometry | None = None  # pixel <-> world mapping of the maps (image planners)
+    details: dict[str, Any] = field(default_factory=dict)  # non-serialisable intermediates (ellipse field...)
 
 
 class Planner(Protocol):

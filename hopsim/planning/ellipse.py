@@ -11,11 +11,10 @@ Quantisation (conservative, so the kernel always contains the exact ellipse):
 * an offset is covered when the centre of the offset pixel lies in that union.
 ``safe_mask_naive`` evaluates exactly this per-pixel kernel with a loop; ``safe_mask`` is identical.
 
-Fast decomposition (no loop over pixels): with D² the exact squared Euclidean distance from a pixel
-to the nearest unsafe pixel, and per kernel R_out² (largest covered |o|²) and R_in² (smallest
-uncovered |o|²): D² > R_out² => safe; D² < R_in² => unsafe. Only the thin band R_in² <= D² <= R_out²
-is checked explicitly, per bin, and only at kernel offsets with |o|² >= R_in² (nearer offsets are
-known to be clear). The distances are integers, so the comparisons are exact.
+Fast decomposition (no loop over pixels): a chamfer distance transform brackets each pixel's
+distance D to the nearest unsafe pixel; D above the kernel's outer radius => safe, below its inner
+radius => unsafe. Only pixels near an obstacle edge are checked explicitly, grouped by kernel, and
+only at kernel offsets beyond their lower bound on D (see ``safe_mask``).
 """
 
 from __future__ import annotations
@@ -64,58 +63,61 @@ class EllipseField:
         return i
 
 
-@lru_cache(maxsize=8)
-def _ring_orientation(n_px: int, half_size_m: float, n_orient: int) -> np.ndarray:
-    """(n, n) orientation bins of every pixel (static: the image is rover-centred and goal-up)."""
-    from hopsim.planning.geometry import polar_grids
+@dataclass(frozen=True)
+class Ring:
+    """Hop-independent per-pixel quantities of the candidate annulus (the image is rover-centred
+    and goal-up, so they depend on the config only): computed once per planner."""
 
-    ob = orientation_bin(polar_grids(n_px, half_size_m).bearing_rad, n_orient)
-    ob.setflags(write=False)
-    return ob
+    idx: np.ndarray  # (R,) flat indices of the pixels with d in [d_min, d_max]
+    d_m: np.ndarray  # (R,) their horizontal distance
+    minor_m: np.ndarray  # (R,) Eq. (3): depends on d only
+    b_q: np.ndarray  # (R,) int32, quantised minor semi-axis
+    o_q: np.ndarray  # (R,) int32, orientation bin
+
+
+def _quantise(axis_m: np.ndarray, px_m: float, cfg: PlannerConfig) -> np.ndarray:
+    """Semi-axis in units of ellipse_axis_step_px, rounded UP (conservative)."""
+    px = (cfg.ellipse_sigma * axis_m + cfg.footprint_radius_m) / px_m + cfg.ellipse_margin_px
+    return np.maximum(np.ceil(px / cfg.ellipse_axis_step_px), 1).astype(np.int32)
+
+
+def ring_geometry(polar: PolarGrids, px_m: float, cfg: PlannerConfig, ctx: PlanContext) -> Ring:
+    """The static part of :func:`ellipse_field` for one (config, context)."""
+    d_all = polar.dist_m.ravel()
+    idx = np.flatnonzero((d_all >= cfg.d_min_m) & (d_all <= cfg.d_max_m))
+    d = d_all[idx]
+    minor = np.sqrt(d**2 * np.sin(ctx.sigma_theta_rad) ** 2 + ctx.sigma_position_m**2)
+    o_q = orientation_bin(polar.bearing_rad.ravel()[idx], cfg.ellipse_orientations)
+    return Ring(idx, d, minor, _quantise(minor, px_m, cfg), o_q)
 
 
 def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m: float, z_launch: float,
-                  cfg: PlannerConfig, ctx: PlanContext) -> EllipseField:
-    """Eqs. (1)-(3) at every pixel of the annulus, then the conservative quantisation."""
+                  cfg: PlannerConfig, ctx: PlanContext, ring: Ring | None = None) -> EllipseField:
+    """Eqs. (1)-(3) at every pixel of the annulus with data, then the conservative quantisation.
+
+    ``ring`` (from :func:`ring_geometry`) may be passed to reuse the hop-independent part.
+    """
     n = height.shape[0]
-    ring_idx = _ring_index(n, n * px_m / 2.0, cfg.d_min_m, cfg.d_max_m)
-    ring_idx = ring_idx[valid.ravel()[ring_idx]]
-    d = polar.dist_m.ravel()[ring_idx]
-    h = z_launch - height.ravel()[ring_idx].astype(np.float64)
+    ring = ring or ring_geometry(polar, px_m, cfg, ctx)
+    sel = np.flatnonzero(valid.ravel()[ring.idx])
+    idx, d = ring.idx[sel], ring.d_m[sel]
+    h = z_launch - height.ravel()[idx].astype(np.float64)
     th, g = ctx.launch_angle_rad, ctx.gravity_mps2
     v = launch_speed(d, th, g, h)
     with np.errstate(invalid="ignore", divide="ignore"):
         dth, dv = hop_distance_derivatives(v, th, g, h, landing_branch(d, v, th, g))
         major = np.sqrt((dth * ctx.sigma_theta_rad) ** 2 + (dv * ctx.sigma_speed_mps) ** 2
                         + ctx.sigma_position_m**2)
-    minor = np.sqrt(d**2 * np.sin(ctx.sigma_theta_rad) ** 2 + ctx.sigma_position_m**2)
+    minor = ring.minor_m[sel]
     s, foot = cfg.ellipse_sigma, cfg.footprint_radius_m
     ok = np.isfinite(v) & np.isfinite(major)
     ok &= (s * np.where(ok, major, 0.0) + foot <= cfg.ellipse_max_m) & (s * minor + foot <= cfg.ellipse_max_m)
-    idx, d, h, v, major, minor = ring_idx[ok], d[ok], h[ok], v[ok], major[ok], minor[ok]
-
-    step = cfg.ellipse_axis_step_px
-
-    def quant(axis_m: np.ndarray) -> np.ndarray:
-        px = (s * axis_m + foot) / px_m + cfg.ellipse_margin_px
-        return np.maximum(np.ceil(px / step), 1).astype(np.int32)  # round UP: conservative
-
+    keep = sel[ok]
+    idx, d, h, v, major = idx[ok], d[ok], h[ok], v[ok], major[ok]
     cand = np.zeros(n * n, bool)
     cand[idx] = True
-    o_q = _ring_orientation(n, n * px_m / 2.0, cfg.ellipse_orientations).ravel()[idx]
-    return EllipseField(cand.reshape(n, n), idx, d, h, v, major, minor, quant(major), quant(minor), o_q,
-                        step, cfg.ellipse_orientations)
-
-
-@lru_cache(maxsize=8)
-def _ring_index(n_px: int, half_size_m: float, d_min: float, d_max: float) -> np.ndarray:
-    """Flat indices of the pixels whose centre lies in [d_min, d_max] (static per config)."""
-    from hopsim.planning.geometry import polar_grids
-
-    d = polar_grids(n_px, half_size_m).dist_m.ravel()
-    out = np.flatnonzero((d >= d_min) & (d <= d_max))
-    out.setflags(write=False)
-    return out
+    return EllipseField(cand.reshape(n, n), idx, d, h, v, major, ring.minor_m[keep], _quantise(major, px_m, cfg),
+                        ring.b_q[keep], ring.o_q[keep], cfg.ellipse_axis_step_px, cfg.ellipse_orientations)
 
 
 def orientation_bin(bearing_rad: np.ndarray, n_orient: int) -> np.ndarray:
@@ -134,8 +136,6 @@ class Kernel:
     dy: np.ndarray  # (K,) int, row offsets
     dx: np.ndarray  # (K,) int, column offsets
     r2: np.ndarray  # (K,) int, dy² + dx²
-    r_in2: int  # smallest |o|² of an uncovered offset
-    r_out2: int  # largest |o|² of a covered offset
     mask: np.ndarray  # (2w+1, 2w+1) bool, the kernel image (centre = offset 0)
 
 
@@ -158,11 +158,9 @@ def kernel(a_q: int, b_q: int, o_q: int, axis_step_px: float, n_orient: int) -> 
     r2 = dy * dy + dx * dx
     mask = r2 * (np.cos(ang) ** 2 / a**2 + np.sin(ang) ** 2 / b**2) <= 1.0
     mask[w, w] = True
-    r_in2 = int(r2[~mask].min())
-    r_out2 = int(r2[mask].max())
     for arr in (dy, dx, r2, mask):
         arr.setflags(write=False)
-    return Kernel(dy[mask], dx[mask], r2[mask], r_in2, r_out2, mask)
+    return Kernel(dy[mask], dx[mask], r2[mask], mask)
 
 
 @dataclass
@@ -173,70 +171,98 @@ class SafeMask:
     stats: dict[str, int] = field(default_factory=dict)
 
 
-def _sq_distance_to_unsafe(flat_win: np.ndarray) -> np.ndarray:
-    """Squared distance (float64) from each pixel to the nearest non-flat pixel of the window.
+@lru_cache(maxsize=8)
+def _border_d(n: int) -> np.ndarray:
+    """(n²,) float32 distance from each pixel to the nearest pixel outside the n x n map."""
+    i = np.arange(n)
+    e = np.minimum(i + 1, n - i).astype(np.float32)
+    out = np.minimum(e[:, None], e[None, :]).ravel()
+    out.setflags(write=False)
+    return out
 
-    DIST_MASK_PRECISE is OpenCV's exact Euclidean transform (pixels beyond the window's edge count
-    as flat). The true value is an integer and float32 sqrt keeps its square within far less than
-    ±0.5 at these sizes, so comparisons against integers ± 0.5 are exact.
-    """
-    dist = cv2.distanceTransform(flat_win.view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE)
-    d = dist.astype(np.float64)
-    return d * d
+
+# Bounds of OpenCV's 5x5 chamfer distance (DIST_L2, DIST_MASK_5: steps (1,0), (1,1), (2,1) weighing
+# 1, 1.4, 2.1969) relative to the Euclidean distance: the ratio lies in [0.98249, 1.01920] (minimum
+# along (2,1), maximum at slope 0.1969 between (1,0) and (2,1)); rounded outward. A test checks it.
+CHAMFER_LO, CHAMFER_HI = 0.982, 1.020
 
 
 def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> SafeMask:
-    """Candidates whose quantised ellipse covers only flat pixels (outside the map counts unsafe)."""
-    n = flat.shape[0]
-    keep = flat.ravel()[ef.idx]  # an unsafe pixel is covered by its own ellipse (offset 0)
-    safe = np.zeros((n, n), bool)
-    if not keep.any():
-        return SafeMask(safe, {"candidates": 0, "bins": 0, "band": 0})
-    rows, cols = np.divmod(ef.idx[keep], n)
-    a, b, o = ef.a_q[keep], ef.b_q[keep], ef.o_q[keep]
-    # Dense bin keys: a lookup table instead of np.unique (a sort of ~10^5 keys).
-    nb, no = int(b.max()) + 1, ef.n_orient
-    key = (a.astype(np.int64) * nb + b) * no + o
-    present = np.flatnonzero(np.bincount(key))
-    kernels = [kernel(int(k // (nb * no)), int(k // no % nb), int(k % no), ef.axis_step_px, no) for k in present]
-    # Dense per-key tables: one gather per pixel for each of (kernel id, R_in², R_out²).
-    lut = np.zeros((3, int(present[-1]) + 1), np.int64)
-    lut[:, present] = [np.arange(present.size), [k.r_in2 for k in kernels], [k.r_out2 for k in kernels]]
-    kid, r_in2, r_out2 = lut[:, key]
-    pad = int(np.ceil(np.sqrt(max(k.r_out2 for k in kernels)))) + 1
-    flat_pad = np.pad(flat, pad, constant_values=False)
-    # The distance transform only needs the candidates' bounding box plus every kernel's reach: an
-    # unsafe pixel beyond it is farther than R_out from every candidate, so either way it is "safe".
-    r0, r1 = int(rows.min()), int(rows.max()) + 2 * pad + 1
-    c0, c1 = int(cols.min()), int(cols.max()) + 2 * pad + 1
-    d2 = _sq_distance_to_unsafe(flat_pad[r0:r1, c0:c1])[rows + pad - r0, cols + pad - c0]
-    sure = d2 > r_out2 + 0.5
-    safe[rows[sure], cols[sure]] = True
-    band = np.flatnonzero((d2 > r_in2 - 0.5) & ~sure)
+    """Candidates whose quantised ellipse covers only flat pixels (outside the map counts unsafe).
 
+    Exact (identical to :func:`safe_mask_naive`). D = distance to the nearest unsafe pixel is
+    bracketed by a fast chamfer distance transform, D in [lower, upper]; then
+      1. lower > max(a, b)  -> safe    (the kernel lies within the disc of radius max(a, b));
+         upper < min(a, b)  -> unsafe  (the disc of radius min(a, b) lies within the kernel);
+      2. the rest (pixels near an obstacle edge): the kernel offsets with |o| >= lower are tested
+         explicitly, grouped by kernel -- nearer offsets cannot hold an unsafe pixel.
+    Step 1 is whole-array arithmetic; step 2 loops over kernels, never over pixels.
+    """
+    n = flat.shape[0]
+    safe = np.zeros(n * n, bool)
+    keep = np.flatnonzero(flat.ravel()[ef.idx])  # an unsafe pixel is covered by its own ellipse
+    if keep.size == 0:
+        return SafeMask(safe.reshape(n, n), {"candidates": 0, "bins": 0, "band": 0})
+    cidx = ef.idx[keep]
+    a, b = ef.a_q[keep], ef.b_q[keep]
+    step = ef.axis_step_px
+    reach = int(np.ceil(max(int(a.max()), int(b.max())) * step)) + 1
+    # Chamfer transform of the candidates' rows plus every kernel's reach (rows farther away cannot
+    # be covered); pixels beyond the window's edge count as flat, and the map's outside enters via
+    # the exact distance to the border.
+    w0, w1 = max(int(cidx[0] // n) - reach, 0), min(int(cidx[-1] // n) + reach + 1, n)
+    dist = cv2.distanceTransform(np.ascontiguousarray(flat[w0:w1]).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
+    d = dist.ravel()[cidx - w0 * n]
+    border = _border_d(n)[cidx]
+    eps = np.float32(1e-3)
+    lower = np.minimum(d * np.float32(1.0 / CHAMFER_HI), border) - eps
+    upper = np.minimum(d * np.float32(1.0 / CHAMFER_LO), border) + eps
+    hi = np.maximum(a, b).astype(np.float32) * np.float32(step)
+    lo = np.minimum(a, b).astype(np.float32) * np.float32(step)
+    sure = lower > hi
+    safe[cidx[sure]] = True
+    rest = np.flatnonzero(~sure & (upper >= lo))
+    stats = {"candidates": int(cidx.size), "bins": 0, "band": int(rest.size)}
+    if rest.size == 0:
+        return SafeMask(safe.reshape(n, n), stats)
+
+    kr = keep[rest]
+    key = (ef.a_q[kr].astype(np.int64) << 24) | (ef.b_q[kr].astype(np.int64) << 12) | ef.o_q[kr]
+    order = np.argsort(key, kind="stable")
+    rest, key = rest[order], key[order]
+    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
+    ends = np.r_[starts[1:], rest.size]
+    stats["bins"] = int(starts.size)
+    pad = reach
     wp = n + 2 * pad
-    unsafe_flat = ~flat_pad.ravel()
-    p_flat = (rows[band] + pad) * wp + (cols[band] + pad)
-    order = np.argsort(kid[band], kind="stable")
-    band, p_flat, bkid = band[order], p_flat[order], kid[band][order]
-    starts = np.flatnonzero(np.r_[True, bkid[1:] != bkid[:-1]]) if band.size else np.zeros(0, np.int64)
-    ends = np.r_[starts[1:], band.size][: starts.size]
+    unsafe_pad = np.pad(~flat, pad, constant_values=True).ravel()
+    band = cidx[rest]
+    rows, cols = np.divmod(band, n)
+    p_flat = (rows + pad) * wp + (cols + pad)
+    low = lower[rest]
     for s0, s1 in zip(starts, ends, strict=True):
-        k = kernels[bkid[s0]]
-        ring = k.r2 >= k.r_in2  # nearer offsets hold no unsafe pixel for any band pixel of this bin
+        kk = int(key[s0])
+        k = kernel(kk >> 24, (kk >> 12) & 0xFFF, kk & 0xFFF, step, ef.n_orient)
+        # Offsets nearer than every pixel's lower bound on D cannot hold an unsafe pixel.
+        r_min = max(float(low[s0:s1].min()), 0.0)
+        ring = k.r2 >= int(np.floor(r_min * r_min))
         offs = (k.dy[ring] * wp + k.dx[ring]).astype(np.int64)
-        step = max(1, chunk // max(offs.size, 1))
-        for c0 in range(s0, s1, step):
-            c1 = min(c0 + step, s1)
-            hit = unsafe_flat[p_flat[c0:c1, None] + offs[None, :]].any(axis=1)
-            sel = band[c0:c1][~hit]
-            safe[rows[sel], cols[sel]] = True
-    return SafeMask(safe, {"candidates": int(rows.size), "bins": len(kernels), "band": int(band.size)})
+        size = max(1, chunk // max(offs.size, 1))
+        for c0 in range(s0, s1, size):
+            c1 = min(c0 + size, s1)
+            hit = unsafe_pad[p_flat[c0:c1, None] + offs[None, :]].any(axis=1)
+            safe[band[c0:c1][~hit]] = True
+    return SafeMask(safe.reshape(n, n), stats)
 
 
-def safe_mask_naive(flat: np.ndarray, ef: EllipseField) -> np.ndarray:
-    """Reference: for each candidate pixel, test its quantised kernel window directly (slow)."""
+def safe_mask_naive(flat: np.ndarray, ef: EllipseField, *, cached_kernels: bool = True) -> np.ndarray:
+    """Reference: for each candidate pixel, test its quantised kernel window directly (slow).
+
+    ``cached_kernels=False`` rebuilds every pixel's ellipse (the fully naive algorithm); the
+    default reuses the cached kernel of the pixel's bin, which gives the same result faster.
+    """
     n = flat.shape[0]
+    make = kernel if cached_kernels else kernel.__wrapped__
     pad = 0
     for i in range(ef.idx.size):
         pad = max(pad, kernel(int(ef.a_q[i]), int(ef.b_q[i]), int(ef.o_q[i]), ef.axis_step_px,
@@ -245,7 +271,7 @@ def safe_mask_naive(flat: np.ndarray, ef: EllipseField) -> np.ndarray:
     safe = np.zeros((n, n), bool)
     for i, flat_i in enumerate(ef.idx):
         r, c = divmod(int(flat_i), n)
-        k = kernel(int(ef.a_q[i]), int(ef.b_q[i]), int(ef.o_q[i]), ef.axis_step_px, ef.n_orient)
+        k = make(int(ef.a_q[i]), int(ef.b_q[i]), int(ef.o_q[i]), ef.axis_step_px, ef.n_orient)
         w = k.mask.shape[0] // 2
         win = unsafe[r + pad - w:r + pad + w + 1, c + pad - w:c + pad + w + 1]
         safe[r, c] = not (win & k.mask).any()

@@ -14,6 +14,7 @@ import numpy as np
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult, make_planner
 from hopsim.planning.config import PlannerConfig
+from hopsim.planning.pyramid import COLOR_CHANNELS, build_pyramid
 
 FIGURES = {
     "fig07_variable_resolution.png": "variable-resolution image",
@@ -27,6 +28,14 @@ FIGURES = {
 # BGR colours of the pyramid levels, finest first (Fig. 8).
 LEVEL_COLOURS = [(255, 80, 40), (60, 200, 60), (40, 200, 255), (40, 40, 230), (200, 60, 200), (200, 200, 200)]
 _PNG = [cv2.IMWRITE_PNG_COMPRESSION, 1]  # fast: these are diagnostics, not archives
+
+
+def plan_colour(result: PlanResult) -> np.ndarray:
+    """The variable-resolution colour image of a plan (built on first use, then kept in maps)."""
+    if "color" not in result.maps:
+        cloud, geom, levels = result.details["color_source"]
+        result.maps["color"] = build_pyramid(cloud, geom, levels, COLOR_CHANNELS).color
+    return result.maps["color"]
 
 
 def _bgr(rgb: np.ndarray) -> np.ndarray:
@@ -48,7 +57,8 @@ def _label(img: np.ndarray, text: str, row: int = 0) -> np.ndarray:
 
 
 def _rings(img: np.ndarray, result: PlanResult, d_min: float, d_max: float) -> np.ndarray:
-    geom = result.extras["geometry"]
+    geom = result.geometry
+    assert geom is not None
     c = (geom.n_px // 2, geom.n_px // 2)
     for d in (d_min, d_max):
         cv2.circle(img, c, round(d / geom.px_m), (255, 255, 0), 1, cv2.LINE_AA)
@@ -68,7 +78,8 @@ def _draw_target(img: np.ndarray, result: PlanResult) -> np.ndarray:
         return _label(img, f"no safe target: {result.reason}", 1)
     r, c = result.extras["target_pixel"]
     a_px, b_px = result.extras["ellipse_axes_px"]
-    geom = result.extras["geometry"]
+    geom = result.geometry
+    assert geom is not None
     # The range direction of pixel (r, c) in image coordinates (col right, row down), as cv2 wants.
     ang = float(np.degrees(np.arctan2(r + 0.5 - geom.n_px / 2, c + 0.5 - geom.n_px / 2)))
     cv2.ellipse(img, (c, r), (max(round(a_px), 1), max(round(b_px), 1)), ang, 0, 360, (0, 0, 255), 2,
@@ -90,12 +101,12 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
     A result without maps (the blind planner) writes nothing.
     """
     m = result.maps
-    if "color" not in m or "geometry" not in result.extras:
+    if result.geometry is None or "safe" not in m:
         return []
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     d_range = result.extras.get("d_range_m", (0.0, 0.0))
-    colour = _bgr(m["color"])
+    colour = _bgr(plan_colour(result))
     imgs: dict[str, np.ndarray] = {}
     imgs["fig07_variable_resolution.png"] = colour
     lvl = np.zeros(colour.shape, np.uint8)
@@ -125,7 +136,7 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
 def flat_panel(result: PlanResult, title: str) -> np.ndarray:
     """One Fig. 15 panel: flat pixels green, pixels with data but not flat red, no data black."""
     m = result.maps
-    base = (cv2.cvtColor(cv2.cvtColor(_bgr(m["color"]), cv2.COLOR_BGR2GRAY), cv2.COLOR_GRAY2BGR) * 0.7)
+    base = (cv2.cvtColor(cv2.cvtColor(_bgr(plan_colour(result)), cv2.COLOR_BGR2GRAY), cv2.COLOR_GRAY2BGR) * 0.7)
     img = _overlay(base.astype(np.uint8), m["flat"], (0, 220, 0), 0.55)
     img = _overlay(img, m["valid"] & ~m["flat"], (0, 0, 230), 0.55)
     img = _draw_target(img, result)
@@ -143,7 +154,7 @@ def write_comparison_figure(cloud: PointCloud, position: np.ndarray, goal: np.nd
     for cfg in cfgs:
         res = make_planner(cfg, ctx).plan(cloud, position, goal)
         results.append(res)
-        if "color" in res.maps:
+        if res.geometry is not None:
             panels.append(flat_panel(res, f"{cfg.name}: flat area"))
     if panels:
         h = min(p.shape[0] for p in panels)

@@ -13,10 +13,10 @@ import numpy as np
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
-from hopsim.planning.ellipse import ellipse_field, safe_mask
+from hopsim.planning.ellipse import ellipse_field, ring_geometry, safe_mask
 from hopsim.planning.geometry import MapGeometry, polar_grids
 from hopsim.planning.masks import FlatMask
-from hopsim.planning.pyramid import PyramidImage, build_pyramid
+from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
 from hopsim.planning.selection import TERMS, select, static_terms
 
 
@@ -33,6 +33,7 @@ class ImagePlanner:
         # The image is rover-centred and goal-up, so these grids are the same for every hop.
         self.polar = polar_grids(self.n_px, self.half_size_m)
         self.static_maps = static_terms(self.polar, cfg)
+        self.ring = ring_geometry(self.polar, 2.0 * self.half_size_m / self.n_px, cfg, ctx)
 
     def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry,
                   position: np.ndarray) -> FlatMask:
@@ -45,21 +46,23 @@ class ImagePlanner:
         cfg, ctx = self.cfg, self.ctx
         position = np.asarray(position, float)
         timing: dict[str, float] = {}
-        t0 = time.perf_counter()
+        cpu: dict[str, float] = {}  # process CPU time: less sensitive to other jobs on a shared host
+        t0, c0 = time.perf_counter(), time.process_time()
 
         def lap(name: str) -> None:
-            nonlocal t0
-            t1 = time.perf_counter()
-            timing[name] = t1 - t0
-            t0 = t1
+            nonlocal t0, c0
+            t1, c1 = time.perf_counter(), time.process_time()
+            timing[name], cpu[name] = t1 - t0, c1 - c0
+            t0, c0 = t1, c1
 
         geom = self.geometry(position, goal)
-        pyr = build_pyramid(cloud, geom, cfg.pyramid_levels)
+        # Colour is only for the figures: built on demand (figures.plan_colour), not per hop.
+        pyr = build_pyramid(cloud, geom, cfg.pyramid_levels, GEOMETRY_CHANNELS)
         lap("pyramid")
         fm = self.flat_mask(cloud, pyr, geom, position)
         lap("flat_mask")
         z_launch = float(position[2]) - ctx.ground_offset_m
-        ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx)
+        ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx, self.ring)
         lap("ellipse")
         sm = safe_mask(fm.flat, ef)
         lap("safe_mask")
@@ -67,22 +70,24 @@ class ImagePlanner:
         lap("selection")
 
         maps: dict[str, np.ndarray] = {
-            "color": pyr.color, "height": pyr.height, "n_v": pyr.n_v, "count": pyr.count,
+            "height": pyr.height, "n_v": pyr.n_v, "count": pyr.count,
             "level": pyr.level, "valid": pyr.valid, "flat": fm.flat, "candidate": ef.candidate,
             "ellipse_major_m": ef.full("major_m"), "ellipse_minor_m": ef.full("minor_m"),
             "safe": sm.safe, "selection": sel.score, **sel.maps,
         }
         extras: dict[str, Any] = {
-            "geometry": geom, "ellipse_field": ef, "criterion": self.criterion, "timing_s": timing,
-            "d_range_m": (cfg.d_min_m, cfg.d_max_m),
+            "criterion": self.criterion, "timing_s": timing, "cpu_s": cpu,
+            "d_range_m": [cfg.d_min_m, cfg.d_max_m],
             "n_points": len(cloud), "n_points_in_map": pyr.n_points_used,
             "safe_fraction": float(sm.safe.mean()), **fm.info,
-            "safe_mask_stats": sm.stats, "score_terms": sel.log_terms, "weights": dict(zip(
+            "safe_mask_stats": sm.stats, "weights": dict(zip(
                 TERMS, (cfg.weights.safety, cfg.weights.angular, cfg.weights.distance), strict=True)),
         }
         if fm.plane is not None:
             extras["ground_plane"] = fm.plane.tolist()
-        result = PlanResult("no_safe_target", launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras)
+        result = PlanResult("no_safe_target", launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras,
+                            geometry=geom, details={"ellipse_field": ef, "score_terms": sel.log_terms,
+                                     "color_source": (cloud, geom, cfg.pyramid_levels)})
         if sel.pixel is None:
             result.reason = ("no safe pixel" if not sm.safe.any()
                              else "no safe pixel within 90° of the goal direction")

@@ -21,28 +21,58 @@ import numpy as np
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.geometry import MapGeometry
 
-# Channel order of the accumulated sums (the count is kept separately).
-CHANNELS = ("height", "n_v", "red", "green", "blue")
+# Accumulated channels (the point count is always kept). Planning needs only the geometry ones;
+# colour is for the figures and is built on demand by a second pass with COLOR_CHANNELS -- the
+# counts, hence the validity and level maps, are identical in both passes.
+GEOMETRY_CHANNELS = ("height", "n_v")
+COLOR_CHANNELS = ("red", "green", "blue")
+CHANNELS = GEOMETRY_CHANNELS + COLOR_CHANNELS
 
 
 @dataclass
 class PyramidImage:
     """The filled top level: per-pixel means, the level each pixel came from, and validity."""
 
-    height: np.ndarray  # (n, n) float32, m, world z (NaN where no level has data)
-    n_v: np.ndarray  # (n, n) float32, mean |vertical normal component| (0 where empty)
-    color: np.ndarray  # (n, n, 3) float32 RGB in [0, 1]
+    channels: dict[str, np.ndarray]  # name -> (n, n) float32 mean (0 where no level has data)
     count: np.ndarray  # (n, n) float32, points in the source cell of the level used
     level: np.ndarray  # (n, n) int16, side of the level each pixel was taken from, 0 = no data
     valid: np.ndarray  # (n, n) bool
     levels: tuple[int, ...]  # sides, top first
     n_points_used: int  # points inside the map
 
+    @property
+    def height(self) -> np.ndarray:
+        """(n, n) float32, m, mean world z; NaN where no level has data."""
+        return self.channels["height"]
 
-def _bin(cloud: PointCloud, geom: MapGeometry, n: int) -> tuple[list[np.ndarray], np.ndarray, int]:
+    @property
+    def n_v(self) -> np.ndarray:
+        """(n, n) float32, mean |vertical normal component| (0 where empty)."""
+        return self.channels["n_v"]
+
+    @property
+    def color(self) -> np.ndarray | None:
+        """(n, n, 3) float32 RGB in [0, 1], if the colour channels were accumulated."""
+        if not all(c in self.channels for c in COLOR_CHANNELS):
+            return None
+        return cv2.merge([self.channels[c] for c in COLOR_CHANNELS])
+
+
+def _weights(cloud: PointCloud, name: str) -> np.ndarray:
+    if name == "height":
+        return cloud.points[:, 2]
+    if name == "n_v":
+        # |n_z|: the sign of an estimated normal is a convention of the estimator, not geometry, so
+        # a flipped normal on flat ground must still count as flat.
+        return np.abs(cloud.normals[:, 2])
+    return cloud.colors[:, COLOR_CHANNELS.index(name)]
+
+
+def _bin(cloud: PointCloud, geom: MapGeometry, n: int,
+         channels: tuple[str, ...]) -> tuple[list[np.ndarray], np.ndarray, int]:
     """Per-channel sums and the count of the points in each pixel of an n x n grid (float64)."""
     if len(cloud) == 0:
-        return [np.zeros((n, n)) for _ in CHANNELS], np.zeros((n, n)), 0
+        return [np.zeros((n, n)) for _ in channels], np.zeros((n, n)), 0
     pts = cloud.points
     f, r = geom.forward, geom.right
     px = 2.0 * geom.half_size_m / n
@@ -66,15 +96,16 @@ def _bin(cloud: PointCloud, geom: MapGeometry, n: int) -> tuple[list[np.ndarray]
         return a.reshape(n + 2, n + 2)[1:-1, 1:-1]
 
     cnt = crop(np.bincount(flat, minlength=m).astype(np.float64))
-    # |n_z|: the sign of an estimated normal is a convention of the estimator, not geometry, so a
-    # flipped normal on flat ground must still count as flat.
-    weights = (pts[:, 2], np.abs(cloud.normals[:, 2]), cloud.colors[:, 0], cloud.colors[:, 1], cloud.colors[:, 2])
-    sums = [crop(np.bincount(flat, weights=w, minlength=m)) for w in weights]
+    sums = [crop(np.bincount(flat, weights=_weights(cloud, c), minlength=m)) for c in channels]
     return sums, cnt, int(cnt.sum())
 
 
 def _block_sum(a: np.ndarray, k: int) -> np.ndarray:
     """Sum over k x k blocks (strided adds: much faster than a reshape-sum over two axes)."""
+    if k == 2:  # OpenCV's SIMD 2x area averaging, times 4 (exact up to float rounding)
+        out = cv2.resize(a, (a.shape[1] // 2, a.shape[0] // 2), interpolation=cv2.INTER_AREA)
+        out *= 4.0
+        return out
     out = None
     for i in range(k):
         for j in range(k):
@@ -99,21 +130,25 @@ def _bilinear_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, n: int) ->
     return top * (1 - wy) + bot * wy
 
 
-def build_pyramid(cloud: PointCloud, geom: MapGeometry, levels: tuple[int, ...]) -> PyramidImage:
+def build_pyramid(cloud: PointCloud, geom: MapGeometry, levels: tuple[int, ...],
+                  channels: tuple[str, ...] = CHANNELS) -> PyramidImage:
     """Variable-resolution image of ``cloud`` on ``geom`` (whose n_px must be the largest level)."""
+    channels = tuple(channels)
+    nc = len(channels)
     sides = tuple(sorted({int(s) for s in levels}, reverse=True))
     n = sides[0]
     if geom.n_px != n:
         raise ValueError(f"geometry side {geom.n_px} != top pyramid level {n}")
-    top_sums, top_cnt, n_used = _bin(cloud, geom, n)
+    top_sums, top_cnt, n_used = _bin(cloud, geom, n, channels)
 
     valid = top_cnt > 0
-    inv = np.divide(1.0, top_cnt, out=np.zeros_like(top_cnt), where=valid)
-    means = np.empty((len(CHANNELS), n, n), np.float32)  # channel-first: contiguous writes
+    inv = 1.0 / np.maximum(top_cnt, 1.0)  # empty pixels have zero sums, hence zero means
+    means = np.empty((nc, n, n), np.float32)  # channel-first: contiguous writes
     for c, sm in enumerate(top_sums):
         np.multiply(sm, inv, out=means[c], casting="same_kind")
     count = top_cnt.astype(np.float32)
-    level = np.where(valid, n, 0).astype(np.int16)
+    level = valid.astype(np.int16)
+    level *= n
     missing = np.flatnonzero(~valid)
 
     prev, prev_side = (top_sums, top_cnt), n
@@ -127,13 +162,13 @@ def build_pyramid(cloud: PointCloud, geom: MapGeometry, levels: tuple[int, ...])
             k = n // side
             sums, cnt = [_block_sum(a, k) for a in top_sums], _block_sum(top_cnt, k)
         else:  # a side that divides nothing: bin the cloud again (slower fallback)
-            sums, cnt, _ = _bin(cloud, geom, side)
+            sums, cnt, _ = _bin(cloud, geom, side, channels)
         prev, prev_side = (sums, cnt), side
         occ = cnt > 0
         # Normalised bilinear interpolation: resize(mean·occ) / resize(occ), so an empty (black)
         # neighbour does not darken the fill as plain upsampling of a black-background image would.
-        inv_l = np.divide(1.0, cnt, out=np.zeros_like(cnt), where=occ)
-        img = np.empty((side, side, len(CHANNELS) + 1), np.float32)
+        inv_l = 1.0 / np.maximum(cnt, 1.0)
+        img = np.empty((side, side, nc + 1), np.float32)
         for c, sm in enumerate(sums):
             np.multiply(sm, inv_l, out=img[:, :, c], casting="same_kind")
         img[:, :, -1] = occ
@@ -155,7 +190,7 @@ def build_pyramid(cloud: PointCloud, geom: MapGeometry, levels: tuple[int, ...])
         if sel.size == 0:
             continue
         w = 1.0 / vals[:, -1]
-        for c in range(len(CHANNELS)):
+        for c in range(nc):
             means[c].ravel()[sel] = vals[:, c] * w
         count.ravel()[sel] = cnt_miss[support]
         level.ravel()[sel] = side
@@ -164,7 +199,7 @@ def build_pyramid(cloud: PointCloud, geom: MapGeometry, levels: tuple[int, ...])
     valid = np.ones(n * n, bool)
     valid[missing] = False
     valid = valid.reshape(n, n)
-    height = means[0]
-    height[~valid] = np.nan
-    color = cv2.merge([means[2], means[3], means[4]])  # (n, n, 3), faster than a numpy transpose
-    return PyramidImage(height, means[1], color, count, level, valid, sides, n_used)
+    out = {c: means[i] for i, c in enumerate(channels)}
+    if "height" in out:
+        out["height"][~valid] = np.nan
+    return PyramidImage(out, count, level, valid, sides, n_used)

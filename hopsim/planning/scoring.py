@@ -20,6 +20,12 @@ from hopsim.planning.base import PlanResult
 from hopsim.planning.geometry import MapGeometry, polar_grids
 
 
+def _geometry(result: PlanResult) -> MapGeometry:
+    if result.geometry is None:
+        raise ValueError("the plan has no map geometry (only the image planners can be scored)")
+    return result.geometry
+
+
 def resample_to_plan_grid(values: np.ndarray, xs: np.ndarray, ys: np.ndarray,
                           geom: MapGeometry) -> tuple[np.ndarray, np.ndarray]:
     """Nearest-neighbour sample of a world grid (``values[i, j]`` at (xs[j], ys[i]), uniform
@@ -43,7 +49,7 @@ def truth_on_plan_grid(terrain: Any, result: PlanResult, max_slope_deg: float,
     """
     from hopsim.terrain.groundtruth import safety_map
 
-    geom: MapGeometry = result.extras["geometry"]
+    geom = _geometry(result)
     half = geom.half_size_m * np.sqrt(2.0)
     n = int(np.ceil(geom.n_px * np.sqrt(2.0)))
     sm = safety_map(terrain, tuple(geom.center_xy), half, n, max_slope_deg, footprint_m)
@@ -82,7 +88,7 @@ def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None 
     ``known`` (default all) limits the comparison to pixels where the truth is defined. The target
     is truly safe when no truly-unsafe (or unknown) pixel centre lies within its error ellipse.
     """
-    geom: MapGeometry = result.extras["geometry"]
+    geom = _geometry(result)
     if safety.shape != (geom.n_px, geom.n_px):
         raise ValueError(f"truth grid {safety.shape} != planner grid {(geom.n_px, geom.n_px)}")
     known = np.ones_like(safety, bool) if known is None else known

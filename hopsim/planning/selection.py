@@ -39,11 +39,16 @@ def distance_map(polar: PolarGrids, d_min: float, d_max: float, g_dist: float) -
 
 def safety_image(safe: np.ndarray) -> np.ndarray:
     """Euclidean distance (px) from each safe pixel to the nearest non-safe one (0 on non-safe)."""
-    if not safe.any():
-        return np.zeros(safe.shape, np.float32)
-    # Pad with non-safe so the map border counts as the edge of the known area.
-    padded = np.pad(safe, 1, constant_values=False).view(np.uint8)
-    return cv2.distanceTransform(padded, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    out = np.zeros(safe.shape, np.float32)
+    rows, cols = np.flatnonzero(safe.any(axis=1)), np.flatnonzero(safe.any(axis=0))
+    if rows.size == 0:
+        return out
+    # Only the bounding box of the safe pixels, padded with one non-safe pixel: the nearest
+    # non-safe pixel of any safe pixel is inside it (and the map border counts as non-safe).
+    r0, r1, c0, c1 = rows[0], rows[-1] + 1, cols[0], cols[-1] + 1
+    win = np.pad(safe[r0:r1, c0:c1], 1, constant_values=False).view(np.uint8)
+    out[r0:r1, c0:c1] = cv2.distanceTransform(win, cv2.DIST_L2, cv2.DIST_MASK_PRECISE)[1:-1, 1:-1]
+    return out
 
 
 def _normalise(a: np.ndarray) -> np.ndarray:
@@ -66,25 +71,24 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
     """Weighted geometric mean of the normalised terms, restricted to safe pixels, and its argmax.
 
     ``static_maps`` may hold the hop-independent normalised angular/distance maps and their logs
-    (``log_angular``...): they depend only on the config, as the image is rover-centred and goal-up.
+    (``wlog_angular``...): they depend only on the config, as the image is rover-centred and goal-up.
     """
     static = static_maps or static_terms(polar, cfg)
     maps = {"safety": _normalise(safety_image(safe)), "angular": static["angular"],
             "distance": static["distance"]}
-    logs: dict[str, np.ndarray | None] = {k: static.get(f"log_{k}") for k in ("angular", "distance")}
-    w = {"safety": cfg.weights.safety, "angular": cfg.weights.angular, "distance": cfg.weights.distance}
-    total = sum(w.values())
+    weights = _weights(cfg)
     log_terms: dict[str, np.ndarray] = {}
-    log_score = np.zeros(safe.shape, np.float32)
     with np.errstate(divide="ignore"):
         for name in TERMS:
-            if w[name] == 0 or total == 0:  # weight 0 removes the term (no 0·log 0 = NaN)
+            if weights[name] == 0:  # weight 0 removes the term (no 0·log 0 = NaN)
                 log_terms[name] = np.zeros(safe.shape, np.float32)
-                continue
-            lg = logs.get(name)
-            log_terms[name] = np.float32(w[name] / total) * (np.log(maps[name]) if lg is None else lg)
-            log_score += log_terms[name]
-    score = np.where(safe, np.exp(log_score), 0.0).astype(np.float32)
+            elif f"wlog_{name}" in static:  # precomputed for the hop-independent maps
+                log_terms[name] = static[f"wlog_{name}"]
+            else:
+                log_terms[name] = np.float32(weights[name]) * np.log(maps[name])
+    # The geometric mean only on safe pixels: elsewhere the score is 0 by definition.
+    score = np.zeros(safe.shape, np.float32)
+    score[safe] = np.exp(sum(t[safe] for t in log_terms.values()))
     flat_idx = int(np.argmax(score))  # first maximum in row-major order: deterministic ties
     pixel = None
     if score.flat[flat_idx] > 0:
@@ -92,10 +96,19 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
     return Selection(maps, log_terms, score, pixel)
 
 
+def _weights(cfg: PlannerConfig) -> dict[str, float]:
+    """w_i / Σw (all zero when every weight is zero: the score is then 1 on every safe pixel)."""
+    w = {"safety": cfg.weights.safety, "angular": cfg.weights.angular, "distance": cfg.weights.distance}
+    total = sum(w.values())
+    return {k: (v / total if total > 0 else 0.0) for k, v in w.items()}
+
+
 def static_terms(polar: PolarGrids, cfg: PlannerConfig) -> dict[str, np.ndarray]:
-    """The normalised angular and distance maps for this config, and their logs."""
+    """The normalised angular and distance maps for this config and their weighted logs."""
     out = {"angular": _normalise(angular_map(polar, cfg.d_min_m, cfg.d_max_m)),
            "distance": _normalise(distance_map(polar, cfg.d_min_m, cfg.d_max_m, cfg.g_dist))}
+    weights = _weights(cfg)
     with np.errstate(divide="ignore"):
-        out.update({f"log_{k}": np.log(v) for k, v in list(out.items())})
+        out.update({f"wlog_{k}": np.float32(weights[k]) * np.log(out[k])
+                    for k in ("angular", "distance") if weights[k] > 0})
     return out

@@ -99,7 +99,8 @@ def hops_plot(c: Comparison, missions: list[dict[str, Any]]) -> bytes:
         ax.set_title(s, fontsize=9)
         ax.set_xlabel("hops to goal")
     axes[0][0].set_ylabel("missions")
-    axes[0][-1].legend(fontsize=7)
+    if axes[0][-1].get_legend_handles_labels()[0]:  # no successes yet: no histogram, no legend
+        axes[0][-1].legend(fontsize=7)
     fig.tight_layout()
     return _png(fig)
 

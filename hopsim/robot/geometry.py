@@ -20,8 +20,8 @@ class FixedGeometry:
     wheel_pos: np.ndarray  # (3,) wheel centre, m
     wheel_radius: float  # m
     pad_radius: float  # m, radius of the foot pad capsule
-    shell_half: np.ndarray  # (3,) half sizes of the shell box, m
-    shell_pos: np.ndarray  # (3,) shell box centre, m
+    shell_size: np.ndarray  # (3,) MuJoCo size of the shell geom (sphere: radius, 0, 0), m
+    shell_pos: np.ndarray  # (3,) shell centre, m
 
     @property
     def ground_z(self) -> float:
@@ -78,6 +78,8 @@ def launch_layout(
 
 
 def shell_inertia(fixed: FixedGeometry, mass: float) -> np.ndarray:
-    """Diagonal inertia (kg m²) of a solid box shell of the given mass."""
-    a, b, c = 2 * fixed.shell_half
+    """Diagonal inertia (kg m²) of the shell: solid sphere (size = radius) or box (size = half sizes)."""
+    if fixed.shell_size[1] == 0.0:
+        return np.full(3, 0.4 * mass * fixed.shell_size[0] ** 2)
+    a, b, c = 2 * fixed.shell_size
     return mass / 12.0 * np.array([b**2 + c**2, a**2 + c**2, a**2 + b**2])

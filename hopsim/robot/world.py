@@ -7,6 +7,7 @@ on the config (launch geometry, masses, contact restitution, camera, rendering b
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 import mujoco
@@ -17,6 +18,7 @@ from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.geometry import FixedGeometry, LaunchLayout, launch_layout, shell_inertia
 from hopsim.sim.config import PhysicsConfig
+from hopsim.terrain.mjcf import add_terrain_to_spec
 from hopsim.terrain.types import Terrain
 
 HOPPER_XML = Path(__file__).resolve().parents[2] / "models" / "hopper" / "hopper.xml"
@@ -27,20 +29,56 @@ MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
 
 
 def damping_for_restitution(stiffness: float, restitution: float) -> float:
-    """Damping b (1/s) of the mass-normalised contact oscillator a = -k r - b v giving restitution e.
+    """Damping b (1/s) of the linear mass-normalised oscillator a = -k r - b v with restitution e.
 
-    A linear damped oscillator released at the end of a half period rebounds with
-    e = exp(-ζπ/√(1-ζ²)), ζ = b / (2√k)  =>  ζ = -ln e / √(π² + ln² e).
+    e = exp(-ζπ/√(1-ζ²)), ζ = b / (2√k)  =>  ζ = -ln e / √(π² + ln² e). A starting guess only: a
+    contact separates when its force reaches zero, not at r = 0, so MuJoCo bounces higher.
     """
     e = min(max(restitution, 1e-4), 0.999)
     zeta = -np.log(e) / np.sqrt(np.pi**2 + np.log(e) ** 2)
     return float(2.0 * zeta * np.sqrt(stiffness))
 
 
-def contact_solref(rover: RoverConfig) -> tuple[float, float]:
+_DROP_XML = """<mujoco><option timestep="{dt}" gravity="0 0 -1"/><worldbody>
+<geom type="plane" size="1 1 0.1" solref="{k} {b}" solimp="0.9999 0.9999 0.001 0.5 2"/>
+<body pos="0 0 0.1"><freejoint/><geom type="sphere" size="0.01" mass="1" solref="{k} {b}"
+ solimp="0.9999 0.9999 0.001 0.5 2"/></body></worldbody></mujoco>"""
+
+
+def _measured_restitution(stiffness: float, damping: float, timestep: float) -> float:
+    """Bounce of a sphere on a plane at 1 m/s with this direct solref (MuJoCo's actual contact)."""
+    m = mujoco.MjModel.from_xml_string(_DROP_XML.format(dt=timestep, k=-stiffness, b=-damping))
+    d = mujoco.MjData(m)
+    d.qpos[2] = 0.0101
+    d.qvel[2] = -1.0
+    touched = False
+    for _ in range(2000):
+        mujoco.mj_step(m, d)
+        touched = touched or d.ncon > 0
+        if touched and d.ncon == 0:
+            return float(d.qvel[2])
+    return 0.0
+
+
+@lru_cache(maxsize=32)
+def contact_damping(stiffness: float, restitution: float, timestep: float) -> float:
+    """Damping that gives ``restitution`` in MuJoCo's contact (bisection on a sphere drop, ~10 ms)."""
+    lo, hi = 0.0, min(4.0 * np.sqrt(stiffness), 0.8 / timestep)  # overdamped, but b·dt < 1 (stable)
+    if _measured_restitution(stiffness, hi, timestep) >= restitution:
+        return hi  # the lowest bounce this stiffness can give
+    for _ in range(30):
+        mid = 0.5 * (lo + hi)
+        if _measured_restitution(stiffness, mid, timestep) > restitution:
+            lo = mid
+        else:
+            hi = mid
+    return 0.5 * (lo + hi)
+
+
+def contact_solref(rover: RoverConfig, timestep_s: float) -> tuple[float, float]:
     """Direct-format solref (-stiffness, -damping); the positive format cannot go above e ≈ 0.25."""
     k = rover.contact_stiffness
-    return (-k, -damping_for_restitution(k, rover.restitution))
+    return (-k, -contact_damping(k, rover.restitution, timestep_s))
 
 
 @dataclass
@@ -85,6 +123,7 @@ class World:
     masses: tuple[float, float, float]  # (shell, wheel, foot) kg
     layout: LaunchLayout
     calibration: object | None = field(default=None)  # hopsim.sim.calibration.Calibration, set lazily
+    rock_bounds: np.ndarray = field(default_factory=lambda: np.zeros((0, 4)))  # (R, 4) x, y, z_top, r_xy
 
     @property
     def theta_rad(self) -> float:
@@ -125,17 +164,9 @@ def _fixed_geometry(spec: mujoco.MjSpec) -> FixedGeometry:
         wheel_pos=np.array(wheel.pos, float),
         wheel_radius=float(spec.geom(names.WHEEL_GEOM).size[0]),
         pad_radius=float(spec.geom(names.FOOT_PAD_GEOMS[0]).size[0]),
-        shell_half=np.array(shell.size, float),
+        shell_size=np.array(shell.size, float),
         shell_pos=np.array(shell.pos, float),
     )
-
-
-def _add_terrain(spec: mujoco.MjSpec, terrain: Terrain, friction: float, solref: tuple[float, float]) -> None:
-    try:
-        from hopsim.terrain.mjcf import add_terrain_to_spec
-    except ImportError:  # terrain package not there yet: plain hfield
-        from hopsim.robot._hfield_fallback import add_terrain_to_spec
-    add_terrain_to_spec(spec, terrain, friction=friction, solref=solref)
 
 
 def build_world(
@@ -153,7 +184,7 @@ def build_world(
     theta = np.deg2rad(rover.launch_angle_deg)
     layout = launch_layout(fixed, theta, masses)
 
-    solref = contact_solref(rover)
+    solref = contact_solref(rover, physics.timestep_s)
     for geom in spec.geoms:
         if geom.contype == 2:  # rover collision geoms (class "rover")
             geom.solref = list(solref)
@@ -194,7 +225,7 @@ def build_world(
         name=names.SUN_LIGHT, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0.0, 0.0, 50.0],
         dir=[0.4, 0.3, -1.0], diffuse=[0.8, 0.8, 0.78], specular=[0.1, 0.1, 0.1], castshadow=False,
     )
-    _add_terrain(spec, terrain, rover.friction, solref)
+    add_terrain_to_spec(spec, terrain, friction=rover.friction, solref=solref)
 
     model = spec.compile()
     # clipping planes are relative to the model extent: convert the wanted absolute distances
@@ -203,6 +234,11 @@ def build_world(
     data = mujoco.MjData(model)
     ids = _lookup_ids(model)
     world = World(model, data, terrain, rover, camera, physics, gravity_mps2, ids, fixed, masses, layout)
+    if terrain.rocks:
+        world.rock_bounds = np.array([
+            [*r.center[:2], float(r.vertices[:, 2].max()),
+             float(np.linalg.norm(r.vertices[:, :2] - r.center[:2], axis=1).max())] for r in terrain.rocks
+        ])
     mujoco.mj_forward(model, data)
     return world
 

@@ -19,12 +19,15 @@ from hopsim.sim import readouts as ro
 from hopsim.sim.calibration import world_calibration
 from hopsim.sim.launch import NO_ERRORS, LaunchErrors, arm, push
 from hopsim.sim.stance import TurnResult, place_rover, turn_to
+from hopsim.terrain.groundtruth import ground_normal
 
 __all__ = ["HopResult", "LaunchErrors", "TurnResult", "execute_hop", "launch_errors", "place_rover", "turn_to"]
 
 TRAJECTORY_HZ = 20.0
 MIN_BOUNCE_AIRTIME_S = 0.03  # shorter contact gaps are chatter, not bounces
 GROUND_CHECK_S = 0.01  # after touchdown, outcome / settle checks run at this interval
+FLIGHT_CHUNK = 10  # steps per call while high above the ground
+CHECK_EVERY = 10  # steps between NaN / bounds / time checks in flight
 FOOTPRINT_M = 0.3  # ground patch used for the resting slope
 
 
@@ -62,13 +65,9 @@ def launch_errors(world: World, speed_error_mps: float, tilt_rad: float, tilt_az
 
 
 def _rest_slope(world: World, xyz: np.ndarray) -> float:
-    try:
-        from hopsim.terrain.groundtruth import ground_normal
-
-        n = np.asarray(ground_normal(world.terrain, float(xyz[0]), float(xyz[1]), FOOTPRINT_M), float)
-        return float(np.degrees(np.arccos(np.clip(abs(n[2]) / np.linalg.norm(n), -1.0, 1.0))))
-    except ImportError:
-        return ro.ground_slope_deg(world.terrain, float(xyz[0]), float(xyz[1]), FOOTPRINT_M)
+    """Slope of the ground (rocks excluded) under the rest point, over the rover's footprint."""
+    n = np.asarray(ground_normal(world.terrain, float(xyz[0]), float(xyz[1]), FOOTPRINT_M), float).ravel()
+    return float(np.degrees(np.arccos(np.clip(abs(n[2]) / np.linalg.norm(n), -1.0, 1.0))))
 
 
 def execute_hop(
@@ -113,23 +112,38 @@ def execute_hop(
     collision = physics_error = out_of_bounds = time_limit = False
     bounces = still = 0
     airborne_s = 0.0
-    qpos, sensordata = d.qpos, d.sensordata  # views: cheap per-step access
+    qpos, qvel = d.qpos, d.qvel  # views: cheap per-step access
+    q0v = ids.free_dof
     step = 0
 
     def record() -> None:
         traj.append(np.concatenate([[d.time - t_rel], qpos[q0 : q0 + 7]]))
 
-    # flight: single steps, checking for the first contact (touchdown precision = one step)
+    # flight: single steps near the ground (touchdown precision = one step); high above it, chunks
+    # with collision detection off (nothing can touch there, so the trajectory is the same)
+    no_contact = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    flags = m.opt.disableflags
     while d.ncon == 0 or step == 0:
         t = d.time - t_rel
         if on_frame is not None and t >= n_frames * frame_interval_s - 0.5 * dt:
             mujoco.mj_forward(m, d)
             on_frame(n_frames, float(t))
             n_frames += 1
-        mujoco.mj_step(m, d)
-        step += 1
-        if step % traj_every == 0:
+        n = FLIGHT_CHUNK
+        if on_frame is not None:
+            n = min(n, max(1, round((n_frames * frame_interval_s - t) / dt)))
+        speed = float(np.linalg.norm(qvel[q0v : q0v + 3]))
+        if n > 1 and ro.clear_of_ground(world, qpos[q0 : q0 + 3], speed * n * dt):
+            m.opt.disableflags = flags | no_contact
+            mujoco.mj_step(m, d, nstep=n)
+            m.opt.disableflags = flags
+        else:
+            n = 1
+            mujoco.mj_step(m, d)
+        step += n
+        if step % traj_every < n:
             record()
+        if step % CHECK_EVERY < n:
             if not ro.state_is_finite(world):
                 physics_error = True
                 break
@@ -139,7 +153,7 @@ def execute_hop(
             if step > n_limit:
                 time_limit = True
                 break
-        if d.ncon > 0:  # contacts and subtree_com both describe the pre-step state
+        if n == 1 and d.ncon > 0:  # contacts and subtree_com both describe the pre-step state
             collision = ro.contact_state(world).rock
             touchdown = d.subtree_com[ids.rover_body].copy()
             t_touch = d.time - dt - t_rel
@@ -168,7 +182,6 @@ def execute_hop(
             break
     if ro.warning_count(world) > warnings0:
         physics_error = True
-    del sensordata
 
     mujoco.mj_forward(m, d)
     rest = ro.cog_position(world)

@@ -131,12 +131,28 @@ def terrain_height(terrain: Terrain, x: float, y: float) -> float:
     )
 
 
-def ground_slope_deg(terrain: Terrain, x: float, y: float, footprint_m: float = 0.3) -> float:
-    """Slope of the plane fitted to the ground grid (no rocks) over the rover's footprint, deg."""
-    r = max(footprint_m / 2, terrain.cell_m)
-    u = np.linspace(-r, r, 5)
-    X, Y = np.meshgrid(u + x, u + y)
-    Z = np.array([terrain_height(terrain, a, b) for a, b in zip(X.ravel(), Y.ravel(), strict=True)])
-    A = np.column_stack([X.ravel() - x, Y.ravel() - y, np.ones(Z.size)])
-    (gx, gy, _), *_ = np.linalg.lstsq(A, Z, rcond=None)
-    return float(np.degrees(np.arctan(np.hypot(gx, gy))))
+ROVER_REACH_M = 0.3  # farthest rover point from the CoG (foot extended included), with margin
+
+
+def clear_of_ground(world: World, xyz: np.ndarray, horizon_m: float) -> bool:
+    """True if nothing static (ground or rock) can touch the rover within ``horizon_m`` of travel.
+
+    A conservative bound from the height grid and the rock tops near (x, y); used to skip collision
+    detection in mid-flight (no contact can occur there, so the dynamics are unchanged).
+    """
+    t = world.terrain
+    reach = ROVER_REACH_M + horizon_m
+    z_low = float(xyz[2]) - reach
+    c0, cell, n = -0.5 * t.size_m, t.cell_m, t.n
+    j0 = max(int((xyz[0] - reach - c0) / cell), 0)
+    j1 = min(int((xyz[0] + reach - c0) / cell) + 2, n)
+    i0 = max(int((xyz[1] - reach - c0) / cell), 0)
+    i1 = min(int((xyz[1] + reach - c0) / cell) + 2, n)
+    if i0 >= i1 or j0 >= j1 or z_low <= float(t.heights[i0:i1, j0:j1].max()):
+        return False
+    rb = world.rock_bounds
+    if len(rb):
+        near = np.hypot(rb[:, 0] - xyz[0], rb[:, 1] - xyz[1]) < rb[:, 3] + reach
+        if near.any() and z_low <= float(rb[near, 2].max()):
+            return False
+    return True

@@ -17,7 +17,7 @@ SETTLE_CHECK_S = 0.01  # the still test runs at this interval
 TURN_RATE_MAX = 1.5  # rad/s, body yaw rate at large errors
 TURN_RATE_MIN = 0.3  # rad/s
 TURN_GAIN = 3.0  # 1/s, yaw-rate command per rad of heading error
-TURN_MAX_S = 20.0
+TURN_MAX_S = 20.0  # sim-time budget of one turn_to call
 CONTROL_STEPS = 4  # wheel controller period in physics steps
 # Wheel rolling sideways at the front pivots the rover about its foot: positive wheel spin
 # (about body +x) drives the wheel towards body -y, i.e. a clockwise (negative) yaw.
@@ -119,7 +119,7 @@ def turn_to(world: World, heading_rad: float) -> TurnResult:
             break
         for _ in range(int(TURN_MAX_S / (CONTROL_STEPS * dt))):
             err = ro.wrap_angle(heading_rad - ro.heading_rad(world))
-            if abs(err) <= 0.25 * tol:
+            if abs(err) <= 0.25 * tol or d.time - t0 > TURN_MAX_S:
                 break
             # a floor on the rate: at creeping speeds the foot's static friction stalls the pivot
             rate = float(np.sign(err) * np.clip(TURN_GAIN * abs(err), TURN_RATE_MIN, TURN_RATE_MAX))
@@ -130,5 +130,7 @@ def turn_to(world: World, heading_rad: float) -> TurnResult:
             mujoco.mj_step(m, d, nstep=CONTROL_STEPS)
         d.ctrl[ids.wheel_actuator] = d.qpos[ids.wheel_qpos]
         settle(world, 5.0)
+        if d.time - t0 > TURN_MAX_S:  # stuck (e.g. wedged against a rock): give up, report the error
+            break
     err = ro.wrap_angle(ro.heading_rad(world) - heading_rad)
     return TurnResult(h0, ro.heading_rad(world), float(np.degrees(err)), float(d.time - t0), abs(err) <= tol)

@@ -11,7 +11,7 @@
          rover's friction / solref / solimp decide every ground contact. -->
     <default class="rover">
       <geom contype="2" conaffinity="1" priority="1" condim="3" friction="0.8 0.005 0.0001"
-            solref="-20000 -101" solimp="0.9999 0.9999 0.001 0.5 2" rgba="0.75 0.75 0.78 1"/>
+            solref="-20000 -262" solimp="0.9999 0.9999 0.001 0.5 2" rgba="0.75 0.75 0.78 1"/>
     </default>
     <default class="visual">
       <geom contype="0" conaffinity="0" group="1" mass="0" rgba="0.3 0.3 0.32 1"/>
@@ -21,18 +21,21 @@
   <worldbody>
     <body name="rover" pos="0 0 0.07">
       <freejoint name="rover_free"/>
-      <!-- Shell mass = total - wheel - foot, offset so that the whole rover's CoG is at the origin
-           and lies on the spring axis. -->
-      <inertial pos="-0.00189 0 0.00384" mass="1.32" diaginertia="0.0046 0.0074 0.0099"/>
-      <geom name="shell" class="rover" type="box" size="0.12 0.09 0.05" pos="0 0 0.015" mass="0"/>
+      <!-- Shell mass = total - wheel - foot, offset (ballast) so that the whole rover's CoG is at the
+           origin, on the spring axis. The spherical shell's centre is 8 cm above the CoG: a rover
+           resting on its shell rolls back onto its feet (weeble), so a tumbling landing recovers. -->
+      <inertial pos="-0.00379 0 0.00492" mass="1.32" diaginertia="0.00825 0.00825 0.00825"/>
+      <geom name="shell" class="rover" type="sphere" size="0.125" pos="0 0 0.08" mass="0"/>
       <site name="cog" pos="0 0 0" size="0.005" rgba="1 0 0 1" group="3"/>
       <site name="imu" pos="0 0 0" size="0.005" rgba="0 1 0 1" group="3"/>
-      <!-- Looks forward, pitched 30° down; in front of every rover part so it never sees the rover. -->
-      <camera name="body_cam" pos="0.125 0 0.045" xyaxes="0 -1 0 0.5 0 0.866025" fovy="100"/>
+      <!-- On the shell's front, looking forward pitched 30° down: every ray has a forward component and
+           every rover part lies behind the camera, so the rover never appears in the image. -->
+      <camera name="body_cam" pos="0.128 0 0.08" xyaxes="0 -1 0 0.5 0 0.866025" fovy="100"/>
       <geom name="leg" class="visual" type="capsule" size="0.006" fromto="0 0 0 -0.05 0 -0.05"/>
 
       <!-- Launcher foot: slide joint along -d (d = launch direction), latched at q = 0 with the spring
-           preloaded by springref = compression. Contact point of the pad is on the spring axis. -->
+           preloaded by springref = compression. The foot origin Q (midpoint of the two spike contact
+           points) lies on the spring axis through the CoG: the thrust makes no torque. -->
       <body name="foot" pos="-0.05 0 -0.05">
         <joint name="spring" type="slide" axis="-0.707107 0 -0.707107" range="0 0.08"
                stiffness="30000" springref="0" damping="0.5" armature="0"/>
