@@ -57,12 +57,13 @@ def test_same_seed_same_record(two_runs: tuple[dict, dict, Path]) -> None:
     assert ja == jb
 
 
-def test_bootstrap_hop_is_blind_at_d_min(two_runs: tuple[dict, dict, Path]) -> None:
+def test_bootstrap_hop_is_blind_at_its_distance(two_runs: tuple[dict, dict, Path]) -> None:
     a, _, _ = two_runs
+    expected = load_scenario("valley-plateau").bootstrap_distance_m
     h0 = a["hops"][0]
     start, target = np.asarray(h0["start_estimate"]), np.asarray(h0["target"])
     assert h0["planner_used"] == "blind"
-    assert np.linalg.norm(target[:2] - start[:2]) == pytest.approx(4.0, abs=1e-6)
+    assert np.linalg.norm(target[:2] - start[:2]) == pytest.approx(expected, abs=1e-6)
 
 
 def _np(o: object) -> object:

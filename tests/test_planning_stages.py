@@ -109,10 +109,11 @@ def _field(n: int, half: float, cfg: PlannerConfig, seed: int) -> tuple[EllipseF
     return ellipse_field(height, valid, polar_grids(n, half), 2 * half / n, 0.0, cfg, CTX), valid
 
 
-@pytest.mark.parametrize(("seed", "unsafe_frac", "sigma"), [(0, 0.002, 3.0), (1, 0.01, 2.0), (2, 0.05, 1.0),
-                                                            (3, 0.0005, 5.0)])
-def test_safe_mask_identical_to_naive_reference(seed: int, unsafe_frac: float, sigma: float) -> None:
-    n, half = 150, 8.4
+@pytest.mark.parametrize(("seed", "unsafe_frac", "sigma", "half"),
+                         [(0, 0.002, 3.0, 8.4), (1, 0.01, 2.0, 8.4), (2, 0.05, 1.0, 8.4), (3, 0.0005, 5.0, 8.4),
+                          (4, 0.001, 4.0, 7.0)])  # half = d_max: ellipses reach beyond the map's edge
+def test_safe_mask_identical_to_naive_reference(seed: int, unsafe_frac: float, sigma: float, half: float) -> None:
+    n = 150
     cfg = PlannerConfig(ellipse_sigma=sigma, ellipse_orientations=24)
     ef, valid = _field(n, half, cfg, seed)
     rng = np.random.default_rng(100 + seed)

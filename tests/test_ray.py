@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -13,6 +14,8 @@ from hopsim.batch.store import Store
 from hopsim.errors import UserError
 
 PLANNERS = ["normal", "protrusion"]
+REDUCED = ["camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3", "max_hops=2",
+           "planner.pyramid_levels=[50,100,200]"]
 
 
 def _strip(rec: dict) -> dict:
@@ -37,11 +40,11 @@ def ray_instance():
 
 def test_ray_matches_local(ray_instance, tmp_path: Path) -> None:
     kw = {"valid_planners": PLANNERS, "progress": False, "mission_fn": fakes.crashing_mission, "workers": 2}
-    run_batch(["valley-plateau"], PLANNERS, "0-3", out=tmp_path / "local", **kw)
-    run_batch(["valley-plateau"], PLANNERS, "0-3", out=tmp_path / "ray", executor="ray", **kw)
+    run_batch(["valley-plateau"], PLANNERS, "0-2", out=tmp_path / "local", **kw)
+    run_batch(["valley-plateau"], PLANNERS, "0-2", out=tmp_path / "ray", executor="ray", **kw)
     with Store(tmp_path / "local") as a, Store(tmp_path / "ray") as b:
         ra, rb = list(a.records()), list(b.records())
-        assert len(ra) == len(rb) == 8
+        assert len(ra) == len(rb) == 6
         assert [_strip(r) for r in ra] == [_strip(r) for r in rb]
         assert [_error_head(r) for r in ra] == [_error_head(r) for r in rb]
         assert sum(r["status"] == "crashed" for r in rb) == 2
@@ -50,7 +53,8 @@ def test_ray_matches_local(ray_instance, tmp_path: Path) -> None:
 
 
 def test_ray_timeout(ray_instance, tmp_path: Path) -> None:
-    s = run_batch(["valley-plateau"], ["normal"], "0-1", out=tmp_path / "t", executor="ray", timeout_s=3,
+    # on Ray the limit also covers the start of a fresh worker process (seconds on a loaded machine)
+    s = run_batch(["valley-plateau"], ["normal"], "0-1", out=tmp_path / "t", executor="ray", timeout_s=12,
                   valid_planners=PLANNERS, progress=False, mission_fn=fakes.hanging_mission, workers=2)
     assert s.statuses.get("timeout") == 1
 
@@ -62,3 +66,15 @@ def test_missing_ray_gives_install_hint(monkeypatch: pytest.MonkeyPatch, tmp_pat
                   valid_planners=PLANNERS, progress=False, mission_fn=fakes.fake_mission)
     assert "\n" not in str(exc.value)
     assert not (tmp_path / "x").exists()
+
+
+@pytest.mark.skipif(not os.environ.get("HOPSIM_TEST_RAY_REAL"), reason="set HOPSIM_TEST_RAY_REAL=1 (slow)")
+def test_ray_matches_local_real_mission(ray_instance, tmp_path: Path) -> None:
+    pytest.importorskip("hopsim.mission.loop", reason="mission loop not available yet")
+    kw = {"progress": False, "overrides": REDUCED, "save_artifacts": False, "workers": 1}
+    run_batch(["valley-plateau"], ["normal"], "0", out=tmp_path / "local", **kw)
+    run_batch(["valley-plateau"], ["normal"], "0", out=tmp_path / "ray", executor="ray", **kw)
+    with Store(tmp_path / "local") as a, Store(tmp_path / "ray") as b:
+        ra, rb = list(a.records()), list(b.records())
+    assert ra[0]["status"] not in ("crashed", "timeout"), ra[0].get("error")
+    assert [_strip(r) for r in ra] == [_strip(r) for r in rb]

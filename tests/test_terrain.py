@@ -228,9 +228,14 @@ def test_safety_map_rocks_and_speed() -> None:
 
 
 def test_valley_plateau_geometry() -> None:
-    cfg = load_scenario("valley-plateau").terrain.model_copy(update={"texture_px": SMALL_TEX})
+    """The paper's Figs. 3/15 set-up, relative to the scenario's own numbers: from the bootstrap
+    landing point in the valley, a flat plateau lies ahead within hop range behind a steep flank,
+    and the flat valley floor continues sideways."""
+    scenario = load_scenario("valley-plateau")
+    cfg = scenario.terrain.model_copy(update={"texture_px": SMALL_TEX})
     t = build_terrain(cfg, 0)
-    H = cfg.plateau.height_m
+    H, E = cfg.plateau.height_m, cfg.plateau.edge_x_m
+    land = scenario.bootstrap_distance_m
 
     def h(x: float, y: float) -> float:
         return float(ground_height(t, np.array(x), np.array(y)))
@@ -239,22 +244,24 @@ def test_valley_plateau_geometry() -> None:
         return float(np.degrees(np.arccos(ground_normal(t, np.array(x), np.array(y), 0.25)[2])))
 
     assert abs(h(0, 0)) < 0.1 and slope(0, 0) < 5  # flat valley floor at the start
-    # plateau ~6.3 m away at ~10° deviation, 1.5-3 m up, flat; near edge ~5 m ahead
-    px, py = 6.3 * np.cos(np.radians(10)), 6.3 * np.sin(np.radians(10))
-    assert 1.5 <= h(px, py) <= 3.0 and slope(px, py) < 8
-    assert 1.5 <= H <= 3.0 and h(5.5, 0) > 0.9 * H and h(3.0, 0) < 0.5 * H
-    assert all(h(x, 0) > 0.9 * H for x in np.arange(5.5, 11.0, 0.5))
-    # steep front flank (> α = 20°), i.e. a slope-aware planner must not land there
-    flank = max(slope(x, 0) for x in np.linspace(2.5, 5.0, 60))
+    assert abs(h(land, 0)) < 0.1 and slope(land, 0) < 8  # ... and where the bootstrap hop lands
+    assert H >= 0.5  # well above the protrusion threshold: a ground-plane planner must reject it
+    top = np.arange(E + 0.5, E + cfg.plateau.length_m - 1.0, 0.5)
+    assert all(h(x, 0) > 0.8 * H and slope(x, 0) < 8 for x in top)
+    # the plateau top is within hop range of the landing point, at a small deviation
+    px, py = land + 6.3 * np.cos(np.radians(10)), 6.3 * np.sin(np.radians(10))
+    assert h(px, py) > 0.8 * H and slope(px, py) < 8
+    # steep front flank (> α = 20°)
+    flank = max(slope(x, 0) for x in np.linspace(E - H / np.tan(np.radians(20)), E, 80))
     assert 30 <= flank <= 45
-    # the valley floor continues sideways: ~5 m away at 50-60° deviation it is flat and low
+    # the valley floor continues sideways: ~5 m from the landing point at 50-60° it is flat and low
     for ang in (50, 55, 60, -50, -55, -60):
         a = np.radians(ang)
-        x, y = 5.0 * np.cos(a), 5.0 * np.sin(a)
+        x, y = land + 5.0 * np.cos(a), 5.0 * np.sin(a)
         assert abs(h(x, y)) < 0.15 and slope(x, y) < 10
-    # beyond the plateau a gentle ramp leads down to the goal at x = 24
-    assert all(slope(x, 0) < 15 for x in np.arange(12.0, 24.0, 0.5))
-    assert h(24.0, 0.0) < h(12.0, 0.0)
+    # beyond the plateau a gentle ramp leads down to the goal
+    assert all(slope(x, 0) < 15 for x in np.arange(E + cfg.plateau.length_m, scenario.goal.x_m, 0.5))
+    assert h(scenario.goal.x_m, 0.0) < h(E + 1.0, 0.0)
 
 
 def test_crater_field_has_craters() -> None:

@@ -145,7 +145,7 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
 
 
 def run_batch(scenarios: Sequence[str], planners: str | Sequence[str] = "normal,protrusion",
-              seeds: str | Sequence[int] = "0-99", *, perception: str = "oracle", workers: int = 1,
+              seeds: str | Sequence[int] = "0-9", *, perception: str = "oracle", workers: int = 1,
               executor: str = "local", timeout_s: float = DEFAULT_TIMEOUT_S, out: str | Path | None = None,
               overrides: Sequence[str] = (), address: str | None = None, retry_failed: bool = False,
               save_artifacts: bool = True, progress: bool = True, mission_fn: MissionFn | None = None,

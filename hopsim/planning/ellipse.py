@@ -13,8 +13,8 @@ Quantisation (conservative, so the kernel always contains the exact ellipse):
 
 Fast decomposition (no loop over pixels): a chamfer distance transform brackets each pixel's
 distance D to the nearest unsafe pixel; D above the kernel's outer radius => safe, below its inner
-radius => unsafe. Only pixels near an obstacle edge are checked explicitly, grouped by kernel, and
-only at kernel offsets beyond their lower bound on D (see ``safe_mask``).
+radius => unsafe. Only pixels near an obstacle edge are checked explicitly, and only at the kernel
+offsets beyond their lower bound on D (see ``safe_mask``).
 """
 
 from __future__ import annotations
@@ -133,9 +133,9 @@ def orientation_bin(bearing_rad: np.ndarray, n_orient: int) -> np.ndarray:
 class Kernel:
     """Covered offsets of one (a_q, b_q, o_q) bin."""
 
-    dy: np.ndarray  # (K,) int, row offsets
+    dy: np.ndarray  # (K,) int, row offsets, sorted by r2
     dx: np.ndarray  # (K,) int, column offsets
-    r2: np.ndarray  # (K,) int, dy² + dx²
+    r2: np.ndarray  # (K,) int, dy² + dx², ascending
     mask: np.ndarray  # (2w+1, 2w+1) bool, the kernel image (centre = offset 0)
 
 
@@ -160,7 +160,25 @@ def kernel(a_q: int, b_q: int, o_q: int, axis_step_px: float, n_orient: int) -> 
     mask[w, w] = True
     for arr in (dy, dx, r2, mask):
         arr.setflags(write=False)
-    return Kernel(dy[mask], dx[mask], r2[mask], mask)
+    order = np.argsort(r2[mask], kind="stable")
+    return Kernel(dy[mask][order], dx[mask][order], r2[mask][order], mask)
+
+
+_KERNELS_BY_KEY: dict[tuple[float, int, int], Kernel] = {}
+
+
+def _kernels_for_keys(keys: list[int], step: float, n_orient: int) -> list[Kernel]:
+    """Kernels for packed keys (a << 24 | b << 12 | o), memoised by key (a dict is ~10x cheaper per
+    lookup than the lru_cache call with unpacked arguments, and hops reuse the same few hundred)."""
+    out = []
+    for k in keys:
+        ker = _KERNELS_BY_KEY.get((step, n_orient, k))
+        if ker is None:
+            ker = kernel(k >> 24, (k >> 12) & 0xFFF, k & 0xFFF, step, n_orient)
+            if len(_KERNELS_BY_KEY) < 65536:
+                _KERNELS_BY_KEY[(step, n_orient, k)] = ker
+        out.append(ker)
+    return out
 
 
 @dataclass
@@ -194,9 +212,10 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     bracketed by a fast chamfer distance transform, D in [lower, upper]; then
       1. lower > max(a, b)  -> safe    (the kernel lies within the disc of radius max(a, b));
          upper < min(a, b)  -> unsafe  (the disc of radius min(a, b) lies within the kernel);
-      2. the rest (pixels near an obstacle edge): the kernel offsets with |o| >= lower are tested
-         explicitly, grouped by kernel -- nearer offsets cannot hold an unsafe pixel.
-    Step 1 is whole-array arithmetic; step 2 loops over kernels, never over pixels.
+      2. the rest (pixels near an obstacle edge): each pixel's kernel offsets with |o| >= lower
+         are tested explicitly (nearer offsets cannot hold an unsafe pixel).
+    Both steps are whole-array operations: step 2 gathers every (pixel, offset) pair at once, in
+    chunks of ``chunk`` pairs; there is no loop over pixels or kernels.
     """
     n = flat.shape[0]
     safe = np.zeros(n * n, bool)
@@ -206,6 +225,8 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     cidx = ef.idx[keep]
     a, b = ef.a_q[keep], ef.b_q[keep]
     step = ef.axis_step_px
+    if max(int(a.max()), int(b.max())) >= 1 << 12:  # the packed kernel key below has 12 bits per axis
+        raise ValueError("ellipse semi-axis >= 4096 steps: lower ellipse_max_m or raise ellipse_axis_step_px")
     reach = int(np.ceil(max(int(a.max()), int(b.max())) * step)) + 1
     # Chamfer transform of the candidates' rows plus every kernel's reach (rows farther away cannot
     # be covered); pixels beyond the window's edge count as flat, and the map's outside enters via
@@ -226,32 +247,41 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     if rest.size == 0:
         return SafeMask(safe.reshape(n, n), stats)
 
+    # Step 2, fully vectorised: every (pixel, kernel offset with |o| >= lower) pair is gathered at
+    # once. The kernels' offsets are concatenated (each sorted by |o|²), so a pixel's pairs are one
+    # contiguous slice [start, end) found with a single searchsorted.
     kr = keep[rest]
     key = (ef.a_q[kr].astype(np.int64) << 24) | (ef.b_q[kr].astype(np.int64) << 12) | ef.o_q[kr]
-    order = np.argsort(key, kind="stable")
-    rest, key = rest[order], key[order]
-    starts = np.flatnonzero(np.r_[True, key[1:] != key[:-1]])
-    ends = np.r_[starts[1:], rest.size]
-    stats["bins"] = int(starts.size)
+    uk, kid = np.unique(key, return_inverse=True)
+    kernels = _kernels_for_keys(uk.tolist(), step, ef.n_orient)
+    stats["bins"] = len(kernels)
+    lens = np.array([k.r2.size for k in kernels], np.int64)
+    seg0 = np.cumsum(lens) - lens
+    dy = np.concatenate([k.dy for k in kernels])
+    dx = np.concatenate([k.dx for k in kernels])
+    big = int(reach * reach * 4 + 8)  # > any |o|²: makes (kernel, |o|²) one sortable key
+    comb = np.repeat(np.arange(len(kernels), dtype=np.int64), lens) * big + np.concatenate([k.r2 for k in kernels])
+    low = np.maximum(lower[rest], 0.0).astype(np.float64)
+    start = np.searchsorted(comb, kid * big + np.floor(low * low).astype(np.int64))
+    end = seg0[kid] + lens[kid]
+    count = np.maximum(end - start, 0)
     pad = reach
     wp = n + 2 * pad
     unsafe_pad = np.pad(~flat, pad, constant_values=True).ravel()
     band = cidx[rest]
     rows, cols = np.divmod(band, n)
     p_flat = (rows + pad) * wp + (cols + pad)
-    low = lower[rest]
-    for s0, s1 in zip(starts, ends, strict=True):
-        kk = int(key[s0])
-        k = kernel(kk >> 24, (kk >> 12) & 0xFFF, kk & 0xFFF, step, ef.n_orient)
-        # Offsets nearer than every pixel's lower bound on D cannot hold an unsafe pixel.
-        r_min = max(float(low[s0:s1].min()), 0.0)
-        ring = k.r2 >= int(np.floor(r_min * r_min))
-        offs = (k.dy[ring] * wp + k.dx[ring]).astype(np.int64)
-        size = max(1, chunk // max(offs.size, 1))
-        for c0 in range(s0, s1, size):
-            c1 = min(c0 + size, s1)
-            hit = unsafe_pad[p_flat[c0:c1, None] + offs[None, :]].any(axis=1)
-            safe[band[c0:c1][~hit]] = True
+    bounds = np.searchsorted(np.cumsum(count), np.arange(0, int(count.sum()), chunk), side="right")
+    for i0, i1 in zip(np.r_[0, bounds[1:]], np.r_[bounds[1:], band.size], strict=True):
+        c = count[i0:i1]
+        if c.sum() == 0:
+            safe[band[i0:i1]] = True
+            continue
+        pix = np.repeat(np.arange(i1 - i0), c)
+        off = np.arange(int(c.sum())) - np.repeat(np.cumsum(c) - c, c) + np.repeat(start[i0:i1], c)
+        hit = unsafe_pad[p_flat[i0:i1][pix] + dy[off] * wp + dx[off]]
+        hits = np.bincount(pix, weights=hit, minlength=i1 - i0)
+        safe[band[i0:i1][hits == 0]] = True
     return SafeMask(safe.reshape(n, n), stats)
 
 

@@ -49,10 +49,11 @@ def fit_ground_plane(points: np.ndarray, *, inlier_m: float, iterations: int, sa
                      seed: int) -> PlaneFit | None:
     """Seeded RANSAC plane fit followed by a least-squares refit on the inliers; None if < 3 points.
 
-    Our own numpy RANSAC instead of Open3D's ``segment_plane``: Open3D's is multithreaded and its
-    result depends on scheduling even with ``o3d.utility.random.seed``; this one is a pure function
-    of (points, seed). Hypotheses are scored on a fixed random subsample, which keeps the cost
-    independent of the cloud size.
+    Our own numpy RANSAC instead of Open3D's ``segment_plane``: Open3D's runs its hypotheses in
+    parallel, so reproducibility rests on its threading as well as on ``o3d.utility.random.seed``;
+    this one is a pure function of (points, seed). Hypotheses are scored on a fixed random
+    subsample, which keeps the cost independent of the cloud size. No BLAS calls: on a shared
+    2-core host a threaded BLAS product was seen to stall for 100+ ms.
     """
     if points.shape[0] < 3:
         return None
@@ -72,13 +73,16 @@ def fit_ground_plane(points: np.ndarray, *, inlier_m: float, iterations: int, sa
     nrm, p0 = nrm[ok] / lens[ok, None], p0[ok]
     offs = -np.einsum("ij,ij->i", nrm, p0)
     best_count, best = -1, 0
-    for start in range(0, nrm.shape[0], 64):  # chunks bound the (hypotheses x points) matrix
-        dist = np.abs(sample @ nrm[start:start + 64].T + offs[start:start + 64])
+    sx, sy, sz = (sample[:, i:i + 1] for i in range(3))
+    for start in range(0, nrm.shape[0], 64):  # chunks bound the (points x hypotheses) matrix
+        nb, ob = nrm[start:start + 64], offs[start:start + 64]
+        dist = np.abs(sx * nb[:, 0] + sy * nb[:, 1] + sz * nb[:, 2] + ob)
         counts = (dist <= inlier_m).sum(axis=0)
         j = int(np.argmax(counts))
         if counts[j] > best_count:  # strict: the earliest best hypothesis wins (deterministic)
             best_count, best = int(counts[j]), start + j
-    inl = sample[np.abs(sample @ nrm[best] + offs[best]) <= inlier_m]
+    nb = nrm[best]
+    inl = sample[np.abs(sample[:, 0] * nb[0] + sample[:, 1] * nb[1] + sample[:, 2] * nb[2] + offs[best]) <= inlier_m]
     normal, offset = nrm[best], float(offs[best])
     if inl.shape[0] >= 3:
         centroid = inl.mean(axis=0)
