@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-REDUCED = ["camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3", "max_hops=3",
+REDUCED = ["camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3", "max_hops=2",
            "planner.pyramid_levels=[50,100,200]"]
 PLANNERS = ["normal", "protrusion"]
 

@@ -73,9 +73,14 @@ def fit_ground_plane(points: np.ndarray, *, inlier_m: float, iterations: int, sa
     nrm, p0 = nrm[ok] / lens[ok, None], p0[ok]
     offs = -np.einsum("ij,ij->i", nrm, p0)
     best_count, best = -1, 0
-    sx, sy, sz = (sample[:, i:i + 1] for i in range(3))
+    # Scoring in float32 on coordinates centred on the sample (precise to ~1e-6 m over tens of m).
+    c0 = sample.mean(axis=0)
+    sc = (sample - c0).astype(np.float32)
+    sx, sy, sz = (sc[:, i:i + 1] for i in range(3))
+    offs_c = (offs + np.einsum("ij,j->i", nrm, c0)).astype(np.float32)  # n·(p - c0) + c' = n·p + c
+    nrm32 = nrm.astype(np.float32)
     for start in range(0, nrm.shape[0], 64):  # chunks bound the (points x hypotheses) matrix
-        nb, ob = nrm[start:start + 64], offs[start:start + 64]
+        nb, ob = nrm32[start:start + 64], offs_c[start:start + 64]
         dist = np.abs(sx * nb[:, 0] + sy * nb[:, 1] + sz * nb[:, 2] + ob)
         counts = (dist <= inlier_m).sum(axis=0)
         j = int(np.argmax(counts))
