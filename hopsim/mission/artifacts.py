@@ -15,8 +15,13 @@ from hopsim.render.frames import FrameSet
 from hopsim.terrain.types import Terrain
 
 
-def save_hop_artifacts(hop_dir: Path, *, plan: PlanResult, cloud: PointCloud | None, frames: FrameSet | None) -> None:
-    """Write what a user inspects after a hop; figure failures never lose the mission's results."""
+def save_hop_artifacts(hop_dir: Path, *, plan: PlanResult, cloud: PointCloud | None, frames: FrameSet | None,
+                       comparison: tuple[Any, ...] | None = None) -> None:
+    """Write what a user inspects after a hop.
+
+    ``comparison`` = (scenario, plan context, the cloud planned on, position, goal): with it, the
+    Fig. 15-style side-by-side of both planners' flat masks on that same cloud is written too.
+    """
     hop_dir.mkdir(parents=True, exist_ok=True)
     if frames is not None:
         frames.save(hop_dir / "frames")
@@ -29,6 +34,12 @@ def save_hop_artifacts(hop_dir: Path, *, plan: PlanResult, cloud: PointCloud | N
         from hopsim.planning.figures import write_plan_figures
 
         write_plan_figures(plan, hop_dir / "plan")
+    if comparison is not None and plan.maps:
+        from hopsim.planning.figures import write_comparison_figure
+
+        scenario, ctx, planned_on, position, goal = comparison
+        cfgs = [scenario.planner.model_copy(update={"name": name}) for name in ("protrusion", "normal")]
+        write_comparison_figure(planned_on, position, goal, cfgs, hop_dir / "plan" / "fig15_comparison.png", ctx)
 
 
 def write_trajectory_plot(terrain: Terrain, record: dict[str, Any], path: Path) -> None:

@@ -15,12 +15,13 @@ import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
 from hopsim.mission.artifacts import save_hop_artifacts, write_trajectory_plot
+from hopsim.mission.evaluate import score_hop_plan
 from hopsim.mission.noise import HopNoise, NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import perceive_hop
 from hopsim.mission.records import RECORD_VERSION, write_record
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PlanResult, make_planner, plan_context
+from hopsim.planning.base import PlanContext, Planner, PlanResult, make_planner, plan_context
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.render.camera import BodyCamera
 from hopsim.render.frames import FrameSet
@@ -54,6 +55,33 @@ def _draw_and_fly(world: Any, camera: BodyCamera, plan: PlanResult, noise: HopNo
     return turn, hop, frames
 
 
+def _plan_numbers(plan: PlanResult) -> dict[str, Any]:
+    return {k: v for k, v in plan.extras.items() if isinstance(v, int | float | str | bool)}
+
+
+class GoalAwarePlanners:
+    """The scenario's planner, and copies with d_max shortened so as not to overshoot a near goal.
+
+    The selection map prefers long hops (Eq. 5); once the goal is within d_max the rover should
+    land at the goal rather than past it, so the annulus is cut at the goal distance.
+    """
+
+    def __init__(self, cfg: ScenarioConfig, ctx: PlanContext) -> None:
+        self.cfg, self.ctx = cfg, ctx
+        self.base = make_planner(cfg.planner, ctx)
+        self._near: dict[float, Planner] = {}
+
+    def for_goal(self, position: np.ndarray, goal: np.ndarray) -> Planner:
+        pc = self.cfg.planner
+        dist = float(np.linalg.norm(goal - position[:2]))
+        if dist >= pc.d_max_m:
+            return self.base
+        d_max = round(max(dist, pc.d_min_m + 0.5), 1)  # 0.1 m steps keep the cache small
+        if d_max not in self._near:
+            self._near[d_max] = make_planner(pc.model_copy(update={"d_max_m": d_max}), self.ctx)
+        return self._near[d_max]
+
+
 def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, turn: Any, hop: Any, rest_est: np.ndarray,
                 noise: HopNoise, perception: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
     return {
@@ -81,7 +109,7 @@ def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, turn: Any, 
         "rest_slope_deg": hop.rest_slope_deg,
         "rest_tilt_deg": hop.rest_tilt_deg,
         "outcome": hop.outcome,
-        "plan": {k: v for k, v in plan.extras.items() if isinstance(v, int | float | str | bool)},
+        "plan": _plan_numbers(plan),
         "perception": perception,
         "timing_s": timing,
         "trajectory": np.round(hop.trajectory, 4),
@@ -111,7 +139,8 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
     camera = BodyCamera(world.model, cfg.camera, with_depth=cfg.perception.mode == "oracle")
     noise_streams = NoiseStreams(cfg.seed, cfg.noise)
     ctx = plan_context(cfg)
-    planner = make_planner(cfg.planner, ctx)
+    planners = GoalAwarePlanners(cfg, ctx)
+    planner = planners.base
     blind = BlindPlanner(cfg.planner, ctx)
     goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
     state = MissionState(estimate=world.cog_position().copy())
@@ -128,12 +157,18 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                 plan = blind.plan(PointCloud.empty(), ground, goal, distance=distance)
                 plan.extras["planner"] = "blind"
             else:
-                plan = planner.plan(state.cloud, ground, goal)
+                plan = planners.for_goal(ground, goal).plan(state.cloud, ground, goal)
                 plan.extras["planner"] = cfg.planner.name
             timing["plan"] = time.perf_counter() - t0
+            t0 = time.perf_counter()
+            plan_score = score_hop_plan(plan, terrain, cfg)
+            timing["score"] = time.perf_counter() - t0
             hop_dir = out_dir / f"hop_{index:02d}"
             if plan.status != "ok":
                 state.status = "no_safe_target"
+                state.hops.append({"index": index, "planner_used": plan.extras["planner"], "outcome": "no_safe_target",
+                                   "start_estimate": state.estimate, "reason": plan.reason, "plan_score": plan_score,
+                                   "plan": _plan_numbers(plan), "timing_s": timing})
                 if save_artifacts:
                     save_hop_artifacts(hop_dir, plan=plan, cloud=state.cloud, frames=None)
                 break
@@ -151,12 +186,13 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
             rest_est = perceived.estimate if perceived is not None else state.estimate
             state.hops.append(_hop_record(index, state.estimate, plan, turn, hop, rest_est, noise,
                                           perceived.metrics if perceived else {}, timing))
+            state.hops[-1]["plan_score"] = plan_score
             if progress is not None:
                 progress(_hop_line(state.hops[-1], goal))
             if save_artifacts:
                 t0 = time.perf_counter()
                 save_hop_artifacts(hop_dir, plan=plan, cloud=perceived.result.cloud if perceived else None,
-                                   frames=frames)
+                                   frames=frames, comparison=(cfg, ctx, state.cloud, ground, goal))
                 timing["save"] = time.perf_counter() - t0
             if fatal is not None:
                 state.status = fatal

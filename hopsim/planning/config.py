@@ -22,6 +22,8 @@ class PlannerConfig(Section):
     max_slope_deg: float = param(20.0, unit="deg", doc="α: steepest slope the rover may land on", gt=0, lt=90)
     d_min_m: float = param(2.0, unit="m", doc="minimum hop distance", gt=0)
     d_max_m: float = param(7.0, unit="m", doc="maximum hop distance", gt=0)
+    safety_saturation_m: float = param(
+        0.5, unit="m", doc="clearance at which the safety term saturates (0 = divide by the map maximum)", ge=0)
     g_dist: float = param(3.0, unit="-", doc="gain of the distance gradient map (Eq. 5)", gt=0)
     weights: SelectionWeights = param(SelectionWeights, unit="-", doc="selection-map weights")
     pyramid_levels: tuple[int, ...] = param((100, 200, 400, 800), unit="px", doc="variable-resolution image sides")

@@ -1,7 +1,8 @@
 """Stage 4: the selection map and the chosen target (Sec. III-C, Figs. 11-14).
 
 selection = Π_i t_i^(w_i / Σw) over the normalised terms t_i in [0, 1]:
-  safety   -- Euclidean distance transform of the safe mask (Fig. 11), divided by its maximum;
+  safety   -- Euclidean distance transform of the safe mask (Fig. 11), divided by its maximum, or,
+              with ``safety_saturation_m`` > 0, clipped at that clearance and divided by it;
   angular  -- cosine of the angle between the goal direction and the pixel's direction (Fig. 12);
   distance -- 1 - exp(-g_dist (d - d_min)/(d_max - d_min)) (Eq. 5, Fig. 13), divided by its maximum.
 The angular and distance maps are 0 outside [d_min, d_max]; the angular map is also 0 beyond 90°.
@@ -9,6 +10,12 @@ The angular and distance maps are 0 outside [d_min, d_max]; the angular map is a
 Note on Eq. (4): the printed equation defines cos Θ_h as the distance normalisation of Eq. (5)
 again, which contradicts its own text; we implement what the text says (cos of the angle to the
 goal direction), which is also what makes Fig. 12 an angular map.
+
+Note on the safety normalisation: dividing by the image maximum (the paper's "normalised") lets one
+wide open area devalue every narrower one, e.g. a plateau 4 m across against a valley 20 m across,
+although the error ellipse already keeps every safe pixel clear of hazards. Clearance beyond a
+half-metre (beyond the error ellipse, which is already kept clear) adds little safety, so by default the term saturates at ``safety_saturation_m``;
+set it to 0 for the paper's max-normalisation.
 """
 
 from __future__ import annotations
@@ -56,6 +63,15 @@ def _normalise(a: np.ndarray) -> np.ndarray:
     return (a / m).astype(np.float32) if m > 0 else np.zeros(a.shape, np.float32)
 
 
+def _safety_term(dt_px: np.ndarray, polar: PolarGrids, saturation_m: float) -> np.ndarray:
+    """The distance transform as a [0, 1] term: max-normalised, or saturated at ``saturation_m``."""
+    if saturation_m <= 0:
+        return _normalise(dt_px)
+    n = dt_px.shape[0]
+    px_m = float(polar.dist_m[n // 2, 0] - polar.dist_m[n // 2, 1])  # one pixel step along a row
+    return np.minimum(dt_px * np.float32(px_m / saturation_m), np.float32(1.0))
+
+
 @dataclass
 class Selection:
     """The selection map, its named terms, and the chosen pixel (None when nothing scores > 0)."""
@@ -74,7 +90,7 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
     (``wlog_angular``...): they depend only on the config, as the image is rover-centred and goal-up.
     """
     static = static_maps or static_terms(polar, cfg)
-    maps = {"safety": _normalise(safety_image(safe)), "angular": static["angular"],
+    maps = {"safety": _safety_term(safety_image(safe), polar, cfg.safety_saturation_m), "angular": static["angular"],
             "distance": static["distance"]}
     weights = _weights(cfg)
     log_terms: dict[str, np.ndarray] = {}
