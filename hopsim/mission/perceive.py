@@ -65,7 +65,7 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
         metrics.update(vision_metrics(
             res, frames, work_dir,
             lambda x, y: ground_height(terrain, x, y),
-            ground_normal=lambda x, y, r: ground_normal(terrain, x, y, r),
+            ground_normal=lambda x, y: ground_normal(terrain, x, y, cfg.perception.normal_radius_m),
             alpha_deg=cfg.planner.max_slope_deg, d_max_m=cfg.planner.d_max_m,
             true_landing=hop.touchdown_true, true_launch=hop.start_true,
         ))
