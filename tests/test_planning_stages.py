@@ -310,3 +310,21 @@ def test_chamfer_bounds_used_by_the_safe_mask() -> None:
         ok = de > 0
         ratio = dc[ok] / de[ok]
         assert ratio.min() >= CHAMFER_LO and ratio.max() <= CHAMFER_HI
+
+
+def test_safety_term_saturates_at_the_configured_clearance() -> None:
+    from hopsim.planning.geometry import polar_grids
+    from hopsim.planning.selection import _safety_term, safety_image
+
+    n, half = 200, 10.0  # 0.1 m pixels
+    polar = polar_grids(n, half)
+    safe = np.zeros((n, n), bool)
+    safe[20:180, 20:180] = True  # 8 m clear in the middle: clearance up to 8 m
+    dt = safety_image(safe)
+    sat = _safety_term(dt, polar, 0.5)
+    assert sat.max() == 1.0 and sat[100, 100] == 1.0
+    # 3 px from the border of the safe square: 0.3 m clearance -> 0.6 of the 0.5 m saturation
+    assert sat[100, 22] == pytest.approx(dt[100, 22] * 0.1 / 0.5, rel=1e-4)
+    assert 0.5 < sat[100, 22] < 0.7
+    paper = _safety_term(dt, polar, 0.0)  # the paper's max-normalisation
+    assert paper.max() == 1.0 and paper[100, 22] == pytest.approx(dt[100, 22] / dt.max(), rel=1e-6)

@@ -80,4 +80,10 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
     metrics["launch_error_before_icp_m"] = float(np.linalg.norm(state.estimate - hop.start_true))
     metrics["launch_error_after_icp_m"] = float(np.linalg.norm(launch_corrected - hop.start_true))
     metrics["position_error_m"] = float(np.linalg.norm(estimate - hop.rest_true))
+    # The pipeline is translation-equivariant (the cloud is anchored on the launch estimate), so the
+    # estimate the rover would have without ICP is the sum of these displacements: the benchmark
+    # compares it with the corrected one on the very same hops.
+    metrics["displacement_before_icp"] = (np.asarray(res.metrics["landing_before_icp"], float)
+                                          - np.asarray(res.metrics["launch_before_icp"], float)).tolist()
+    metrics["icp_correction"] = (launch_corrected - state.estimate).tolist()
     return PerceivedHop(res, estimate, metrics)

@@ -35,6 +35,12 @@ class VisionConfig(Section):
     min_curvature_snr: float = param(
         200.0, unit="-", doc="|c| / std(c) below which the parabola's curvature (hence scale) is unreliable", gt=0
     )
+    heading_reference: Literal["body", "velocity"] = param(
+        "body",
+        unit="name",
+        doc="what the commanded heading fixes: the body axis at release (turn error only) or the launch velocity "
+        "(plus the launch tilt's azimuth error, up to ~4 deg)",
+    )
     # --- dense (hopsim/perception/dense.py)
     dense_width: int = param(320, unit="px", doc="image width the plane sweep runs at (frames are downscaled)", ge=32)
     dense_planes: int = param(48, unit="-", doc="fronto-parallel planes, uniform in inverse depth", ge=4)

@@ -54,11 +54,15 @@ class ScaleResult:
 
 
 def _world_rotation(g_dir: np.ndarray, b: np.ndarray, heading_rad: float) -> np.ndarray | None:
-    """Rotation SfM -> world: gravity to -z, horizontal launch velocity to the commanded heading."""
+    """Rotation SfM -> world: gravity to -z, the horizontal part of ``b`` to the commanded heading.
+
+    ``b`` is the reference direction in the SfM frame: the body's forward axis at release (see
+    :func:`fit_trajectory`) or the launch velocity.
+    """
     up = -g_dir
     b_h = b - (b @ up) * up
-    if np.linalg.norm(b_h) < 1e-9:
-        return None  # vertical launch: heading unobservable
+    if np.linalg.norm(b_h) < 1e-3 * np.linalg.norm(b):
+        return None  # vertical reference: heading unobservable
     u = b_h / np.linalg.norm(b_h)
     v = np.cross(up, u)
     ch, sh = np.cos(heading_rad), np.sin(heading_rad)
@@ -75,8 +79,18 @@ def fit_trajectory(
     heading_rad: float,
     launch_estimate: np.ndarray,
     cfg: VisionConfig,
+    heading_pose_sfm: np.ndarray | None = None,
 ) -> ScaleResult:
-    """Fit the CoG parabola to the registered camera poses (``world_from_cam_sfm``: (N, 4, 4))."""
+    """Fit the CoG parabola to the registered camera poses (``world_from_cam_sfm``: (N, 4, 4)).
+
+    The world yaw is fixed by ``heading_rad``, the commanded heading, which is the azimuth of the
+    body's forward axis (the rover turned its body to it). With ``heading_pose_sfm`` (the SfM camera
+    pose of the earliest frame, ideally the one at release) that axis is taken from the camera;
+    without it, from the launch velocity. The body axis is the better reference: the launch
+    direction's injected tilt swings the velocity azimuth by up to ~4 deg off the body heading (the
+    spring axis tilts, the body does not), which put 0.35 m of lateral error on a 4.5 m hop, while the
+    body axis is off only by the turn error (< 0.5 deg) and the slow in-flight spin.
+    """
     t = np.asarray(times_s, float)
     T = np.asarray(world_from_cam_sfm, float)
     n = len(t)
@@ -130,7 +144,12 @@ def fit_trajectory(
             rms_residual_m=rms * s,
         )
     g_dir = c / cnorm
-    R = _world_rotation(g_dir, b, heading_rad)
+    ref = b
+    if heading_pose_sfm is not None and cfg.heading_reference == "body":
+        ref = np.asarray(heading_pose_sfm, float)[:3, :3] @ R_bc.T @ np.array([1.0, 0.0, 0.0])
+    R = _world_rotation(g_dir, ref, heading_rad)
+    if R is None and ref is not b:
+        R = _world_rotation(g_dir, b, heading_rad)  # body axis vertical (cannot happen on a hop): velocity
     if R is None:
         return ScaleResult(False, "degenerate fit: no horizontal launch velocity to fix the heading")
     return ScaleResult(

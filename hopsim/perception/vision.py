@@ -71,8 +71,12 @@ def _sfm_and_fit(
     reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam and fr.time_s >= vc.fit_min_time_s]
     times = np.array([fr.time_s for fr in reg])
     poses = np.array([sfm.world_from_cam[fr.name] for fr in reg])
+    # The heading reference: the body axis in the earliest registered frame (at release, before any spin).
+    first = min((fr for fr in frames.frames if fr.name in sfm.world_from_cam), key=lambda fr: fr.time_s)
     t0 = time.perf_counter()
-    fit = fit_trajectory(times, poses, frames.cog_from_cam, gravity, heading_rad, launch, vc)
+    fit = fit_trajectory(
+        times, poses, frames.cog_from_cam, gravity, heading_rad, launch, vc, sfm.world_from_cam[first.name]
+    )
     return sfm, fit, "" if fit.ok else fit.reason, time.perf_counter() - t0
 
 
