@@ -5,6 +5,8 @@
 Each chain of hops runs on one synthetic terrain: hop k+1 launches where hop k truly landed, but the
 rover's launch estimate is off by a simulated bounce error, which ICP against hop k's cloud corrects.
 Prints a per-hop table and the medians against the targets; writes ``summary.json`` to --out.
+With ``--missions scenario:seed ...`` it benchmarks the closed mission loop instead
+(benchmarks/bench_vision_missions.py).
 """
 
 from __future__ import annotations
@@ -49,7 +51,18 @@ def main() -> None:
     ap.add_argument("--bounce-m", type=float, default=0.3, help="launch-estimate error of chained hops")
     ap.add_argument("--dense-stride", type=int, default=VisionConfig().dense_stride)
     ap.add_argument("--out", type=Path, default=Path("runs/bench_vision"))
+    ap.add_argument("--missions", nargs="*", help="scenario:seed items: benchmark real missions instead")
+    ap.add_argument("--max-hops", type=int, default=10, help="hops per mission (--missions)")
+    ap.add_argument("--no-icp-runs", action="store_true", help="also fly each mission with ICP off (--missions)")
     args = ap.parse_args()
+    if args.missions:
+        import sys
+
+        sys.path.insert(0, str(Path(__file__).parent))
+        from bench_vision_missions import run_missions
+
+        run_missions(args.missions, args.max_hops, args.out, args.no_icp_runs)
+        return
     cfg = PerceptionConfig(mode="vision", vision=VisionConfig(dense_stride=args.dense_stride))
     g = 1.62
     rows = []

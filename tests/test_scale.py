@@ -11,12 +11,18 @@ from hopsim.perception.scale import fit_trajectory, predict_landing
 G = 1.62
 
 
-def _flight(n: int = 17, spin_dps=(5.0, -8.0, 4.0), lever=(0.12, 0.0, 0.1), heading=0.3, noise=0.0, seed=0):
-    """True world poses of a body camera, then mapped into an arbitrary SfM frame (similarity)."""
+def _flight(n: int = 17, spin_dps=(5.0, -8.0, 4.0), lever=(0.12, 0.0, 0.1), heading=0.3, noise=0.0, seed=0,
+            vel_heading=None):
+    """True world poses of a body camera, then mapped into an arbitrary SfM frame (similarity).
+
+    ``vel_heading`` (default: ``heading``) is the launch velocity's azimuth: a tilted launch axis
+    swings it off the body's heading.
+    """
     rng = np.random.default_rng(seed)
     t = np.arange(n) * 0.15 + 0.02
     p0 = np.array([1.0, -2.0, 0.5])
-    v0 = 3.0 * np.array([np.cos(0.8) * np.cos(heading), np.cos(0.8) * np.sin(heading), np.sin(0.8)])
+    vh = heading if vel_heading is None else vel_heading
+    v0 = 3.0 * np.array([np.cos(0.8) * np.cos(vh), np.cos(0.8) * np.sin(vh), np.sin(0.8)])
     cog_from_cam = np.eye(4)
     cog_from_cam[:3, :3] = Rotation.from_euler("xyz", [-100, 5, -90], degrees=True).as_matrix()
     cog_from_cam[:3, 3] = lever
@@ -47,6 +53,19 @@ def test_exact_parabola_with_lever_and_rotation() -> None:
     # Poses map back onto the truth (anchored at the true launch, heading from the launch velocity).
     for Ts, Tw in zip(sfm, world, strict=True):
         np.testing.assert_allclose(fit.pose_to_world(Ts), Tw, atol=1e-7)
+
+
+def test_heading_from_the_body_axis_not_the_tilted_velocity() -> None:
+    # The launch axis is tilted 4 deg sideways: the velocity azimuth is off the body heading by that.
+    t, world, sfm, cog_from_cam, p0, v0, _ = _flight(vel_heading=0.3 + np.deg2rad(4.0), spin_dps=(1.0, 2.0, 1.0))
+    body = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig(), heading_pose_sfm=sfm[0])
+    vel = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
+    az = lambda v: np.degrees(np.arctan2(v[1], v[0]))  # noqa: E731
+    assert abs(az(body.v0_world) - az(v0)) < 0.05  # only the spin over the first 0.02 s
+    assert abs(az(vel.v0_world) - az(v0)) > 3.9  # the velocity reference carries the tilt into the yaw
+    np.testing.assert_allclose(body.pose_to_world(sfm[-1])[:3, 3], world[-1][:3, 3], atol=0.01)
+    legacy = VisionConfig(heading_reference="velocity")
+    assert np.allclose(fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, legacy, sfm[0]).v0_world, vel.v0_world)
 
 
 def test_ignoring_the_lever_biases_the_fit() -> None:

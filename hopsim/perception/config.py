@@ -59,6 +59,13 @@ class VisionConfig(Section):
     icp_lead_m: float = param(3.0, unit="m", doc="centre of the first ICP section, ahead of the launch point", ge=0)
     icp_section_m: float = param(4.0, unit="m", doc="half-size of the section aligned (around the overlap)", gt=0)
     icp_section_growth: float = param(1.0, unit="-", doc="section size factor per ICP round", ge=1)
+    icp_coarse_xy: bool = param(
+        True, unit="bool", doc="start ICP from a colour (orthophoto NCC) alignment: smooth ground hides x, y"
+    )
+    icp_coarse_min_ncc: float = param(0.3, unit="-", doc="orthophoto NCC peak below which it is ignored", ge=-1, le=1)
+    icp_xy_prior: float = param(
+        0.05, unit="-", doc="weight (per point) holding ICP's x, y at the colour alignment; ~ squared slope", ge=0
+    )
     icp_min_fitness: float = param(0.3, unit="-", doc="overlap fraction below which an alignment fails", ge=0, le=1)
     icp_max_rmse_m: float = param(0.05, unit="m", doc="inlier RMSE above which an alignment is rejected", gt=0)
     icp_max_correction_m: float = param(2.0, unit="m", doc="corrections larger than this are rejected", gt=0)

@@ -33,6 +33,112 @@ class IcpResult:
     rmse_m: float  # inlier RMSE
     iterations: int
     num_points: int  # new-cloud points used in the last round
+    coarse_ncc: float = float("nan")  # peak NCC of the colour (orthophoto) alignment; NaN = not run
+
+
+def overlap_center(
+    prev_cloud: PointCloud,
+    new_cloud: PointCloud,
+    launch: np.ndarray,
+    heading_rad: float,
+    cfg: VisionConfig,
+    *,
+    cell_m: float = 0.5,
+    radius_m: float = 8.0,
+) -> np.ndarray:
+    """Where to align: the centroid of the ground both clouds hold, near the new launch point.
+
+    A fixed point ``icp_lead_m`` ahead along the new heading missed the previous cloud whenever the
+    heading turned by more than the camera's half field of view (the previous hop saw the ground
+    ahead of *its* heading). The cells both clouds cover, within ``radius_m`` of the launch point (the
+    new cloud is most accurate there, the old one covers it on its descent), are the overlap.
+    Falls back to the fixed lead point when they share fewer than 8 cells.
+    """
+    launch = np.asarray(launch, float)[:2]
+    lead = launch + cfg.icp_lead_m * np.array([np.cos(heading_rad), np.sin(heading_rad)])
+
+    def cells(pc: PointCloud) -> set[tuple[int, int]]:
+        near = np.linalg.norm(pc.points[:, :2] - launch, axis=1) <= radius_m
+        ij, counts = np.unique(np.floor(pc.points[near, :2] / cell_m).astype(np.int64), axis=0, return_counts=True)
+        return {(int(a), int(b)) for a, b in ij[counts >= 3]}
+
+    common = cells(prev_cloud) & cells(new_cloud)
+    if len(common) < 8:
+        return lead
+    return (np.array(sorted(common), float) + 0.5).mean(0) * cell_m
+
+
+def _ortho(points: np.ndarray, grey: np.ndarray, lo: np.ndarray, n: int, cell: float) -> tuple[np.ndarray, np.ndarray]:
+    """Mean grey value per ``cell`` of an n x n grid from ``lo`` (orthophoto), and the filled mask."""
+    ij = np.floor((points[:, :2] - lo) / cell).astype(np.int64)
+    ok = np.all((ij >= 0) & (ij < n), axis=1)
+    flat = ij[ok, 1] * n + ij[ok, 0]
+    cnt = np.bincount(flat, minlength=n * n).reshape(n, n)
+    tot = np.bincount(flat, grey[ok], minlength=n * n).reshape(n, n)
+    img = np.where(cnt > 0, tot / np.maximum(cnt, 1), 0.0)
+    return img, cnt > 0
+
+
+def coarse_xy(
+    prev_cloud: PointCloud,
+    new_cloud: PointCloud,
+    center_xy: np.ndarray,
+    half_m: float,
+    max_shift_m: float,
+    cell_m: float = 0.05,
+) -> tuple[np.ndarray, float]:
+    """Horizontal offset (new -> prev) from the clouds' colours: masked NCC of their orthophotos.
+
+    On gently rolling ground the geometry barely constrains a horizontal offset (point-to-plane ICP
+    locks in wherever it starts), but the regolith texture does: both clouds carry the surface colour,
+    and a top-down image of each, high-passed (the headlight's shading varies between hops, the
+    texture does not), correlates sharply. Masked normalised cross-correlation (Padfield 2012) over
+    all shifts within ``max_shift_m``; returns (offset (2,), peak NCC).
+    """
+    from scipy.ndimage import gaussian_filter
+    from scipy.signal import fftconvolve
+
+    n = int(np.ceil(2 * half_m / cell_m))
+    lo = np.asarray(center_xy, float)[:2] - half_m
+
+    def prep(pc: PointCloud) -> tuple[np.ndarray, np.ndarray]:
+        img, mask = _ortho(pc.points, pc.colors.mean(1), lo, n, cell_m)
+        m = mask.astype(float)
+        # High-pass within the mask: normalised local mean (sigma 0.3 m) subtracted.
+        w = gaussian_filter(m, 6) + 1e-9
+        hp = np.where(mask, img - gaussian_filter(img * m, 6) / w, 0.0)
+        return gaussian_filter(hp, 0.7) * m, m
+
+    f1, m1 = prep(prev_cloud)
+    f2, m2 = prep(new_cloud)
+    if m1.sum() < 400 or m2.sum() < 400:
+        return np.zeros(2), 0.0
+
+    def corr(a: np.ndarray, b: np.ndarray) -> np.ndarray:  # sum_x a(x + s) b(x) for all shifts s
+        return fftconvolve(a, b[::-1, ::-1], mode="full")
+
+    overlap = np.maximum(corr(m1, m2), 0)
+    s1, s2 = corr(f1, m2), corr(m1, f2)
+    num = corr(f1, f2) - s1 * s2 / np.maximum(overlap, 1)
+    v1 = corr(f1 * f1, m2) - s1**2 / np.maximum(overlap, 1)
+    v2 = corr(m1, f2 * f2) - s2**2 / np.maximum(overlap, 1)
+    ncc = num / np.sqrt(np.maximum(v1 * v2, 1e-12))
+    k = int(np.ceil(max_shift_m / cell_m))
+    c = n - 1  # zero shift in the 'full' output
+    win = ncc[c - k : c + k + 1, c - k : c + k + 1]
+    valid = overlap[c - k : c + k + 1, c - k : c + k + 1] >= 0.3 * min(m1.sum(), m2.sum())
+    win = np.where(valid, win, -1.0)
+    i, j = np.unravel_index(int(np.argmax(win)), win.shape)
+    peak = float(win[i, j])
+
+    def sub(a: float, b: float, cc: float) -> float:  # parabolic sub-cell refinement
+        d = a - 2 * cc + b
+        return float(np.clip(0.5 * (a - b) / d, -0.5, 0.5)) if d < 0 else 0.0
+
+    di = sub(win[i - 1, j], win[i + 1, j], peak) if 0 < i < 2 * k else 0.0
+    dj = sub(win[i, j - 1], win[i, j + 1], peak) if 0 < j < 2 * k else 0.0
+    # Rows are y, columns x; shift s means prev(x + s) ~ new(x): new moves by +s onto prev.
+    return np.array([(j + dj - k) * cell_m, (i + di - k) * cell_m]), peak
 
 
 def correct_position(
@@ -64,6 +170,20 @@ def correct_position(
     center_xy = np.asarray(center_xy, float)[:2]
 
     t = np.zeros(3)
+    prior = np.zeros(3)  # per-axis weight (fraction of the point count) pulling t towards t_prior
+    coarse_peak = float("nan")
+    if cfg.icp_coarse_xy:
+        xy, coarse_peak = coarse_xy(prev_cloud, new_cloud, center_xy, cfg.icp_section_m, cfg.icp_max_correction_m)
+        if coarse_peak >= cfg.icp_coarse_min_ncc:
+            # Height offset at that shift: median vertical gap between horizontally coincident points.
+            tree2 = cKDTree(prev_cloud.points[:, :2])
+            d2, i2 = tree2.query(new_cloud.points[:, :2] + xy, distance_upper_bound=0.1)
+            hit = np.isfinite(d2)
+            if hit.sum() >= 50:
+                dz = float(np.median(prev_cloud.points[i2[hit], 2] - new_cloud.points[hit, 2]))
+                t = np.array([xy[0], xy[1], dz])
+                prior[:2] = cfg.icp_xy_prior
+    t_prior = t.copy()
     dist = cfg.icp_max_dist_m
     half = cfg.icp_section_m
     keep_new = np.ones(len(new_cloud), bool)
@@ -85,10 +205,13 @@ def correct_position(
                 return IcpResult(False, "no correspondences within the section", zero, 0.0, rmse, n_iter, 0)
             n = N[idx[ok]]
             res = np.einsum("ij,ij->i", n, Q[idx[ok]] - P[ok] - t)  # point-to-plane residuals
-            A = n.T @ n
+            # The colour fix holds x, y where the ground is too smooth to move them (A's x, y entries are
+            # the squared slopes); steep, rocky overlap still refines them geometrically.
+            W = np.diag(prior * ok.sum())
+            A = n.T @ n + W
             if np.linalg.cond(A) > 1e6:
                 return IcpResult(False, "flat overlap: the offset is unobservable", zero, 0.0, rmse, n_iter, 0)
-            step = np.linalg.solve(A, n.T @ res)
+            step = np.linalg.solve(A, n.T @ res + W @ (t_prior - t))
             t = t + step
             n_iter += 1
             if np.linalg.norm(step) < 1e-5:
@@ -112,4 +235,4 @@ def correct_position(
         reason = f"correction {np.linalg.norm(t):.2f} m > {cfg.icp_max_correction_m}"
     if reason:
         return IcpResult(False, reason, zero, fitness, rmse, n_iter, n_used)
-    return IcpResult(True, "", t, fitness, rmse, n_iter, n_used)
+    return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak)
