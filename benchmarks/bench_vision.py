@@ -54,6 +54,7 @@ def main() -> None:
     ap.add_argument("--missions", nargs="*", help="scenario:seed items: benchmark real missions instead")
     ap.add_argument("--max-hops", type=int, default=10, help="hops per mission (--missions)")
     ap.add_argument("--no-icp-runs", action="store_true", help="also fly each mission with ICP off (--missions)")
+    ap.add_argument("--set", nargs="*", default=[], help="scenario overrides KEY=VALUE for every mission (--missions)")
     args = ap.parse_args()
     if args.missions:
         import sys
@@ -61,7 +62,7 @@ def main() -> None:
         sys.path.insert(0, str(Path(__file__).parent))
         from bench_vision_missions import run_missions
 
-        run_missions(args.missions, args.max_hops, args.out, args.no_icp_runs)
+        run_missions(args.missions, args.max_hops, args.out, args.no_icp_runs, args.set)
         return
     cfg = PerceptionConfig(mode="vision", vision=VisionConfig(dense_stride=args.dense_stride))
     g = 1.62

@@ -1,7 +1,7 @@
 """Vision perception benchmarked on real missions (the closed loop, shipped scenarios, 640x480).
 
     .venv/bin/python benchmarks/bench_vision.py --missions valley-plateau:0 rolling-hills:0 \
-        --max-hops 10 --out runs/bench_vision_missions [--no-icp-runs]
+        --max-hops 10 --out runs/bench_vision_missions [--no-icp-runs] [--set planner.d_max_m=3 ...]
 
 Each mission runs through :func:`hopsim.mission.loop.run_mission` with ``perception.mode=vision``.
 The position error without ICP is measured twice: by dead reckoning on the very same hops (the
@@ -22,12 +22,12 @@ TARGETS = {"scale_error_pct": 0.5, "gravity_error_deg": 0.5, "dense_median_cm": 
 STAGES = ("sfm", "scale", "dense_depth_maps", "dense_fusion", "dense_normals", "landing", "icp", "total")
 
 
-def _run(name: str, seed: int, max_hops: int, out: Path, icp: bool) -> dict[str, Any]:
+def _run(name: str, seed: int, max_hops: int, out: Path, icp: bool, extra: list[str]) -> dict[str, Any]:
     from hopsim.config import load_scenario
     from hopsim.mission.loop import run_mission
 
     sets = [f"seed={seed}", f"max_hops={max_hops}", "perception.mode=vision", "camera.width=640",
-            "camera.height=480", f"perception.vision.icp_enabled={str(icp).lower()}"]
+            "camera.height=480", f"perception.vision.icp_enabled={str(icp).lower()}", *extra]
     cfg = load_scenario(name, sets)
     return run_mission(cfg, out, save_artifacts=False, progress=lambda line: print("   ", line, flush=True))
 
@@ -42,7 +42,13 @@ def _position_errors(record: dict[str, Any]) -> dict[str, float]:
     for h in hops:
         dead += np.asarray(h["perception"]["displacement_before_icp"], float)
     rest = np.asarray(last["rest_true"], float)
+    # The last hop's bounce is unobservable until the next flight, so the fairer figure is the last
+    # launch point: after ICP (the last hop's corrected launch) vs dead reckoning up to it.
+    dead_launch = dead - np.asarray(last["perception"]["displacement_before_icp"], float)
+    launch_true = np.asarray(last["start_true"], float)
     return {
+        "last_launch_error_icp_m": float(last["perception"]["launch_error_after_icp_m"]),
+        "last_launch_error_dead_reckoning_m": float(np.linalg.norm(dead_launch - launch_true)),
         "final_error_icp_m": float(np.linalg.norm(np.asarray(last["rest_estimate"], float) - rest)),
         "final_error_dead_reckoning_m": float(np.linalg.norm(dead - rest)),
         # The launch estimates after ICP: the previous rest point as ICP recovered it (bounces included).
@@ -83,7 +89,9 @@ def _median(rows: list[dict[str, float]], key: str) -> float:
     return float(np.median(vals)) if vals else float("nan")
 
 
-def run_missions(specs: list[str], max_hops: int, out: Path, no_icp_runs: bool) -> dict[str, Any]:
+def run_missions(
+    specs: list[str], max_hops: int, out: Path, no_icp_runs: bool, extra: list[str] | None = None
+) -> dict[str, Any]:
     """Run the missions ``specs`` ("scenario:seed"), print per-mission lines and the median table."""
     out.mkdir(parents=True, exist_ok=True)
     rows: list[dict[str, float]] = []
@@ -92,13 +100,13 @@ def run_missions(specs: list[str], max_hops: int, out: Path, no_icp_runs: bool) 
         name, _, seed_s = spec.partition(":")
         seed = int(seed_s or 0)
         print(f"{name} seed {seed} (ICP on)", flush=True)
-        rec = _run(name, seed, max_hops, out / f"{name}-s{seed}", icp=True)
+        rec = _run(name, seed, max_hops, out / f"{name}-s{seed}", icp=True, extra=extra or [])
         m: dict[str, Any] = {"mission": f"{name}:{seed}", "status": rec["status"], "n_hops": rec["n_hops"]}
         m.update(_position_errors(rec))
         rows += _hop_rows(rec)
         if no_icp_runs:
             print(f"{name} seed {seed} (ICP off)", flush=True)
-            rec0 = _run(name, seed, max_hops, out / f"{name}-s{seed}-noicp", icp=False)
+            rec0 = _run(name, seed, max_hops, out / f"{name}-s{seed}-noicp", icp=False, extra=extra or [])
             m["final_error_no_icp_run_m"] = _position_errors(rec0).get("final_error_icp_m", float("nan"))
             m["n_hops_no_icp_run"] = rec0["n_hops"]
         missions.append(m)
@@ -110,7 +118,8 @@ def run_missions(specs: list[str], max_hops: int, out: Path, no_icp_runs: bool) 
     for k, v in table.items():
         tgt = TARGETS.get(k)
         print(f"{k:28s} {v:9.3f} {'' if tgt is None else f'{tgt:8.1f}'}")
-    for key in ("final_error_icp_m", "final_error_dead_reckoning_m", "final_error_no_icp_run_m"):
+    for key in ("last_launch_error_icp_m", "last_launch_error_dead_reckoning_m", "final_error_icp_m",
+                "final_error_dead_reckoning_m", "final_error_no_icp_run_m"):
         vals = [m[key] for m in missions if key in m and np.isfinite(m[key])]
         if vals:
             print(f"{key:28s} {np.median(vals):9.3f}   (per mission: {', '.join(f'{v:.2f}' for v in vals)})")

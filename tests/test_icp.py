@@ -6,7 +6,7 @@ import numpy as np
 
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import VisionConfig
-from hopsim.perception.icp import correct_position
+from hopsim.perception.icp import coarse_xy, correct_position, overlap_center
 from hopsim.perception.synthetic import make_terrain
 
 
@@ -38,3 +38,38 @@ def test_bad_alignment_is_flagged_not_applied() -> None:
     assert np.all(res.translation == 0)
     empty = correct_position(prev, PointCloud.empty(), None, VisionConfig())
     assert not empty.applied and "too few" in empty.reason
+
+
+def _textured_flat(x0: float, x1: float, y0: float, y1: float, seed: int) -> PointCloud:
+    """Flat ground with a fixed speckle texture in the colours (the same texture for every cloud)."""
+    from scipy.ndimage import gaussian_filter, map_coordinates
+
+    tex = gaussian_filter(np.random.default_rng(42).standard_normal((800, 800)), 2.0)  # 2.5 cm cells, 20 m
+    rng = np.random.default_rng(seed)
+    xy = np.stack([rng.uniform(x0, x1, 30000), rng.uniform(y0, y1, 30000)], 1)
+    grey = 0.5 + map_coordinates(tex, [(xy[:, 1] + 10) / 0.025, (xy[:, 0] + 10) / 0.025], order=1) / (3 * tex.std())
+    n = np.tile([0.0, 0.0, 1.0], (len(xy), 1))
+    return PointCloud(np.column_stack([xy, np.zeros(len(xy))]), n, np.repeat(grey[:, None], 3, 1))
+
+
+def test_colour_alignment_recovers_offset_on_flat_ground() -> None:
+    # Flat ground: point-to-plane ICP sees no horizontal offset; the texture does.
+    prev = _textured_flat(-4.0, 4.0, -4.0, 4.0, 0)
+    offset = np.array([0.37, -0.21, 0.04])
+    new = _textured_flat(1.0, 9.0, -4.0, 4.0, 1).translated(offset)
+    xy, peak = coarse_xy(prev, new, np.array([2.5, 0.0]), 3.0, 1.0)
+    np.testing.assert_allclose(xy, -offset[:2], atol=0.02)
+    assert peak > 0.5
+    res = correct_position(prev, new, np.array([2.5, 0.0]), VisionConfig())
+    assert res.applied, res.reason
+    np.testing.assert_allclose(res.translation, -offset, atol=0.02)
+    geometric = correct_position(prev, new, np.array([2.5, 0.0]), VisionConfig(icp_coarse_xy=False))
+    assert not geometric.applied or np.linalg.norm(geometric.translation[:2] + offset[:2]) > 0.2
+
+
+def test_overlap_center_follows_the_shared_ground() -> None:
+    # The new hop turned 90 deg: the fixed lead point lies outside the previous cloud.
+    prev = _textured_flat(-4.0, 4.0, -2.0, 2.0, 0)
+    new = _textured_flat(-2.0, 2.0, 0.0, 8.0, 1)
+    c = overlap_center(prev, new, np.array([0.0, 0.0, 0.3]), np.pi / 2, VisionConfig())
+    assert abs(c[0]) < 0.3 and 0.5 < c[1] < 1.5  # the middle of x in [-2, 2], y in [0, 2]

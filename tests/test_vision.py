@@ -51,3 +51,5 @@ def test_featureless_frames_fail_without_raising(tmp_path: Path) -> None:
     assert res.status == "failed"
     assert res.reason
     assert len(res.cloud) == 0
+    # Both retries ran: the cheap one (mapping only, on the first try's matches), then the full one.
+    assert res.metrics["retried"] and res.metrics["retry"] == "full" and res.metrics["remap_reason"]

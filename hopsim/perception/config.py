@@ -67,7 +67,10 @@ class VisionConfig(Section):
         0.05, unit="-", doc="weight (per point) holding ICP's x, y at the colour alignment; ~ squared slope", ge=0
     )
     icp_min_fitness: float = param(0.3, unit="-", doc="overlap fraction below which an alignment fails", ge=0, le=1)
-    icp_max_rmse_m: float = param(0.05, unit="m", doc="inlier RMSE above which an alignment is rejected", gt=0)
+    icp_max_rmse_m: float = param(
+        0.033, unit="m", doc="inlier RMSE above which an alignment is rejected (good ones 0.023-0.030, warped 0.036)",
+        gt=0,
+    )
     icp_max_correction_m: float = param(2.0, unit="m", doc="corrections larger than this are rejected", gt=0)
     # --- retry
     retry_relaxed: bool = param(True, unit="bool", doc="retry a failed reconstruction once with relaxed settings")

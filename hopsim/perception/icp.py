@@ -10,6 +10,15 @@ translation-only point-to-plane ICP (3 unknowns, a 3x3 normal-equation solve per
 neighbours from a KD-tree). Open3D's 6-DoF point-to-plane ICP was tried as the engine first: on the
 partial overlap of two hops it traded a small rotation against the translation and left 6-8 cm of
 error where translation-only ICP leaves < 1 cm (same clouds). A bad alignment is flagged, not applied.
+
+In the mission loop two more things mattered. (1) Where to align: the section is centred on the
+ground both clouds cover near the new launch point (:func:`overlap_center`); a fixed point ahead
+along the new heading fell outside the previous cloud whenever the rover turned. (2) On gently
+rolling ground the geometry hardly fixes x, y, so ICP starts from a colour alignment -- masked NCC of
+the two clouds' orthophotos (:func:`coarse_xy`) -- and a weak prior holds x, y there unless the
+slopes in the overlap say otherwise. (The large in-loop errors first blamed on ICP were a yaw error
+of each cloud, now fixed in hopsim/perception/scale.py: ICP had been aligning correctly to a
+previous cloud that was itself rotated by up to 4.7 deg.)
 """
 
 from __future__ import annotations

@@ -175,6 +175,7 @@ def map_database(
     for attempt in _init_pairs(db_path, names, relaxed):
         mapping.init_image_id1, mapping.init_image_id2 = attempt
         out = sparse_dir / f"try_{attempt[0]}_{attempt[1]}"
+        shutil.rmtree(out, ignore_errors=True)  # left by a failed earlier mapping of this database
         out.mkdir()
         models = pycolmap.incremental_mapping(db_path, image_dir, out, options=mapping)
         if models and max(m.num_reg_images() for m in models.values()) >= 0.6 * len(names):

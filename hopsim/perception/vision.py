@@ -19,9 +19,9 @@ from scipy.spatial import cKDTree
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig
 from hopsim.perception.dense import reconstruct_dense
-from hopsim.perception.icp import correct_position
+from hopsim.perception.icp import correct_position, overlap_center
 from hopsim.perception.scale import ScaleResult, fit_trajectory, predict_landing
-from hopsim.perception.sfm import SfmResult, run_sfm
+from hopsim.perception.sfm import SfmResult, map_database, run_sfm
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
 
@@ -57,10 +57,20 @@ def _sfm_and_fit(
     gravity: float,
     work_dir: Path,
     relaxed: bool,
+    remap_only: bool = False,
 ) -> tuple[SfmResult, ScaleResult | None, str, float]:
-    """SfM then the parabola fit; returns (sfm, fit or None, failure reason or "", fit seconds)."""
+    """SfM then the parabola fit; returns (sfm, fit or None, failure reason or "", fit seconds).
+
+    ``remap_only``: keep the features and matches already in ``work_dir/database.db`` and only rerun
+    the (relaxed) incremental mapping.
+    """
     vc = cfg.vision
-    sfm = run_sfm(work_dir / "images", names, frames.intrinsics, vc, work_dir, relaxed=relaxed)
+    if remap_only:
+        t0 = time.perf_counter()
+        sfm = map_database(work_dir / "database.db", work_dir / "images", names, vc, work_dir / "sparse", relaxed=True)
+        sfm.seconds = time.perf_counter() - t0
+    else:
+        sfm = run_sfm(work_dir / "images", names, frames.intrinsics, vc, work_dir, relaxed=relaxed)
     if not sfm.ok:
         return sfm, None, sfm.reason, 0.0
     need = max(vc.min_registered, int(np.ceil(vc.min_registered_fraction * len(names))))
@@ -113,9 +123,22 @@ def perceive_vision(
     if reason and vc.retry_relaxed:
         metrics["first_try_reason"] = reason
         metrics["retried"] = True
-        sfm, fit, reason, t_fit = _sfm_and_fit(frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, True)
+        # Cheap retry first: the features and matches stand, only the mapper's thresholds are relaxed
+        # (a few seconds); the full relaxed run (upsampled SIFT, 2x features and overlap) costs ~4x SfM.
+        sfm, fit, reason, t_fit = _sfm_and_fit(
+            frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, True, remap_only=True
+        )
         timing["sfm"] += sfm.seconds
         timing["scale"] += t_fit
+        metrics["retry"] = "remap"
+        if reason:
+            metrics["remap_reason"] = reason
+            metrics["retry"] = "full"
+            sfm, fit, reason, t_fit = _sfm_and_fit(
+                frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, True
+            )
+            timing["sfm"] += sfm.seconds
+            timing["scale"] += t_fit
     metrics.update(
         num_registered=sfm.num_registered,
         mean_reproj_error_px=sfm.mean_reproj_error_px,
@@ -158,9 +181,8 @@ def perceive_vision(
     correction = np.zeros(3)
     if prev_cloud is not None and vc.icp_enabled and len(prev_cloud):
         t0 = time.perf_counter()
-        # Both hops see the ground ahead of the new launch point (the old one on its descent).
-        ahead = launch[:2] + vc.icp_lead_m * np.array([np.cos(heading_rad), np.sin(heading_rad)])
-        icp = correct_position(prev_cloud, cloud, ahead, vc)
+        # Both hops see the ground around the new launch point (the old one on its descent): align there.
+        icp = correct_position(prev_cloud, cloud, overlap_center(prev_cloud, cloud, launch, heading_rad, vc), vc)
         timing["icp"] = time.perf_counter() - t0
         metrics.update(
             icp_applied=icp.applied,
@@ -168,6 +190,7 @@ def perceive_vision(
             icp_fitness=icp.fitness,
             icp_rmse_m=icp.rmse_m,
             icp_translation=icp.translation.tolist(),
+            icp_coarse_ncc=icp.coarse_ncc,
         )
         if icp.applied:
             correction = icp.translation

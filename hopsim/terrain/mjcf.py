@@ -66,6 +66,9 @@ def add_terrain_to_spec(
         return
     rng = stream(terrain.seed, STREAM_ROCK_TEXTURE)
     _add_texture(spec, "rock_grain", rock_texture(ROCK_TEXTURE_PX, rng))
+    # One shared material, tinted per geom: MuJoCo's render context holds at most 1000 materials, and
+    # a geom rgba that differs from the default overrides the material colour (the texture stays).
+    _add_material(spec, "rock_mat", "rock_grain", [1.0, 1.0, 1.0, 1.0], [1.0, 1.0])
     for i, rock in enumerate(terrain.rocks):
         name = f"{constants.ROCK_GEOM_PREFIX}{i}"
         local = rock.vertices - rock.center  # mesh near its own origin: better float32 precision
@@ -73,8 +76,7 @@ def add_terrain_to_spec(
         mesh.uservert = local.ravel().tolist()
         mesh.userface = np.asarray(rock.faces, dtype=np.int32).ravel().tolist()
         mesh.usertexcoord = _rock_texcoords(local, rng).ravel().tolist()
-        _add_material(spec, f"{name}_mat", "rock_grain", [*rock.rgb, 1.0], [1.0, 1.0])
         spec.worldbody.add_geom(
             name=name, type=mujoco.mjtGeom.mjGEOM_MESH, meshname=f"{name}_mesh", pos=rock.center.tolist(),
-            material=f"{name}_mat", friction=geom_friction, solref=list(solref),
+            material="rock_mat", rgba=[*rock.rgb, 1.0], friction=geom_friction, solref=list(solref),
         )
