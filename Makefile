@@ -4,7 +4,7 @@ STAMP := $(VENV)/.hopsim-installed
 SCENARIO ?= valley-plateau
 OUT ?= runs/default
 
-.PHONY: run test lint setup bench clean
+.PHONY: run test test-fast lint setup bench clean
 
 $(STAMP): pyproject.toml scripts/setup.sh
 	VENV=$(VENV) bash scripts/setup.sh
@@ -17,6 +17,9 @@ run: $(STAMP)
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -p no:cacheprovider
+
+test-fast: $(STAMP)
+	$(VENV)/bin/python -m pytest -q -p no:cacheprovider -m "not regression"
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check .

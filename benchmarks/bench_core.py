@@ -70,10 +70,12 @@ def main() -> None:
     print(f"GL backend: {backend}; scenario {args.scenario}; {cfg.camera.width}x{cfg.camera.height}")
     print("| figure | measured | target |")
     print("|---|---|---|")
-    print(f"| physics steps/s (rover on terrain, dt={cfg.physics.timestep_s * 1000:g} ms) | {steps_per_s:,.0f} | >= 100,000 |")
+    dt_ms = cfg.physics.timestep_s * 1000
+    print(f"| physics steps/s (rover on terrain, dt={dt_ms:g} ms) | {steps_per_s:,.0f} | >= 100,000 |")
     print(f"| render ms per 640x480 RGB frame | {rgb_ms:.1f} | <= 50 |")
     print(f"| render ms per RGB + depth frame (oracle) | {rgbd_ms:.1f} | - |")
-    print(f"| oracle-mode hops/min ({args.missions} missions, {hops} hops, no artefacts) | {hops / secs * 60:.1f} | >= 60 |")
+    label = f"oracle-mode hops/min ({args.missions} missions, {hops} hops, no artefacts)"
+    print(f"| {label} | {hops / secs * 60:.1f} | >= 60 |")
     _ = np
 
 

@@ -30,7 +30,9 @@ from hopsim.batch.worker import (
 OnDone = Callable[[MissionOutcome], None]
 
 # One BLAS/OpenMP thread per mission: N workers on N cores scale; N workers × M threads thrash.
-THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS")
+# LP_NUM_THREADS: Mesa's llvmpipe (software EGL/OSMesa) otherwise starts one render thread per core.
+THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMEXPR_NUM_THREADS",
+              "LP_NUM_THREADS")
 KILL_GRACE_S = 2.0  # after SIGTERM, the mission gets this long before SIGKILL
 
 

@@ -97,19 +97,29 @@ def _init_pairs(db_path: Path, names: list[str], relaxed: bool) -> list[tuple[in
 
     Seeding the model mid-flight, a few frames apart, puts the first baseline where it is wide and mostly
     sideways to the view. Letting COLMAP pick sometimes chose the first frames (short baseline, near-planar
-    ground) and converged to a warped model (1.3 px error, 30 % spread of the scale along the path) that
-    only the parabola fit caught. The relaxed retry lets COLMAP choose first.
+    ground) and converged to a warped model (1.1-1.3 px error, 30 % spread of the scale along the path) that
+    only the parabola fit caught. One mid pair is not always enough: on a rolling-hills hop (16 frames)
+    pairs (6, 10) and (5, 11) failed and COLMAP's own choice was warped, while (7, 11) gave 0.35 px and a
+    good fit. So several pairs around the middle are tried (each costs ~1 s), in both the first try and
+    the relaxed retry, before COLMAP chooses.
     """
-    if relaxed or len(names) < 5:
+    if len(names) < 5:
         return [(-1, -1)]
     ids = _image_ids(db_path)
     mid = len(names) // 2
-    pairs = []
-    for gap in (4, 6):
-        i1, i2 = max(mid - gap // 2, 0), min(mid + gap // 2, len(names) - 1)
-        if names[i1] in ids and names[i2] in ids:
-            pairs.append((ids[names[i1]], ids[names[i2]]))
-    return [*pairs, (-1, -1)]
+    pairs: list[tuple[int, int]] = []
+    for shift in (0, 1, -1, 2, -2):
+        for gap in (4, 6) if not relaxed else (4, 6, 3):
+            i1, i2 = mid + shift - gap // 2, mid + shift + (gap - gap // 2)
+            if 0 <= i1 < i2 < len(names) and names[i1] in ids and names[i2] in ids:
+                pair = (ids[names[i1]], ids[names[i2]])
+                if pair not in pairs:
+                    pairs.append(pair)
+    return [*pairs[:MAX_INIT_PAIRS], (-1, -1)]
+
+
+MAX_INIT_PAIRS = 8  # bounds the mapping time of a hard hop (~1 s per failed try)
+MAX_MEAN_REPROJ_PX = 0.7  # good hop models have 0.25-0.35 px; warped ones 1.1-1.3 px
 
 
 def run_sfm(
@@ -171,20 +181,29 @@ def map_database(
     if cfg.deterministic:
         pycolmap.set_random_seed(cfg.seed)
     mapping = _options(cfg, relaxed)[-1]
-    models = {}
+    rec = None
+    best_key = (-1, 0.0)
     for attempt in _init_pairs(db_path, names, relaxed):
         mapping.init_image_id1, mapping.init_image_id2 = attempt
         out = sparse_dir / f"try_{attempt[0]}_{attempt[1]}"
         shutil.rmtree(out, ignore_errors=True)  # left by a failed earlier mapping of this database
         out.mkdir()
         models = pycolmap.incremental_mapping(db_path, image_dir, out, options=mapping)
-        if models and max(m.num_reg_images() for m in models.values()) >= 0.6 * len(names):
+        if not models:
+            continue
+        # The model with the most registered images (there is one unless mapping split the sequence).
+        cand = max(models.values(), key=lambda m: m.num_reg_images())
+        err = float(cand.compute_mean_reprojection_error())
+        enough = cand.num_reg_images() >= 0.6 * len(names)
+        # Fallback order when no try passes: enough images first, then the lower reprojection error.
+        key = (int(enough), -err)
+        if key > best_key:
+            rec, best_key = cand, key
+        if enough and err <= MAX_MEAN_REPROJ_PX:
             break
     seconds = time.perf_counter() - t0
-    if not models:
+    if rec is None:
         return SfmResult(False, "incremental mapping produced no model", len(names), seconds=seconds)
-    # Keep the model with the most registered images (there is one unless mapping split the sequence).
-    rec = max(models.values(), key=lambda m: m.num_reg_images())
     model_dir = sparse_dir / "0"
     model_dir.mkdir(parents=True, exist_ok=True)
     rec.write(model_dir)

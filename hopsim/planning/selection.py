@@ -13,9 +13,9 @@ goal direction), which is also what makes Fig. 12 an angular map.
 
 Note on the safety normalisation: dividing by the image maximum (the paper's "normalised") lets one
 wide open area devalue every narrower one, e.g. a plateau 4 m across against a valley 20 m across,
-although the error ellipse already keeps every safe pixel clear of hazards. Clearance beyond a
-half-metre (beyond the error ellipse, which is already kept clear) adds little safety, so by default the term saturates at ``safety_saturation_m``;
-set it to 0 for the paper's max-normalisation.
+although the error ellipse already keeps every safe pixel clear of hazards. Clearance beyond about
+half a metre (on top of the ellipse, which is already kept clear) adds little safety, so by default
+the term saturates at ``safety_saturation_m``; set it to 0 for the paper's max-normalisation.
 """
 
 from __future__ import annotations

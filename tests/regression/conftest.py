@@ -1,14 +1,4 @@
-"""The regression suite runs only when asked for (``pytest -m regression``): it takes up to 30 min."""
+"""The regression suite runs with the rest of the tests (it is part of CI, ~15-25 min on 2 cores).
 
-from __future__ import annotations
-
-import pytest
-
-
-def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
-    if "regression" in (config.getoption("-m") or ""):
-        return
-    skip = pytest.mark.skip(reason="success-rate regression suite: run with -m regression")
-    for item in items:
-        if "regression" in item.keywords:
-            item.add_marker(skip)
+For a fast local loop deselect it: ``pytest -m "not regression"`` (or ``make test-fast``).
+"""

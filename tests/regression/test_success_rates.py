@@ -1,6 +1,7 @@
 """Success rates of the fixed regression batch stay above the recorded thresholds (marker: regression).
 
-Run with ``pytest -m regression tests/regression``; set HOPSIM_REGRESSION_RUN_DIR to reuse (resume)
+Runs with the whole suite (``make test``), or alone: ``pytest tests/regression``;
+set HOPSIM_REGRESSION_RUN_DIR to reuse (resume)
 a run directory between invocations. Thresholds come from benchmarks/set_thresholds.py.
 """
 
