@@ -95,3 +95,28 @@ def test_cli_unknown_planner_lists_valid_names() -> None:
     assert res.returncode == 2
     assert "unknown planner 'teleport'; valid: " in res.stderr and "blind" in res.stderr
     assert len(res.stderr.strip().splitlines()) == 1
+
+
+def test_cli_plan_on_a_cloud_file(tmp_path: Path) -> None:
+    from hopsim.planning.synthetic import flat_ground, terrain_cloud
+
+    cloud = tmp_path / "flat.ply"
+    terrain_cloud(flat_ground, 50_000, radius=9.0, seed=0).save_ply(cloud)
+    out = tmp_path / "plan"
+    res = _cli("plan", str(cloud), "--position", "0,0,0", "--goal", "20,0", "--planner", "protrusion",
+               "--out", str(out))
+    assert res.returncode == 0, res.stderr
+    import json
+
+    plan = json.loads((out / "plan.json").read_text())
+    assert plan["status"] == "ok"
+    assert 2.0 <= plan["distance_m"] <= 7.0 and abs(plan["deviation_deg"]) < 5.0
+    assert {"target", "heading_deg", "launch_angle_deg", "launch_speed", "ellipse"} <= set(plan)
+    assert any(out.rglob("*.png"))
+
+
+def test_cli_plan_missing_file_and_bad_position(tmp_path: Path) -> None:
+    res = _cli("plan", str(tmp_path / "none.ply"), "--position", "0,0,0", "--goal", "1,0", "--out", str(tmp_path))
+    assert res.returncode == 2 and "none.ply: no such file" in res.stderr
+    res = _cli("plan", str(tmp_path / "none.ply"), "--position", "0,0", "--goal", "1,0", "--out", str(tmp_path))
+    assert res.returncode == 2 and "--position: expected 3" in res.stderr
