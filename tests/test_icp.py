@@ -73,3 +73,24 @@ def test_overlap_center_follows_the_shared_ground() -> None:
     new = _textured_flat(-2.0, 2.0, 0.0, 8.0, 1)
     c = overlap_center(prev, new, np.array([0.0, 0.0, 0.3]), np.pi / 2, VisionConfig())
     assert abs(c[0]) < 0.3 and 0.5 < c[1] < 1.5  # the middle of x in [-2, 2], y in [0, 2]
+
+
+def test_yaw_search_recovers_a_failed_turn() -> None:
+    # The new cloud's yaw is off by 60 deg about its launch point (a failed turn): the colour match at
+    # the commanded yaw fails, the search finds the turn, then ICP the offset.
+    from hopsim.perception.icp import rotated_about
+
+    pivot = np.array([1.0, 0.5, 0.0])
+    prev = _textured_flat(-4.0, 4.0, -4.0, 4.0, 0)
+    truth = _textured_flat(-3.0, 5.0, -3.0, 4.0, 1)
+    offset = np.array([0.2, -0.15, 0.03])
+    new = rotated_about(truth, np.deg2rad(60.0), pivot).translated(offset)
+    res = correct_position(prev, new, pivot[:2], VisionConfig(), pivot=pivot + offset)
+    assert res.applied, res.reason
+    assert abs(np.degrees(res.yaw_rad) + 60.0) < 1.5
+    fixed = rotated_about(new, res.yaw_rad, pivot + offset).translated(res.translation)
+    probe = np.array([[3.0, 2.0, 0.0]])  # a point 2.5 m from the pivot lands within a few cm of the truth
+    moved = rotated_about(rotated_about(PointCloud(probe, probe, probe), np.deg2rad(60.0), pivot).translated(offset),
+                          res.yaw_rad, pivot + offset).translated(res.translation)
+    assert np.linalg.norm(moved.points[0, :2] - probe[0, :2]) < 0.06
+    assert len(fixed) == len(new)

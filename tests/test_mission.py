@@ -72,3 +72,14 @@ def _np(o: object) -> object:
     if isinstance(o, np.generic):
         return o.item()
     raise TypeError(type(o))
+
+
+def test_no_safe_target_is_an_outcome_with_its_record(tmp_path: Path) -> None:
+    # Δs = 2 m: every error ellipse is wider than the planner accepts, so the first planned hop has
+    # no target (Δs only perturbs the estimate; the bootstrap hop itself flies as usual)
+    cfg = load_scenario("flat-rocky", [*REDUCED, "noise.position_m=2.0", "seed=1"])
+    record = run_mission(cfg, tmp_path, save_artifacts=False)
+    assert record["status"] == "no_safe_target"
+    assert record["hops"][-1]["outcome"] == "no_safe_target"
+    assert json.loads((tmp_path / "record.json").read_text())["status"] == "no_safe_target"
+    assert (tmp_path / "trajectory.png").is_file()

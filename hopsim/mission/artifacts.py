@@ -57,12 +57,12 @@ def write_trajectory_plot(terrain: Terrain, record: dict[str, Any], path: Path) 
         ax.add_patch(plt.Circle((rock.center[0], rock.center[1]), rock.radius, color="k", alpha=0.5, lw=0))
     hops = record["hops"]
     for h in hops:
-        traj = np.asarray(h["trajectory"])
+        traj = np.asarray(h.get("trajectory", []))  # a no_safe_target hop never flew
         if len(traj):
             ax.plot(traj[:, 1], traj[:, 2], "-", color="tab:red", lw=1)
         if h.get("target") is not None:
             ax.plot(h["target"][0], h["target"][1], "x", color="tab:blue")
-    est = [record["start"]] + [h["rest_estimate"] for h in hops]
+    est = [record["start"]] + [h["rest_estimate"] for h in hops if "rest_estimate" in h]
     ax.plot([p[0] for p in est], [p[1] for p in est], "o--", color="tab:orange", ms=3, lw=0.8, label="estimate")
     gx, gy = record["goal"]
     ax.add_patch(plt.Circle((gx, gy), record["goal_radius_m"], fill=False, color="gold", lw=2))

@@ -230,5 +230,8 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
         "hops": state.hops,
     }
     write_record(record, out_dir / "record.json")
-    write_trajectory_plot(terrain, record, out_dir / "trajectory.png")
+    try:
+        write_trajectory_plot(terrain, record, out_dir / "trajectory.png")
+    except Exception as exc:  # a figure must never turn a finished mission into a crash
+        (out_dir / "trajectory_error.txt").write_text(f"{type(exc).__name__}: {exc}\n")
     return record

@@ -66,12 +66,22 @@ class VisionConfig(Section):
     icp_xy_prior: float = param(
         0.05, unit="-", doc="weight (per point) holding ICP's x, y at the colour alignment; ~ squared slope", ge=0
     )
+    icp_yaw_search: bool = param(
+        True, unit="bool", doc="search the yaw too when the colour alignment fails at the commanded heading"
+    )
+    icp_yaw_search_below_ncc: float = param(
+        0.45, unit="-", doc="colour NCC below which the yaw is searched (good alignments: 0.6-0.8)", ge=-1, le=1
+    )
+    icp_yaw_step_deg: float = param(6.0, unit="deg", doc="coarse step of the yaw search", gt=0, le=90)
     icp_min_fitness: float = param(0.3, unit="-", doc="overlap fraction below which an alignment fails", ge=0, le=1)
     icp_max_rmse_m: float = param(
         0.033, unit="m", doc="inlier RMSE above which an alignment is rejected (good ones 0.023-0.030, warped 0.036)",
         gt=0,
     )
-    icp_max_correction_m: float = param(2.0, unit="m", doc="corrections larger than this are rejected", gt=0)
+    icp_max_correction_m: float = param(
+        4.0, unit="m", doc="corrections larger than this are rejected, and the colour search range (bounces: <= 3.6 m)",
+        gt=0,
+    )
     # --- retry
     retry_relaxed: bool = param(True, unit="bool", doc="retry a failed reconstruction once with relaxed settings")
 

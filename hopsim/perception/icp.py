@@ -18,7 +18,9 @@ rolling ground the geometry hardly fixes x, y, so ICP starts from a colour align
 the two clouds' orthophotos (:func:`coarse_xy`) -- and a weak prior holds x, y there unless the
 slopes in the overlap say otherwise. (The large in-loop errors first blamed on ICP were a yaw error
 of each cloud, now fixed in hopsim/perception/scale.py: ICP had been aligning correctly to a
-previous cloud that was itself rotated by up to 4.7 deg.)
+previous cloud that was itself rotated by up to 4.7 deg.) (3) A failed turn (88 deg off, seen once in
+a 12-hop rolling-hills mission) rotates the new cloud about its launch point; when the colour match at
+the commanded yaw fails, the yaw is searched (:func:`_yaw_search`) and applied about the launch point.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ class IcpResult:
     iterations: int
     num_points: int  # new-cloud points used in the last round
     coarse_ncc: float = float("nan")  # peak NCC of the colour (orthophoto) alignment; NaN = not run
+    yaw_rad: float = 0.0  # turn about the caller's pivot, applied before the translation
 
 
 def overlap_center(
@@ -150,6 +153,45 @@ def coarse_xy(
     return np.array([(j + dj - k) * cell_m, (i + di - k) * cell_m]), peak
 
 
+def rotated_about(pc: PointCloud, yaw_rad: float, pivot: np.ndarray) -> PointCloud:
+    """The cloud turned by ``yaw_rad`` about the vertical through ``pivot`` (normals turned too)."""
+    R = yaw_matrix(yaw_rad)
+    piv = np.asarray(pivot, float)
+    return PointCloud((pc.points - piv) @ R.T + piv, pc.normals @ R.T, pc.colors)
+
+
+def yaw_matrix(yaw_rad: float) -> np.ndarray:
+    c, s = np.cos(yaw_rad), np.sin(yaw_rad)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def _yaw_search(
+    prev_cloud: PointCloud, new_cloud: PointCloud, pivot: np.ndarray, cfg: VisionConfig
+) -> tuple[float, np.ndarray, float]:
+    """Best (yaw, xy, NCC peak) of the colour alignment over all yaws about ``pivot`` (the launch point).
+
+    The commanded heading fixes each cloud's yaw; a failed turn (an 88 deg turn error was seen on
+    rolling-hills) rotates the whole cloud about the launch point, which no translation can undo.
+    A coarse sweep, then a 1 deg refinement around the best; ~60 orthophoto correlations (~5-10 s),
+    so it runs only when the alignment at the commanded yaw fails.
+    """
+    half = cfg.icp_section_m
+
+    def score(yaw_deg: float) -> tuple[float, np.ndarray]:
+        xy, peak = coarse_xy(prev_cloud, rotated_about(new_cloud, np.deg2rad(yaw_deg), pivot), pivot, half,
+                             cfg.icp_max_correction_m)
+        return peak, xy
+
+    step = cfg.icp_yaw_step_deg
+    results = {float(y): score(float(y)) for y in np.arange(-180.0, 180.0, step)}
+    best = max(results, key=lambda y: results[y][0])
+    for y in np.arange(best - step + 1.0, best + step, 1.0):
+        if float(y) not in results:
+            results[float(y)] = score(float(y))
+    best = max(results, key=lambda y: results[y][0])
+    return float(np.deg2rad(best)), results[best][1], results[best][0]
+
+
 def correct_position(
     prev_cloud: PointCloud,
     new_cloud: PointCloud,
@@ -158,11 +200,15 @@ def correct_position(
     *,
     rounds: int = 4,
     iterations: int = 10,
+    pivot: np.ndarray | None = None,
 ) -> IcpResult:
     """Estimate the translation that moves ``new_cloud`` onto ``prev_cloud`` (both world frame, m).
 
     ``center_xy`` is where both hops see the ground (ahead of the new hop's launch point, which is the
     previous hop's landing estimate); without it, the centre of the overlap of the bounding boxes.
+    With ``pivot`` (the new launch point) and the colour alignment failing at the commanded yaw, the
+    yaw is searched too; the result then holds ``yaw_rad``: turn the new cloud by it about ``pivot``
+    first, then translate.
     """
     from scipy.spatial import cKDTree
 
@@ -181,8 +227,16 @@ def correct_position(
     t = np.zeros(3)
     prior = np.zeros(3)  # per-axis weight (fraction of the point count) pulling t towards t_prior
     coarse_peak = float("nan")
+    yaw = 0.0
     if cfg.icp_coarse_xy:
         xy, coarse_peak = coarse_xy(prev_cloud, new_cloud, center_xy, cfg.icp_section_m, cfg.icp_max_correction_m)
+        if pivot is not None and cfg.icp_yaw_search and coarse_peak < cfg.icp_yaw_search_below_ncc:
+            y_best, xy_best, peak_best = _yaw_search(prev_cloud, new_cloud, np.asarray(pivot, float), cfg)
+            # Only a clearly better match turns the cloud (the NCC of a wrong yaw is ~0.1-0.25).
+            if peak_best >= cfg.icp_yaw_search_below_ncc and peak_best > coarse_peak + 0.2:
+                yaw, xy, coarse_peak = y_best, xy_best, peak_best
+                new_cloud = rotated_about(new_cloud, yaw, np.asarray(pivot, float))
+                center_xy = np.asarray(pivot, float)[:2]
         if coarse_peak >= cfg.icp_coarse_min_ncc:
             # Height offset at that shift: median vertical gap between horizontally coincident points.
             tree2 = cKDTree(prev_cloud.points[:, :2])
@@ -244,4 +298,4 @@ def correct_position(
         reason = f"correction {np.linalg.norm(t):.2f} m > {cfg.icp_max_correction_m}"
     if reason:
         return IcpResult(False, reason, zero, fitness, rmse, n_iter, n_used)
-    return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak)
+    return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak, yaw)

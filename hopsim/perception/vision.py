@@ -1,9 +1,12 @@
 """Monocular vision perception for one hop: SfM -> parabola scale -> dense cloud -> (ICP) -> landing.
 
 Entry point :func:`perceive_vision`. It never raises for a failed reconstruction: too few registered
-images or a degenerate parabola fit is retried once with relaxed SfM settings, then reported as
-status "failed" with a reason. Artefacts stay in ``work_dir``: ``images/``, ``database.db``,
-``sparse/0`` (COLMAP model), ``sparse/points3D.ply``, ``cloud.ply`` and ``vision_poses.json``.
+images or a degenerate parabola fit is retried, first cheaply (relaxed mapping on the same matches),
+then with fully relaxed SfM, then reported as status "failed" with a reason. The world yaw comes from
+the body axis at release (see :func:`hopsim.perception.scale.fit_trajectory`), the position from the
+launch estimate corrected by ICP against the previous hop's cloud. Artefacts stay in ``work_dir``:
+``images/``, ``database.db``, ``sparse/0`` (COLMAP model), ``sparse/points3D.ply``, ``cloud.ply``
+and ``vision_poses.json``.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from scipy.spatial import cKDTree
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig
 from hopsim.perception.dense import reconstruct_dense
-from hopsim.perception.icp import correct_position, overlap_center
+from hopsim.perception.icp import correct_position, overlap_center, rotated_about, yaw_matrix
 from hopsim.perception.scale import ScaleResult, fit_trajectory, predict_landing
 from hopsim.perception.sfm import SfmResult, map_database, run_sfm
 from hopsim.perception.types import PerceptionResult
@@ -182,7 +185,8 @@ def perceive_vision(
     if prev_cloud is not None and vc.icp_enabled and len(prev_cloud):
         t0 = time.perf_counter()
         # Both hops see the ground around the new launch point (the old one on its descent): align there.
-        icp = correct_position(prev_cloud, cloud, overlap_center(prev_cloud, cloud, launch, heading_rad, vc), vc)
+        center = overlap_center(prev_cloud, cloud, launch, heading_rad, vc)
+        icp = correct_position(prev_cloud, cloud, center, vc, pivot=launch)
         timing["icp"] = time.perf_counter() - t0
         metrics.update(
             icp_applied=icp.applied,
@@ -192,11 +196,20 @@ def perceive_vision(
             icp_translation=icp.translation.tolist(),
             icp_coarse_ncc=icp.coarse_ncc,
         )
+        metrics["icp_yaw_deg"] = float(np.degrees(icp.yaw_rad))
         if icp.applied:
+            # x -> R (x - launch) + launch + t: the yaw (usually 0) turns about the launch point.
+            R = yaw_matrix(icp.yaw_rad)
             correction = icp.translation
-            cloud = cloud.translated(correction)
-            landing = landing + correction
-            poses_w = [np.vstack([np.hstack([T[:3, :3], (T[:3, 3] + correction)[:, None]]), T[3:]]) for T in poses_w]
+            cloud = rotated_about(cloud, icp.yaw_rad, launch).translated(correction)
+            landing = R @ (landing - launch) + launch + correction
+            moved = []
+            for T in poses_w:
+                M = np.eye(4)
+                M[:3, :3] = R @ T[:3, :3]
+                M[:3, 3] = R @ (T[:3, 3] - launch) + launch + correction
+                moved.append(M)
+            poses_w = moved
     metrics["launch_corrected"] = (launch + correction).tolist()
 
     cloud.save_ply(work_dir / "cloud.ply")

@@ -22,40 +22,40 @@ rugged:
 not_worse_tolerance: 0
 min_success_rate:
   flat-rocky:
-    normal: 0.0
-    protrusion: 0.0
+    normal: 0.45
+    protrusion: 0.35
   rolling-hills:
     normal: 0.3
-    protrusion: 0.15
+    protrusion: 0.2
   valley-plateau:
-    normal: 0.3
-    protrusion: 0.2
+    normal: 0.7
+    protrusion: 0.45
   crater-field:
-    normal: 0.2
-    protrusion: 0.2
+    normal: 0.35
+    protrusion: 0.3
 reference:
   date: '2026-12-13'
-  run_dir: /tmp/bt/regr
+  run_dir: runs/regression-thresholds
   rates:
     flat-rocky:
       normal:
-        successes: 1
+        successes: 8
         n: 10
-        rate: 0.1
+        rate: 0.8
         wilson95:
-        - 0.0179
-        - 0.4042
+        - 0.4902
+        - 0.9433
         failures:
-          crashed: 9
+          collision: 2
       protrusion:
-        successes: 1
+        successes: 7
         n: 10
-        rate: 0.1
+        rate: 0.7
         wilson95:
-        - 0.0179
-        - 0.4042
+        - 0.3968
+        - 0.8922
         failures:
-          crashed: 9
+          collision: 3
     rolling-hills:
       normal:
         successes: 6
@@ -65,23 +65,52 @@ reference:
         - 0.3127
         - 0.8318
         failures:
+          collision: 1
+          unsafe_landing: 1
           tipped: 1
-          no_safe_target: 1
-          max_hops: 2
+          physics_error: 1
       protrusion:
-        successes: 4
+        successes: 5
         n: 10
-        rate: 0.4
+        rate: 0.5
         wilson95:
-        - 0.1682
-        - 0.6873
+        - 0.2366
+        - 0.7634
         failures:
           collision: 1
           tipped: 1
-          no_safe_target: 3
-          max_hops: 1
+          crashed: 3
     valley-plateau:
       normal:
+        successes: 10
+        n: 10
+        rate: 1.0
+        wilson95:
+        - 0.7225
+        - 1.0
+        failures: {}
+      protrusion:
+        successes: 8
+        n: 10
+        rate: 0.8
+        wilson95:
+        - 0.4902
+        - 0.9433
+        failures:
+          collision: 1
+          crashed: 1
+    crater-field:
+      normal:
+        successes: 7
+        n: 10
+        rate: 0.7
+        wilson95:
+        - 0.3968
+        - 0.8922
+        failures:
+          physics_error: 1
+          crashed: 2
+      protrusion:
         successes: 6
         n: 10
         rate: 0.6
@@ -89,39 +118,5 @@ reference:
         - 0.3127
         - 0.8318
         failures:
-          collision: 1
-          max_hops: 3
-      protrusion:
-        successes: 5
-        n: 10
-        rate: 0.5
-        wilson95:
-        - 0.2366
-        - 0.7634
-        failures:
-          max_hops: 4
-          physics_error: 1
-    crater-field:
-      normal:
-        successes: 5
-        n: 10
-        rate: 0.5
-        wilson95:
-        - 0.2366
-        - 0.7634
-        failures:
-          collision: 1
-          no_safe_target: 1
-          max_hops: 3
-      protrusion:
-        successes: 5
-        n: 10
-        rate: 0.5
-        wilson95:
-        - 0.2366
-        - 0.7634
-        failures:
-          collision: 1
-          unsafe_landing: 1
           tipped: 1
-          max_hops: 2
+          crashed: 3
