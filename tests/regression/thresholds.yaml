@@ -19,7 +19,9 @@ rugged:
 - rolling-hills
 - valley-plateau
 - crater-field
-not_worse_tolerance: 0
+# With 10 paired seeds a one-mission difference is noise (exact McNemar p = 1): "normal not worse"
+# fails only when protrusion wins by 2+ missions.
+not_worse_tolerance: 1
 min_success_rate:
   flat-rocky:
     normal: 0.45
@@ -79,7 +81,7 @@ reference:
         failures:
           collision: 1
           tipped: 1
-          crashed: 3
+          no_safe_target: 3
     valley-plateau:
       normal:
         successes: 10
@@ -98,7 +100,7 @@ reference:
         - 0.9433
         failures:
           collision: 1
-          crashed: 1
+          no_safe_target: 1
     crater-field:
       normal:
         successes: 7
@@ -108,8 +110,8 @@ reference:
         - 0.3968
         - 0.8922
         failures:
+          no_safe_target: 2
           physics_error: 1
-          crashed: 2
       protrusion:
         successes: 6
         n: 10
@@ -119,4 +121,4 @@ reference:
         - 0.8318
         failures:
           tipped: 1
-          crashed: 3
+          no_safe_target: 3
