@@ -37,7 +37,7 @@ class MissionState:
     status: str | None = None
 
 
-def _draw_and_fly(world: Any, camera: BodyCamera, plan: PlanResult, noise: HopNoise, cfg: ScenarioConfig,
+def _turn_and_fly(world: Any, camera: BodyCamera, plan: PlanResult, noise: HopNoise, cfg: ScenarioConfig,
                   rng: np.random.Generator) -> tuple[Any, Any, FrameSet]:
     """Turn to the plan's heading, launch with the injected errors and render the flight."""
     from hopsim.sim.hop import execute_hop, launch_errors, turn_to
@@ -174,7 +174,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                 break
             noise = noise_streams.draw()
             t0 = time.perf_counter()
-            turn, hop, frames = _draw_and_fly(world, camera, plan, noise, cfg, noise_streams.camera_rng())
+            turn, hop, frames = _turn_and_fly(world, camera, plan, noise, cfg, noise_streams.camera_rng())
             timing["fly"] = time.perf_counter() - t0
             fatal = status_for_hop_outcome(hop.outcome)
             perceived = None
@@ -197,14 +197,14 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
             if fatal is not None:
                 state.status = fatal
                 break
+            if np.linalg.norm(hop.rest_true[:2] - goal) <= cfg.goal.radius_m:
+                state.status = "reached_goal"  # judged on the truth, whatever the rover now believes
+                break
             if perceived is None or perceived.result.status != "ok":
                 state.status = "perception_failed"
                 break
             state.estimate = perceived.estimate
             state.cloud = perceived.result.cloud
-            if np.linalg.norm(hop.rest_true[:2] - goal) <= cfg.goal.radius_m:
-                state.status = "reached_goal"
-                break
         else:
             state.status = "max_hops"
     finally:
