@@ -24,8 +24,6 @@ from hopsim.terrain.types import Terrain
 HOPPER_XML = Path(__file__).resolve().parents[2] / "models" / "hopper" / "hopper.xml"
 NEAR_CLIP_M = 0.01  # absolute near clipping distance of the renderer
 FAR_CLIP_M = 400.0  # absolute far clipping distance (keeps depth precision reasonable)
-# MuJoCo cameras look along their -z with y up; OpenCV looks along +z with y down.
-MJ_TO_CV = np.diag([1.0, -1.0, -1.0])
 
 
 def damping_for_restitution(stiffness: float, restitution: float) -> float:
@@ -302,11 +300,9 @@ def camera_pose_world(world: World) -> np.ndarray:
 
     Reads data.cam_xpos / cam_xmat, so call it after mj_forward (on_frame is).
     """
-    d, cid = world.data, world.ids.camera
-    T = np.eye(4)
-    T[:3, :3] = d.cam_xmat[cid].reshape(3, 3) @ MJ_TO_CV
-    T[:3, 3] = d.cam_xpos[cid]
-    return T
+    from hopsim.render.camera import camera_pose_world as pose  # one definition of the convention
+
+    return pose(world.model, world.data, names.CAMERA)
 
 
 def cog_pose_world(world: World) -> np.ndarray:
