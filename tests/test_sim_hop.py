@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import os
 
 import mujoco
 import numpy as np
@@ -24,15 +23,7 @@ G = 1.62
 THETA = np.deg2rad(45.0)
 
 
-@pytest.fixture(scope="module", autouse=True)
-def _cache(tmp_path_factory):
-    old = os.environ.get("HOPSIM_CACHE")
-    os.environ["HOPSIM_CACHE"] = str(tmp_path_factory.mktemp("hopsim_cache"))
-    yield
-    if old is None:
-        os.environ.pop("HOPSIM_CACHE", None)
-    else:
-        os.environ["HOPSIM_CACHE"] = old
+pytestmark = pytest.mark.usefixtures("isolated_cache")  # calibration measured afresh, not read from .cache
 
 
 def _world(terrain):
