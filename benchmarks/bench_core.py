@@ -22,7 +22,6 @@ def main() -> None:
     args = ap.parse_args()
     backend = select_gl_backend()
     import mujoco
-    import numpy as np
 
     from hopsim.config import load_scenario
     from hopsim.mission.loop import run_mission
@@ -76,7 +75,6 @@ def main() -> None:
     print(f"| render ms per RGB + depth frame (oracle) | {rgbd_ms:.1f} | - |")
     label = f"oracle-mode hops/min ({args.missions} missions, {hops} hops, no artefacts)"
     print(f"| {label} | {hops / secs * 60:.1f} | >= 60 |")
-    _ = np
 
 
 if __name__ == "__main__":

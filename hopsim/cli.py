@@ -38,7 +38,7 @@ def _scenario_overrides(args: argparse.Namespace) -> list[str]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hopsim.config import load_scenario
-    from hopsim.planning.base import PLANNERS, make_planner  # noqa: F401
+    from hopsim.planning.base import PLANNERS
     from hopsim.render.gl import select_gl_backend
 
     cfg = load_scenario(args.scenario, _scenario_overrides(args))

@@ -78,6 +78,7 @@ class PolarGrids:
     dist_m: np.ndarray  # (n, n) float64, horizontal distance of each pixel centre from the rover
     bearing_rad: np.ndarray  # (n, n) float64, angle of the pixel from the goal direction, [-π, π]
     cos_goal: np.ndarray  # (n, n) float64, cosine of that angle
+    px_m: float  # pixel side, m
 
 
 @lru_cache(maxsize=8)
@@ -94,4 +95,4 @@ def polar_grids(n_px: int, half_size_m: float) -> PolarGrids:
         cos_goal = np.where(d > 0, b / np.where(d > 0, d, 1.0), 1.0)
     for arr in (d, bearing, cos_goal):
         arr.setflags(write=False)
-    return PolarGrids(d, bearing, cos_goal)
+    return PolarGrids(d, bearing, cos_goal, px)

@@ -67,9 +67,7 @@ def _safety_term(dt_px: np.ndarray, polar: PolarGrids, saturation_m: float) -> n
     """The distance transform as a [0, 1] term: max-normalised, or saturated at ``saturation_m``."""
     if saturation_m <= 0:
         return _normalise(dt_px)
-    n = dt_px.shape[0]
-    px_m = float(polar.dist_m[n // 2, 0] - polar.dist_m[n // 2, 1])  # one pixel step along a row
-    return np.minimum(dt_px * np.float32(px_m / saturation_m), np.float32(1.0))
+    return np.minimum(dt_px * np.float32(polar.px_m / saturation_m), np.float32(1.0))
 
 
 @dataclass

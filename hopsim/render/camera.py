@@ -37,13 +37,15 @@ class BodyCamera:
         self.renderer = mujoco.Renderer(self.model, self.cfg.height, self.cfg.width)
         self.intrinsics = PinholeIntrinsics.from_fovy(self.cfg.width, self.cfg.height,
                                                       float(self.model.camera(self.camera).fovy[0]))
-        self._scratch = mujoco.MjData(self.model)
+        self._scratch: mujoco.MjData | None = None  # made on first use by blur / rolling shutter
 
     def _render_ahead(self, data: mujoco.MjData, dt: float) -> np.ndarray:
         """RGB as seen ``dt`` seconds after ``data`` (a scratch copy is stepped; ``data`` is untouched)."""
         if dt <= 0:
             self.renderer.update_scene(data, camera=self.camera)
             return self.renderer.render().astype(np.float32)
+        if self._scratch is None:
+            self._scratch = mujoco.MjData(self.model)
         mujoco.mj_copyData(self._scratch, self.model, data)
         for _ in range(max(1, round(dt / self.model.opt.timestep))):
             mujoco.mj_step(self.model, self._scratch)

@@ -37,7 +37,8 @@ def select_gl_backend() -> str:
         return "default"
     chosen = os.environ.get("MUJOCO_GL")
     if chosen:
-        os.environ.setdefault("PYOPENGL_PLATFORM", chosen if chosen in CANDIDATES else "")
+        if chosen in CANDIDATES:
+            os.environ.setdefault("PYOPENGL_PLATFORM", chosen)
         return chosen
     for backend in CANDIDATES:
         if _probe(backend):
