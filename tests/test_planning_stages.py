@@ -246,8 +246,8 @@ def test_pyramid_fill_at_holes_matches_cv2_resize() -> None:
 
 
 def test_truth_is_rotated_into_the_goal_up_frame() -> None:
+    from hopsim.evaluation.scoring import truth_on_plan_grid
     from hopsim.planning.base import PlanResult
-    from hopsim.planning.scoring import truth_on_plan_grid
     from hopsim.terrain.types import Terrain
 
     xs = np.linspace(-20, 20, 401)

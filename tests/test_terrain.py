@@ -55,7 +55,7 @@ def compile_world(t: Terrain) -> mujoco.MjModel:
 
 
 def test_registry_has_required_generators() -> None:
-    assert {"flat", "flat_rocky", "rolling", "valley_plateau", "crater_field"} <= set(GENERATORS)
+    assert {"flat", "flat_rocky", "rolling", "valley_plateau", "crater_field", "incline"} <= set(GENERATORS)
 
 
 @pytest.mark.parametrize("gen", GENERATORS)
@@ -66,7 +66,7 @@ def test_deterministic_per_seed(gen: str) -> None:
     assert len(a.rocks) == len(b.rocks)
     assert all(np.array_equal(r.vertices, q.vertices) for r, q in zip(a.rocks, b.rocks, strict=True))
     assert a.cache_key == b.cache_key != c.cache_key
-    if gen != "flat":  # flat has identical (zero) heights for every seed
+    if gen not in ("flat", "incline"):  # exact planes: identical heights for every seed
         assert not np.array_equal(a.heights, c.heights)
     assert not np.array_equal(a.texture, c.texture)
     assert len(a.rocks) != len(c.rocks) or not np.array_equal(a.rocks[0].vertices, c.rocks[0].vertices)
@@ -180,7 +180,10 @@ def test_compiles_and_steps_without_warnings(terrain: Terrain) -> None:
     for _ in range(500):
         mujoco.mj_step(m, d)
     assert all(w.number == 0 for w in d.warning)
-    assert abs(d.qpos[2] - (z + 0.1)) < 0.05  # resting on the ground
+    # resting on the ground where it is now (on a slope, e.g. incline, it rolls downhill)
+    x, y = np.array(d.qpos[0]), np.array(d.qpos[1])
+    rest = float(ground_height(terrain, x, y)) + 0.1 / float(ground_normal(terrain, x, y, 0.2)[2])
+    assert abs(d.qpos[2] - rest) < 0.05
 
 
 def tilted(a: float, b: float) -> Terrain:

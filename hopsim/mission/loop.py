@@ -33,6 +33,7 @@ class MissionState:
 
     estimate: np.ndarray  # (3,) CoG position estimate, m
     cloud: PointCloud | None = None  # the map from the last flight
+    cloud_frame_offset: np.ndarray | None = None  # evaluation only: cloud coords = true + this (m)
     hops: list[dict[str, Any]] = field(default_factory=list)
     status: str | None = None
 
@@ -161,7 +162,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                 plan.extras["planner"] = cfg.planner.name
             timing["plan"] = time.perf_counter() - t0
             t0 = time.perf_counter()
-            plan_score = score_hop_plan(plan, terrain, cfg)
+            plan_score = score_hop_plan(plan, terrain, cfg, state.cloud_frame_offset)
             timing["score"] = time.perf_counter() - t0
             hop_dir = out_dir / f"hop_{index:02d}"
             if plan.status != "ok":
@@ -205,6 +206,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                 break
             state.estimate = perceived.estimate
             state.cloud = perceived.result.cloud
+            state.cloud_frame_offset = perceived.frame_offset
         else:
             state.status = "max_hops"
     finally:

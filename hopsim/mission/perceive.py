@@ -21,11 +21,17 @@ if TYPE_CHECKING:
 
 @dataclass
 class PerceivedHop:
-    """A perception result plus the rover's new position estimate and the metrics for the record."""
+    """A perception result plus the rover's new position estimate and the metrics for the record.
+
+    ``frame_offset`` is for evaluation only (the rover never sees it): where the cloud's frame sits in
+    the world, cloud coordinates = true coordinates + offset, i.e. the launch position the cloud is
+    anchored on minus the true launch CoG. The next hop's plan is scored through it.
+    """
 
     result: PerceptionResult
     estimate: np.ndarray  # (3,) CoG estimate after this hop
     metrics: dict[str, Any] = field(default_factory=dict)
+    frame_offset: np.ndarray | None = None  # (3,) m, truth-derived; None when there is no cloud
 
 
 def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState, noise: HopNoise,
@@ -42,7 +48,10 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
         estimate = res.landing_estimate + noise.position_error_m
         metrics = dict(res.metrics)
         metrics["position_error_m"] = float(np.linalg.norm(estimate - hop.rest_true))
-        return PerceivedHop(res, estimate, metrics)
+        # perceive_oracle anchors the exact cloud on the launch estimate it was handed.
+        offset = np.asarray(state.estimate, float) - np.asarray(hop.start_true, float)
+        metrics["cloud_frame_offset"] = offset.tolist()
+        return PerceivedHop(res, estimate, metrics, offset)
     return _perceive_vision(cfg, frames, hop, state, heading_rad, terrain, hop_dir)
 
 
@@ -86,4 +95,7 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
     metrics["displacement_before_icp"] = (np.asarray(res.metrics["landing_before_icp"], float)
                                           - np.asarray(res.metrics["launch_before_icp"], float)).tolist()
     metrics["icp_correction"] = (launch_corrected - state.estimate).tolist()
-    return PerceivedHop(res, estimate, metrics)
+    # The cloud is anchored on the ICP-corrected launch point (ICP's small yaw is not modelled).
+    offset = launch_corrected - np.asarray(hop.start_true, float)
+    metrics["cloud_frame_offset"] = offset.tolist()
+    return PerceivedHop(res, estimate, metrics, offset)

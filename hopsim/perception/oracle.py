@@ -2,6 +2,9 @@
 
 The cloud's geometry relative to the launch point is exact, but it is anchored on the rover's
 position *estimate*, so localisation error propagates as it would with vision.
+This stage is ground truth by design: it is handed the true poses (it never reads the terrain or
+``hopsim.terrain.groundtruth``) and is the upper bound of what the camera allows, what vision would
+deliver if structure from motion, scale and dense matching were perfect.
 """
 
 from __future__ import annotations

@@ -54,6 +54,25 @@ class PlateauConfig(Section):
     wall_slope_deg: float = param(15.0, unit="deg", doc="slope of the valley walls", gt=0, lt=80)
 
 
+class InclineConfig(Section):
+    """A uniform slope through the start (incline generator), e.g. to reproduce launches from a slope.
+
+    Heights are z = tan(slope_deg)·(x·cos(azimuth_deg) + y·sin(azimuth_deg)): the plane rises toward
+    azimuth_deg (counter-clockwise from +x), falls toward azimuth_deg + 180° and passes through the
+    start at z(0, 0) = 0. It is an exact plane (no edge taper, no roughness) unless add_roughness is set.
+    """
+
+    slope_deg: float = param(10.0, unit="deg", doc="inclination of the plane from horizontal", ge=0, lt=60)
+    azimuth_deg: float = param(
+        0.0, unit="deg", doc="uphill direction, counter-clockwise from +x", allow_inf_nan=False
+    )
+    add_roughness: bool = param(
+        False, unit="bool",
+        doc="add terrain.roughness_m fractal roughness (terrain.roughness_wavelength_m) on top of the plane; "
+            "off by default so the plane is exact",
+    )
+
+
 class TerrainConfig(Section):
     """Procedural height field: hills, valleys, plateaus, craters and fractal roughness, plus rocks."""
 
@@ -75,3 +94,4 @@ class TerrainConfig(Section):
     rocks: RockConfig = param(RockConfig, unit="-", doc="rock field")
     craters: CraterConfig = param(CraterConfig, unit="-", doc="craters (crater_field generator)")
     plateau: PlateauConfig = param(PlateauConfig, unit="-", doc="valley and plateau (valley_plateau generator)")
+    incline: InclineConfig = param(InclineConfig, unit="-", doc="uniform slope through the start (incline generator)")

@@ -2,7 +2,8 @@
 
 A generator maps (config, height stream, X, Y) to the height grid; rocks and the albedo texture are
 added the same way for every generator, each from its own random stream. Every shipped scene keeps
-the start (0, 0) on level ground and its interesting relief inside ±25 m, tapering toward the edges.
+the start (0, 0) on level ground and its interesting relief inside ±25 m, tapering toward the edges;
+the exception is ``incline``, an untapered plane whose slope passes through the start at z = 0.
 """
 
 from __future__ import annotations
@@ -88,6 +89,30 @@ def flat(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.ndar
 def flat_rocky(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
     """Level ground with fractal roughness only; pair with a dense rock field (protrusion planner)."""
     return _roughness(cfg, rng, X, Y)
+
+
+@TERRAIN_GENERATORS.register("incline")
+def incline(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """A uniform slope for launches from inclined ground: the plane of ``terrain.incline``.
+
+    z = tan(slope_deg)·(x·cos(azimuth_deg) + y·sin(azimuth_deg)), rising toward ``azimuth_deg``
+    (counter-clockwise from +x), so the start (0, 0) is at z = 0 and the upward normal is tilted by
+    slope_deg toward the downhill direction azimuth_deg + 180°. The plane is deliberately not edge-
+    tapered (a taper would bend it inside the working area); it stays finite because the grid is
+    bounded: its height span is size_m·tan(slope)·(|cos az| + |sin az|) (≤ 49 m for 30° on 60 m),
+    which the hfield stores exactly up to float32 rounding of its normalised data (~1e-5 m even at
+    the 60° limit). MuJoCo's triangulated hfield reproduces a plane exactly between grid nodes.
+    Hills and ``terrain.roughness_m`` are ignored (an exact plane, identical for every seed) unless
+    ``terrain.incline.add_roughness`` is set, which adds the usual fractal roughness (seeded).
+    Rocks come from ``terrain.rocks`` as for every generator.
+    """
+    p = cfg.incline
+    grade = np.tan(np.radians(p.slope_deg))
+    az = np.radians(p.azimuth_deg)
+    h = grade * (X * np.cos(az) + Y * np.sin(az))
+    if p.add_roughness:
+        h = h + _roughness(cfg, rng, X, Y)
+    return h
 
 
 @TERRAIN_GENERATORS.register("rolling")

@@ -2,6 +2,10 @@
 
 The truth (``hopsim.terrain.groundtruth.safety_map``) is a world-aligned grid; :func:`truth_on_plan_grid`
 resamples it onto the planner's goal-up top level through the result's :class:`MapGeometry`.
+The planner's map lives in the frame of the cloud it was given, which is anchored on the rover's
+position *estimate*, not on the truth: map coordinates = true coordinates + the map frame's offset.
+The truth is therefore sampled at (map coordinate - offset), so that the score measures the planner's
+masks and not the localisation error (which the mission records separately).
 Rates are computed over the candidate annulus d_min <= d <= d_max only (elsewhere the planner
 does not decide anything):
   false-alarm rate = (planner unsafe and truly safe) / truly safe
@@ -18,6 +22,7 @@ import numpy as np
 
 from hopsim.planning.base import PlanResult
 from hopsim.planning.geometry import MapGeometry, polar_grids
+from hopsim.terrain.groundtruth import safety_map
 
 
 def _geometry(result: PlanResult) -> MapGeometry:
@@ -40,20 +45,25 @@ def resample_to_plan_grid(values: np.ndarray, xs: np.ndarray, ys: np.ndarray,
     return out, known
 
 
-def truth_on_plan_grid(terrain: Any, result: PlanResult, max_slope_deg: float,
-                       footprint_m: float) -> tuple[np.ndarray, np.ndarray]:
+def truth_on_plan_grid(terrain: Any, result: PlanResult, max_slope_deg: float, footprint_m: float, *,
+                       frame_offset: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """Ground-truth safety on ``result``'s top-level grid: (safe, known).
 
+    ``frame_offset`` ((2,) or (3,), m; only x and y matter for a safety mask) places the map frame
+    in the world: map coordinates = true coordinates + offset (e.g. the launch estimate minus the
+    true launch CoG of the flight that made the cloud). None means the map frame is the true one.
     The world-aligned truth square is made √2 larger than the plan square, at the same pixel size,
     so that it covers the rotated plan image whatever the goal direction.
     """
-    from hopsim.terrain.groundtruth import safety_map
-
     geom = _geometry(result)
+    off = np.zeros(2) if frame_offset is None else np.asarray(frame_offset, float).ravel()[:2]
+    if off.shape != (2,) or not np.all(np.isfinite(off)):
+        raise ValueError(f"frame_offset must be a finite (2,) or (3,) vector, got {frame_offset!r}")
     half = geom.half_size_m * np.sqrt(2.0)
     n = int(np.ceil(geom.n_px * np.sqrt(2.0)))
-    sm = safety_map(terrain, tuple(geom.center_xy), half, n, max_slope_deg, footprint_m)
-    return resample_to_plan_grid(sm.safe, sm.xs, sm.ys, geom)
+    sm = safety_map(terrain, tuple(geom.center_xy - off), half, n, max_slope_deg, footprint_m)
+    # The truth pixel at true (xs[j], ys[i]) sits at (xs[j], ys[i]) + offset in the map frame.
+    return resample_to_plan_grid(sm.safe, sm.xs + off[0], sm.ys + off[1], geom)
 
 
 def ellipse_pixels(geom: MapGeometry, row: int, col: int, a_px: float, b_px: float) -> np.ndarray:
