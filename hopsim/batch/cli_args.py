@@ -33,9 +33,9 @@ def _export(args: argparse.Namespace) -> int:
 
 
 def _compare(args: argparse.Namespace) -> int:
-    from hopsim.batch.compare import compare_run
+    from hopsim.batch.compare import compare_command
 
-    compare_run(args.run_dir)
+    compare_command(args.run_dirs, labels=args.labels, out=args.out)
     return 0
 
 
@@ -82,8 +82,17 @@ def add_batch_parsers(subparsers: Any) -> None:
     p.add_argument("--out", default=None, help="output directory (default RUN_DIR/export)")
     p.set_defaults(func=_export)
 
-    p = subparsers.add_parser("compare", help="success rates, failure modes and McNemar tests of a run")
-    p.add_argument("run_dir", metavar="RUN_DIR")
+    p = subparsers.add_parser(
+        "compare", help="success rates, failure modes and McNemar tests of a run, or of two runs paired by seed",
+        usage="%(prog)s [-h] RUN_DIR | RUN_A RUN_B [--labels A,B] [--out DIR]",
+        description="RUN_DIR: compare its planners, paired by (scenario, seed); files comparison.md/.csv in "
+        "RUN_DIR. RUN_A RUN_B: compare the two runs as two arms per (scenario, planner) both have, paired by "
+        "seed (seeds of one run only are left out of the pairing); files comparison_runs.md/.csv in RUN_B.")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="one run directory, or two to compare")
+    p.add_argument("--labels", default=None, metavar="A,B",
+                   help="names of the two runs (default: the directory names, or A,B when they are equal)")
+    p.add_argument("--out", default=None, metavar="DIR",
+                   help="directory for the comparison files (default: RUN_DIR, or RUN_B for two runs)")
     p.set_defaults(func=_compare)
 
     p = subparsers.add_parser("report", help="self-contained HTML report of a run")
