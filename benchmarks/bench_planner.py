@@ -22,7 +22,7 @@ from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import kernel, safe_mask, safe_mask_naive
 from hopsim.planning.synthetic import rocky_field, terrain_cloud
 
-CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), 0.05, 0.1)
+CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
 
 
 def main() -> None:

@@ -74,6 +74,33 @@ def cmd_plan(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_dispersion(args: argparse.Namespace) -> int:
+    from hopsim.config import load_scenario
+    from hopsim.evaluation.dispersion import no_noise_overrides, run_dispersion
+    from hopsim.planning.base import PLANNERS
+
+    if args.hops < 1:
+        raise UserError(f"--hops: must be >= 1, got {args.hops}")
+    sets = _scenario_overrides(args) + (no_noise_overrides() if args.no_noise else [])
+    cfg = load_scenario(args.scenario, sets)
+    import hopsim.planning.planners  # noqa: F401
+
+    PLANNERS.get(cfg.planner.name)
+    out = Path(args.out) if args.out else Path("runs") / f"dispersion-{cfg.name}-{cfg.planner.name}-seed{cfg.seed}"
+    print(f"hopsim dispersion: {cfg.name} | planner {cfg.planner.name} | {args.hops} hops | seed {cfg.seed}"
+          f"{' | no noise' if args.no_noise else ''}")
+    s = run_dispersion(cfg, args.hops, out, progress=print)["summary"]
+    if s["n_hops"]:
+        by = s["touchdown_coverage_by_level"]
+        print(f"touchdown coverage {s['touchdown_coverage']:.3f} at confidence {s['nominal_coverage']:g} "
+              f"(1-sigma: {by['0.3935']:.3f} vs 0.394); rest coverage {s['rest_coverage']:.3f}; "
+              f"bias along {s['bias_along_m']:+.3f} m, across {s['bias_across_m']:+.3f} m; "
+              f"rest - touchdown p50/p90 {s['rest_minus_touchdown_m']['p50']:.2f}/"
+              f"{s['rest_minus_touchdown_m']['p90']:.2f} m; failed launches {s['failed_launches']}")
+    print(f"outputs: {out}/dispersion.json, {out}/dispersion.png")
+    return 0
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     from hopsim.config import SCENARIO_DIR, load_scenario
 
@@ -110,6 +137,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, help="output directory")
     common(p)
     p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("dispersion", help="Monte Carlo check of the landing model: touchdowns vs the planned ellipse")
+    p.add_argument("scenario", help="scenario name or path to a YAML file")
+    p.add_argument("--hops", type=int, default=200, help="number of planned hops (default 200)")
+    p.add_argument("--planner", help="planner name")
+    p.add_argument("--seed", type=int, help="seed (terrain and the hops' positions and noise)")
+    p.add_argument("--no-noise", action="store_true", help="set every injected sigma to zero (shows the bias)")
+    p.add_argument("--out", help="output directory (default: runs/dispersion-<scenario>-<planner>-seed<N>)")
+    common(p)
+    p.set_defaults(func=cmd_dispersion)
 
     p = sub.add_parser("scenarios", help="list the shipped scenarios")
     p.set_defaults(func=cmd_scenarios)

@@ -30,7 +30,8 @@ from hopsim.errors import UserError
 
 ALL = "ALL"  # pooled over scenarios (pairs are then (scenario, seed))
 STATUS_ORDER = ("reached_goal", "collision", "unsafe_landing", "tipped", "no_safe_target", "max_hops",
-                "perception_failed", "out_of_bounds", "physics_error", "crashed", "timeout")
+                "perception_failed", "out_of_bounds", "physics_error", "time_limit", "stuck",
+                "crashed", "timeout")
 RUNS_STEM = "comparison_runs"  # file stem of the two-run form (the one-run form writes comparison.*)
 
 

@@ -91,12 +91,12 @@ def _rates(pred_safe: np.ndarray, truth: np.ndarray, region: np.ndarray) -> dict
             "false_alarms": fa, "misses": miss, "truly_safe_px": n_safe, "truly_unsafe_px": n_unsafe}
 
 
-def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None = None, *,
-               ellipse_sigma: float = 1.0, footprint_radius_m: float = 0.0) -> dict[str, Any]:
+def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None = None) -> dict[str, Any]:
     """Score ``result`` against the truth ``safety`` (bool, the planner's top-level grid).
 
     ``known`` (default all) limits the comparison to pixels where the truth is defined. The target
-    is truly safe when no truly-unsafe (or unknown) pixel centre lies within its error ellipse.
+    is truly safe when no truly-unsafe (or unknown) pixel centre lies within its cleared ellipse
+    (k·σ, k = ``result.ellipse_scale``; the truth already includes the footprint).
     """
     geom = _geometry(result)
     if safety.shape != (geom.n_px, geom.n_px):
@@ -111,8 +111,8 @@ def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None 
     out: dict[str, Any] = {**flat, "safe_mask": safe, "annulus_px": int(region.sum()), "status": result.status}
     if result.status == "ok":
         r, c = result.extras["target_pixel"]
-        a = (ellipse_sigma * result.ellipse_major_m + footprint_radius_m) / geom.px_m
-        b = (ellipse_sigma * result.ellipse_minor_m + footprint_radius_m) / geom.px_m
+        a = result.ellipse_scale * result.ellipse_major_m / geom.px_m
+        b = result.ellipse_scale * result.ellipse_minor_m / geom.px_m
         inside = ellipse_pixels(geom, r, c, a, b)
         out["target_pixel_safe"] = bool(truth[r, c] and known[r, c])
         out["target_truly_safe"] = bool(np.all(truth[inside] & known[inside]))

@@ -9,21 +9,20 @@ import numpy as np
 from hopsim.config import ScenarioConfig
 from hopsim.evaluation.scoring import score_plan, truth_on_plan_grid
 from hopsim.planning.base import PlanResult
-from hopsim.sim.hop import FOOTPRINT_M
 from hopsim.terrain.types import Terrain
 
 
-def score_hop_plan(plan: PlanResult, terrain: Terrain, cfg: ScenarioConfig,
+def score_hop_plan(plan: PlanResult, terrain: Terrain, cfg: ScenarioConfig, footprint_radius_m: float,
                    frame_offset: np.ndarray | None = None) -> dict[str, Any]:
     """False-alarm and miss rates of the planner's masks and whether its target is truly safe.
 
     Empty for planners without a map (``blind``). Scored like a lander's hazard detection: the
-    terrain's ground-truth safety map (slope at the footprint <= α, no rock under the footprint),
+    terrain's ground-truth safety map (slope at the footprint <= α, no rock under the footprint; the
+    footprint is the shell's, ``footprint_radius_m``, the same the planner and the judge use),
     registered on the map through ``frame_offset`` (map = true + offset; that of the cloud planned on).
     """
     if plan.geometry is None or "safe" not in plan.maps:
         return {}
-    truth, known = truth_on_plan_grid(terrain, plan, cfg.planner.max_slope_deg, FOOTPRINT_M,
+    truth, known = truth_on_plan_grid(terrain, plan, cfg.planner.max_slope_deg, 2.0 * footprint_radius_m,
                                       frame_offset=frame_offset)
-    return score_plan(plan, truth, known, ellipse_sigma=cfg.planner.ellipse_sigma,
-                      footprint_radius_m=cfg.planner.footprint_radius_m)
+    return score_plan(plan, truth, known)

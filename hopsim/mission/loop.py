@@ -16,7 +16,8 @@ import numpy as np
 from hopsim.config import ScenarioConfig, dump_scenario
 from hopsim.mission.artifacts import save_hop_artifacts, write_trajectory_plot
 from hopsim.mission.evaluate import score_hop_plan
-from hopsim.mission.noise import HopNoise, NoiseStreams
+from hopsim.mission.execute import Execution, execute_plan
+from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import perceive_hop
 from hopsim.mission.records import RECORD_VERSION, write_record
@@ -24,7 +25,6 @@ from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, Planner, PlanResult, make_planner, plan_context
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.render.camera import BodyCamera
-from hopsim.render.frames import FrameSet
 
 
 @dataclass
@@ -36,24 +36,6 @@ class MissionState:
     cloud_frame_offset: np.ndarray | None = None  # evaluation only: cloud coords = true + this (m)
     hops: list[dict[str, Any]] = field(default_factory=list)
     status: str | None = None
-
-
-def _turn_and_fly(world: Any, camera: BodyCamera, plan: PlanResult, noise: HopNoise, cfg: ScenarioConfig,
-                  rng: np.random.Generator) -> tuple[Any, Any, FrameSet]:
-    """Turn to the plan's heading, launch with the injected errors and render the flight."""
-    from hopsim.sim.hop import execute_hop, launch_errors, turn_to
-
-    turn = turn_to(world, plan.heading_rad)
-    frames = camera.new_frameset(world.cog_from_cam)
-
-    def on_frame(index: int, t: float) -> None:
-        frames.frames.append(camera.capture(world.data, index, t, rng))
-
-    errors = launch_errors(world, noise.speed_error_mps, noise.tilt_rad, noise.tilt_azimuth_rad)
-    hop = execute_hop(world, plan.launch_speed_mps, errors, frame_interval_s=cfg.camera.frame_interval_s,
-                      on_frame=on_frame, max_slope_deg=cfg.planner.max_slope_deg)
-    frames.cog_from_cam = hop.cog_from_cam  # with this hop's trim and tilt applied (they move the CoG)
-    return turn, hop, frames
 
 
 def _plan_numbers(plan: PlanResult) -> dict[str, Any]:
@@ -83,8 +65,9 @@ class GoalAwarePlanners:
         return self._near[d_max]
 
 
-def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, turn: Any, hop: Any, rest_est: np.ndarray,
-                noise: HopNoise, perception: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
+def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, ex: Execution, rest_est: np.ndarray,
+                perception: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
+    hop, noise, aim = ex.hop, ex.noise, ex.aim
     return {
         "index": index,
         "planner_used": plan.extras.get("planner", ""),
@@ -93,17 +76,28 @@ def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, turn: Any, 
         "target": plan.target,
         "heading_deg": float(np.rad2deg(plan.heading_rad)),
         "heading_actual_deg": float(np.rad2deg(hop.heading_actual_rad)),
-        "turn_error_deg": float(turn.heading_error_deg),
-        "launch_angle_deg": float(np.rad2deg(plan.launch_angle_rad)),
+        "turn_error_deg": float(aim.turn.heading_error_deg),
+        "body_heading_deg": float(np.rad2deg(aim.heading_rad)),
+        "launch_azimuth_est_deg": float(np.rad2deg(aim.launch_azimuth_rad)),
+        "launch_angle_deg": float(np.rad2deg(aim.launch_elevation_rad)),
+        "launch_angle_planned_deg": float(np.rad2deg(plan.launch_angle_rad)),
         "launch_angle_actual_deg": float(np.rad2deg(hop.launch_angle_actual_rad)),
-        "speed_commanded": plan.launch_speed_mps,
+        "speed_planned": plan.launch_speed_mps,
+        "speed_commanded": aim.speed_mps,
         "speed_actual": hop.speed_actual,
-        "ellipse": {"major_m": plan.ellipse_major_m, "minor_m": plan.ellipse_minor_m},
-        "noise": {"speed_mps": noise.speed_error_mps, "tilt_deg": float(np.rad2deg(noise.tilt_rad)),
-                  "tilt_azimuth_deg": float(np.rad2deg(noise.tilt_azimuth_rad)),
+        "reachable": aim.reachable,
+        "launch_attempts": ex.attempts,
+        "yaw_error_at_launch_deg": float(np.rad2deg(ex.yaw_error_at_launch_rad)),
+        # 1-σ axes (Eqs. 2-3); the cleared ellipse is scale·σ + footprint
+        "ellipse": {"major_m": plan.ellipse_major_m, "minor_m": plan.ellipse_minor_m, "axes": "1-sigma",
+                    "scale": plan.ellipse_scale, "footprint_m": plan.extras.get("footprint_radius_m", 0.0)},
+        "noise": {"speed_mps": noise.speed_error_mps, "elevation_deg": float(np.rad2deg(noise.elevation_error_rad)),
+                  "azimuth_deg": float(np.rad2deg(noise.azimuth_error_rad)),
                   "position_m": noise.position_error_m},
         "flight_time_s": hop.flight_time_s,
         "n_bounces": hop.n_bounces,
+        "rock_impact_speed_mps": hop.rock_impact_speed_mps,
+        "resting_on_rock": hop.resting_on_rock,
         "touchdown_true": hop.touchdown_true,
         "rest_true": hop.rest_true,
         "rest_estimate": rest_est,
@@ -127,8 +121,12 @@ def _hop_line(h: dict[str, Any], goal: np.ndarray) -> str:
 def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
                 progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run one mission to its end and write ``record.json`` and ``config.yaml`` under ``out_dir``."""
+    from hopsim.evaluation.judge import ground_slope_judge
     from hopsim.robot.world import build_world
+    from hopsim.sim.aim import sensed_launch_attitude
+    from hopsim.sim.calibration import world_calibration
     from hopsim.sim.hop import place_rover
+    from hopsim.sim.sensing import AttitudeEstimator
     from hopsim.terrain.generators import generate_terrain
 
     t_start = time.perf_counter()
@@ -139,7 +137,12 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
     place_rover(world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
     camera = BodyCamera(world.model, cfg.camera, with_depth=cfg.perception.mode == "oracle")
     noise_streams = NoiseStreams(cfg.seed, cfg.noise)
-    ctx = plan_context(cfg)
+    n = cfg.noise
+    estimator = AttitudeEstimator.start(world, noise_streams.imu_rng(), n.imu_tilt_deg, n.gyro_bias_deg_per_h,
+                                        n.gyro_arw_deg_per_sqrt_h, np.deg2rad(cfg.start.heading_deg))
+    max_speed = world_calibration(world).max_speed
+    judge_slope = ground_slope_judge(terrain, world.footprint_radius_m)  # evaluation: the referee's truth
+    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed)
     planners = GoalAwarePlanners(cfg, ctx)
     planner = planners.base
     blind = BlindPlanner(cfg.planner, ctx)
@@ -152,17 +155,18 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
             timing: dict[str, float] = {}
             t0 = time.perf_counter()
             ground = state.estimate - np.array([0.0, 0.0, world.standing_cog_height])
+            attitude = sensed_launch_attitude(world, estimator)  # IMU at rest: the launch's elevation per azimuth
             if index == 0 or not planner.needs_cloud:
                 # Bootstrap: a short blind hop toward the goal yields the first map.
                 distance = cfg.bootstrap_distance_m if index == 0 else None
-                plan = blind.plan(PointCloud.empty(), ground, goal, distance=distance)
+                plan = blind.plan(PointCloud.empty(), ground, goal, attitude=attitude, distance=distance)
                 plan.extras["planner"] = "blind"
             else:
-                plan = planners.for_goal(ground, goal).plan(state.cloud, ground, goal)
+                plan = planners.for_goal(ground, goal).plan(state.cloud, ground, goal, attitude)
                 plan.extras["planner"] = cfg.planner.name
             timing["plan"] = time.perf_counter() - t0
             t0 = time.perf_counter()
-            plan_score = score_hop_plan(plan, terrain, cfg, state.cloud_frame_offset)
+            plan_score = score_hop_plan(plan, terrain, cfg, world.footprint_radius_m, state.cloud_frame_offset)
             timing["score"] = time.perf_counter() - t0
             hop_dir = out_dir / f"hop_{index:02d}"
             if plan.status != "ok":
@@ -175,17 +179,20 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                 break
             noise = noise_streams.draw()
             t0 = time.perf_counter()
-            turn, hop, frames = _turn_and_fly(world, camera, plan, noise, cfg, noise_streams.camera_rng())
+            ex = execute_plan(world, camera, plan, state.estimate, noise, noise_streams, estimator, attitude, cfg,
+                              max_speed, judge_slope)
+            hop, frames = ex.hop, ex.frames
             timing["fly"] = time.perf_counter() - t0
             fatal = status_for_hop_outcome(hop.outcome)
             perceived = None
             if fatal is None:
                 t0 = time.perf_counter()
-                perceived = perceive_hop(cfg, frames, hop, state, noise, plan.heading_rad, terrain, hop_dir)
+                perceived = perceive_hop(cfg, frames, hop, state, noise, ex.yaw_estimate_at_launch_rad, terrain,
+                                         hop_dir, ex.yaw_error_at_launch_rad)
                 timing["perceive"] = time.perf_counter() - t0
                 timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
             rest_est = perceived.estimate if perceived is not None else state.estimate
-            state.hops.append(_hop_record(index, state.estimate, plan, turn, hop, rest_est, noise,
+            state.hops.append(_hop_record(index, state.estimate, plan, ex, rest_est,
                                           perceived.metrics if perceived else {}, timing))
             state.hops[-1]["plan_score"] = plan_score
             if progress is not None:

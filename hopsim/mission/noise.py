@@ -12,7 +12,7 @@ import numpy as np
 
 from hopsim.sim.config import NoiseConfig
 
-_STREAMS = {"launch_speed": 1, "launch_angle": 2, "position": 3, "camera": 4}
+_STREAMS = {"launch_speed": 1, "launch_angle": 2, "position": 3, "camera": 4, "retry": 5, "imu": 6}
 
 
 @dataclass(frozen=True)
@@ -20,8 +20,8 @@ class HopNoise:
     """The injected errors of one hop (already scaled)."""
 
     speed_error_mps: float  # Δv draw; the hop converts it into a spring-compression error
-    tilt_rad: float  # Δθ draw: tilt magnitude of the launch direction
-    tilt_azimuth_rad: float  # direction of the tilt around the nominal launch direction
+    elevation_error_rad: float  # Δθ draw for the launch elevation
+    azimuth_error_rad: float  # Δθ draw for the horizontal launch direction (definitions: hopsim.sim.launch)
     position_error_m: np.ndarray  # (3,) Δs draw added to the landing estimate (horizontal only)
 
 
@@ -35,9 +35,20 @@ class NoiseStreams:
     def camera_rng(self) -> np.random.Generator:
         return self.rngs["camera"]
 
+    def imu_rng(self) -> np.random.Generator:
+        return self.rngs["imu"]
+
     def draw(self) -> HopNoise:
         """One hop's errors; always consumes the same amount from each stream."""
         dv = float(self.rngs["launch_speed"].normal()) * self.cfg.launch_speed_mps
         a = self.rngs["launch_angle"].normal(size=2) * np.deg2rad(self.cfg.launch_angle_deg)
         ds = self.rngs["position"].normal(size=2) * self.cfg.position_m
-        return HopNoise(dv, float(np.hypot(*a)), float(np.arctan2(a[1], a[0])), np.array([ds[0], ds[1], 0.0]))
+        return HopNoise(dv, float(a[0]), float(a[1]), np.array([ds[0], ds[1], 0.0]))
+
+    def draw_retry(self) -> HopNoise:
+        """The launch errors of a retry after a failed launch, from their own stream (so a retry never
+        shifts the errors of later hops: both planners still see the same ones at every hop index)."""
+        r = self.rngs["retry"]
+        dv = float(r.normal()) * self.cfg.launch_speed_mps
+        a = r.normal(size=2) * np.deg2rad(self.cfg.launch_angle_deg)
+        return HopNoise(dv, float(a[0]), float(a[1]), np.zeros(3))

@@ -35,14 +35,18 @@ class PerceivedHop:
 
 
 def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState, noise: HopNoise,
-                 heading_rad: float, terrain: Terrain, hop_dir: Path) -> PerceivedHop:
+                 heading_rad: float, terrain: Terrain, hop_dir: Path, yaw_error_rad: float = 0.0) -> PerceivedHop:
     """Build this flight's cloud and update the position estimate.
 
+    ``heading_rad`` is the rover's own body-yaw estimate at release (gyro-integrated; vision anchors
+    the reconstruction's yaw on it); ``yaw_error_rad`` its error (the oracle builds its exact map in
+    the rover's estimated frame with it).
     Oracle: exact displacement plus the injected Δs (the paper's position uncertainty).
     Vision: the parabola's landing prediction, corrected by ICP against the previous hop's cloud.
     """
     if cfg.perception.mode == "oracle":
-        res = perceive_oracle(frames, hop.start_true, state.estimate, hop.rest_true, cfg.perception)
+        res = perceive_oracle(frames, hop.start_true, state.estimate, hop.rest_true, cfg.perception,
+                              yaw_offset_rad=yaw_error_rad)
         if res.status != "ok" or res.landing_estimate is None:
             return PerceivedHop(res, state.estimate, {"status": res.status, "reason": res.reason})
         estimate = res.landing_estimate + noise.position_error_m
@@ -59,8 +63,8 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
                      terrain: Terrain, hop_dir: Path) -> PerceivedHop:
     """SfM + dense + parabola scale; ICP against the previous cloud corrects this hop's launch point.
 
-    The heading handed to the pipeline is the commanded one (the rover knows what it asked the
-    wheel for; the true launch azimuth, with its injected error, stays hidden).
+    The heading handed to the pipeline is the rover's body-yaw estimate at release (its gyro), never
+    the true yaw; the injected launch errors stay hidden.
     """
     from hopsim.perception.metrics import vision_metrics
     from hopsim.perception.vision import perceive_vision

@@ -34,11 +34,13 @@ def backproject(depth: np.ndarray, image: np.ndarray, K: np.ndarray, world_from_
 
 
 def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: np.ndarray,
-                    rest_true: np.ndarray, cfg: PerceptionConfig, stride: int = 2) -> PerceptionResult:
+                    rest_true: np.ndarray, cfg: PerceptionConfig, stride: int = 2,
+                    yaw_offset_rad: float = 0.0) -> PerceptionResult:
     """Fuse every frame's depth into a voxel-thinned cloud with PCA normals, anchored on the estimate.
 
     ``start_true``/``rest_true`` (CoG) give the exact displacement of the flight; the landing
-    estimate is the launch estimate plus that displacement (the mission adds Δs on top).
+    estimate is the launch estimate plus that displacement, turned by the rover's yaw error (the
+    mission adds Δs on top).
     """
     t0 = time.perf_counter()
     with_depth = [f for f in frames.frames if f.depth is not None]
@@ -52,9 +54,13 @@ def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: n
     points, colors = voxel_downsample(points, colors, cfg.voxel_m)
     normals = estimate_normals(points, cfg.normal_radius_m)
     t2 = time.perf_counter()
-    offset = np.asarray(launch_estimate, float) - np.asarray(start_true, float)
-    cloud = PointCloud(points + offset, normals, colors)
-    landing = np.asarray(rest_true, float) + offset
+    # The rover's frame: its position estimate at launch and its yaw estimate (gyro), so the map and
+    # the rover's own heading agree; ``yaw_offset_rad`` = yaw estimate - true yaw at launch.
+    c, s = np.cos(yaw_offset_rad), np.sin(yaw_offset_rad)
+    Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    start, est = np.asarray(start_true, float), np.asarray(launch_estimate, float)
+    cloud = PointCloud((points - start) @ Rz.T + est, normals @ Rz.T, colors)
+    landing = (np.asarray(rest_true, float) - start) @ Rz.T + est
     return PerceptionResult(
         "ok", cloud, landing,
         metrics={"n_points": len(cloud), "n_frames": len(with_depth)},

@@ -106,7 +106,8 @@ def perceive_vision(
     """Reconstruct one hop into a metric, gravity-aligned world cloud anchored at ``launch_estimate``.
 
     ``launch_estimate`` is the CoG position at spring release (t = 0) in the world frame; the SfM
-    frame's heading is fixed by ``heading_rad`` (the commanded launch heading). With ``prev_cloud``
+    frame's heading is fixed by ``heading_rad`` (the rover's gyro-integrated body-yaw estimate at release:
+    the body axis in the first frame is put on it). With ``prev_cloud``
     (the previous hop's cloud) the position is corrected by ICP; the correction is in metrics.
     """
     t_start = time.perf_counter()

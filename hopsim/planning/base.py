@@ -10,6 +10,7 @@ import numpy as np
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import MapGeometry
+from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.registry import Registry
 
 if TYPE_CHECKING:
@@ -18,15 +19,23 @@ if TYPE_CHECKING:
 
 @dataclass(frozen=True)
 class PlanContext:
-    """Physical facts the planner needs besides its own config (from the scenario)."""
+    """Physical facts the planner needs besides its own config (from the scenario and the model).
 
-    launch_angle_rad: float  # Θ, fixed by the rover's launcher
+    The σ's are those of the one noise model (``hopsim.sim.launch``): the elevation error is the
+    injected Δθ combined with the accelerometer's tilt error; the horizontal-direction error adds
+    the aim's residual on top (the rover launches within ``physics.aim_tolerance_deg`` of the target).
+    """
+
+    launch_angle_rad: float  # Θ of the launch axis in the body (the elevation on level ground)
     gravity_mps2: float
-    sigma_theta_rad: float  # ΔΘ
+    sigma_elevation_rad: float  # 1-σ error of the launch elevation
+    sigma_azimuth_rad: float  # 1-σ error of the horizontal launch direction
     sigma_speed_mps: float  # Δv
-    sigma_position_m: float  # Δs
+    sigma_position_m: float  # Δs, per horizontal axis
     # Height of the position estimate above the ground it stands on: h = z_est - offset - z_target.
     ground_offset_m: float = 0.0
+    footprint_radius_m: float = 0.0  # the rover's shell radius (from the model), added to the ellipse
+    max_speed_mps: float = float("inf")  # the spring's top launch speed (calibration)
 
 
 @dataclass
@@ -37,9 +46,10 @@ class PlanResult:
     target: np.ndarray | None = None  # (3,) world m
     heading_rad: float = 0.0  # counter-clockwise from +x
     launch_speed_mps: float = 0.0
-    launch_angle_rad: float = 0.0
-    ellipse_major_m: float = 0.0
-    ellipse_minor_m: float = 0.0
+    launch_angle_rad: float = 0.0  # elevation of the launch (attitude-aware: not Θ on tilted ground)
+    ellipse_major_m: float = 0.0  # 1-σ along-range axis of the touchdown distribution (Eq. 2), m
+    ellipse_minor_m: float = 0.0  # 1-σ cross-range axis (Eq. 3), m
+    ellipse_scale: float = 1.0  # k: the cleared ellipse is k·σ + footprint (k from planner.confidence)
     reason: str = ""
     maps: dict[str, np.ndarray] = field(default_factory=dict)  # named intermediate images for figures
     extras: dict[str, Any] = field(default_factory=dict)  # planner-specific numbers for the record (JSON-able)
@@ -52,23 +62,36 @@ class Planner(Protocol):
 
     needs_cloud: bool
 
-    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray) -> PlanResult: ...
+    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray,
+             attitude: LaunchAttitude | None = None) -> PlanResult: ...
 
 
 PLANNERS: Registry[Any] = Registry("planner")
 
 
-def plan_context(cfg: ScenarioConfig) -> PlanContext:
+def plan_context(cfg: ScenarioConfig, *, footprint_radius_m: float = 0.0,
+                 max_speed_mps: float = float("inf")) -> PlanContext:
     """The planner's physical context from a scenario: launch angle, gravity and the 1-σ errors.
 
-    The ellipse uses the same error magnitudes the simulator injects (``noise.*``).
+    The ellipse uses the same error magnitudes the simulator injects (``noise.*``); the footprint and
+    the spring's top speed come from the model (``hopsim.robot.world.footprint_radius``, the launch
+    calibration) and are passed in by the caller.
     """
+    n = cfg.noise
+    launch = np.radians(n.launch_angle_deg)
+    imu = np.radians(n.imu_tilt_deg)
+    # the aim loop (hopsim.sim.aim) launches once the sensed azimuth is within ±aim_tolerance of the
+    # target's: a residual up to that bound, taken as uniform, σ = tol/√3
+    turn = np.radians(cfg.physics.aim_tolerance_deg) / np.sqrt(3.0)
     return PlanContext(
         launch_angle_rad=float(np.radians(cfg.rover.launch_angle_deg)),
         gravity_mps2=float(cfg.gravity_mps2),
-        sigma_theta_rad=float(np.radians(cfg.noise.launch_angle_deg)),
-        sigma_speed_mps=float(cfg.noise.launch_speed_mps),
-        sigma_position_m=float(cfg.noise.position_m),
+        sigma_elevation_rad=float(np.hypot(launch, imu)),
+        sigma_azimuth_rad=float(np.sqrt(launch**2 + imu**2 + turn**2)),
+        sigma_speed_mps=float(n.launch_speed_mps),
+        sigma_position_m=float(n.position_m),
+        footprint_radius_m=float(footprint_radius_m) if cfg.planner.add_footprint else 0.0,
+        max_speed_mps=float(max_speed_mps),
     )
 
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 from pydantic import model_validator
 
 from hopsim.configbase import Section, param
@@ -13,6 +14,11 @@ class SelectionWeights(Section):
     safety: float = param(1.0, unit="-", doc="weight of the distance-transform (safety) image", ge=0)
     angular: float = param(1.0, unit="-", doc="weight of the angular gradient map", ge=0)
     distance: float = param(1.0, unit="-", doc="weight of the distance gradient map", ge=0)
+
+
+def ellipse_scale(confidence: float) -> float:
+    """k such that a 2-D standard Gaussian puts probability ``confidence`` inside radius k (chi-square, 2 dof)."""
+    return float(np.sqrt(-2.0 * np.log1p(-confidence)))
 
 
 class PlannerConfig(Section):
@@ -29,8 +35,14 @@ class PlannerConfig(Section):
     pyramid_levels: tuple[int, ...] = param((100, 200, 400, 800), unit="px", doc="variable-resolution image sides")
     map_margin: float = param(1.2, unit="-", doc="map half-width as a multiple of d_max", ge=1)
     # --- error ellipse (Sec. III-B) ---
-    ellipse_sigma: float = param(1.0, unit="sigma", doc="ellipse semi-axes as multiples of Eqs. (2)-(3)", gt=0)
-    footprint_radius_m: float = param(0.0, unit="m", doc="rover radius added to both ellipse semi-axes", ge=0)
+    confidence: float = param(
+        0.9, unit="probability", gt=0, lt=1,
+        doc="probability mass of the 2-D Gaussian touchdown distribution the cleared ellipse holds; its "
+            "semi-axes are k·Eqs. (2)-(3) with k² the chi-square quantile for 2 dof, k = sqrt(-2 ln(1-p)) "
+            "(0.3935 gives the paper's 1-σ ellipse, 0.9 gives k = 2.15)")
+    add_footprint: bool = param(
+        True, unit="bool", doc="add the rover's shell radius (read from the model) to both semi-axes; off for "
+                               "the paper's bare ellipse")
     ellipse_margin_px: float = param(0.5, unit="px", doc="added to both semi-axes before quantisation "
                                      "(a pixel counts as covered when its centre is inside)", ge=0)
     ellipse_axis_step_px: float = param(0.5, unit="px", doc="semi-axes are rounded up to this step", gt=0)
@@ -48,6 +60,10 @@ class PlannerConfig(Section):
     ransac_sample_points: int = param(5000, unit="points", doc="hypotheses are scored on this many "
                                       "points drawn at random", ge=3)
     ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0)
+
+    @property
+    def ellipse_scale(self) -> float:
+        return ellipse_scale(self.confidence)
 
     @model_validator(mode="after")
     def _check(self) -> PlannerConfig:

@@ -3,7 +3,8 @@
 A pixel is safe iff its error ellipse, drawn on the top level, covers no unsafe pixel.
 
 Quantisation (conservative, so the kernel always contains the exact ellipse):
-* semi-axes in px = (ellipse_sigma · Eq. (2)/(3) + footprint_radius_m) / px + ellipse_margin_px,
+* semi-axes in px = (k · Eq. (2)/(3) + footprint) / px + ellipse_margin_px, k from planner.confidence
+  (chi-square, 2 dof) and the footprint the shell radius from the model (PlanContext),
   rounded UP to a multiple of ``ellipse_axis_step_px``;
 * orientation = the pixel's bearing from the rover (the range direction, mod 180°), put in one of
   ``ellipse_orientations`` bins; the bin's kernel is the UNION of the ellipse over every orientation
@@ -31,6 +32,22 @@ from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import PolarGrids
 
 
+def landing_sigma_axes(d: np.ndarray, v: np.ndarray, theta: np.ndarray | float, g: float, h: np.ndarray,
+                       ctx: PlanContext) -> tuple[np.ndarray, np.ndarray]:
+    """1-σ (along-range, cross-range) axes of the touchdown distribution, Eqs. (2)-(3), m.
+
+    The same definitions the simulator injects (``hopsim.sim.launch``): the elevation error enters
+    through ∂f/∂Θ at the launch's actual elevation ``theta`` (attitude-aware, per pixel), the speed
+    error through ∂f/∂v, the horizontal-direction error as d·sin σ_az (Eq. 3), Δs on both axes.
+    """
+    with np.errstate(invalid="ignore", divide="ignore"):
+        dth, dv = hop_distance_derivatives(v, theta, g, h, landing_branch(d, v, theta, g))
+        major = np.sqrt((dth * ctx.sigma_elevation_rad) ** 2 + (dv * ctx.sigma_speed_mps) ** 2
+                        + ctx.sigma_position_m**2)
+    minor = np.sqrt(np.asarray(d, float) ** 2 * np.sin(ctx.sigma_azimuth_rad) ** 2 + ctx.sigma_position_m**2)
+    return major, minor
+
+
 @dataclass
 class EllipseField:
     """Hop parameters and quantised ellipses of the candidate pixels (1-D, in row-major order)."""
@@ -40,6 +57,7 @@ class EllipseField:
     d_m: np.ndarray  # (K,) horizontal distance
     h_m: np.ndarray  # (K,) z_launch - z_pixel
     speed_mps: np.ndarray  # (K,) launch speed reaching the pixel (Eq. 1 inverted)
+    theta_rad: np.ndarray  # (K,) launch elevation toward the pixel (attitude-aware)
     major_m: np.ndarray  # (K,) Eq. (2), 1 σ, without footprint or margin
     minor_m: np.ndarray  # (K,) Eq. (3)
     a_q: np.ndarray  # (K,) int32, quantised range semi-axis in units of axis_step_px
@@ -75,9 +93,9 @@ class Ring:
     o_q: np.ndarray  # (R,) int32, orientation bin
 
 
-def _quantise(axis_m: np.ndarray, px_m: float, cfg: PlannerConfig) -> np.ndarray:
-    """Semi-axis in units of ellipse_axis_step_px, rounded UP (conservative)."""
-    px = (cfg.ellipse_sigma * axis_m + cfg.footprint_radius_m) / px_m + cfg.ellipse_margin_px
+def _quantise(axis_m: np.ndarray, px_m: float, cfg: PlannerConfig, ctx: PlanContext) -> np.ndarray:
+    """Semi-axis (k·σ + footprint) in units of ellipse_axis_step_px, rounded UP (conservative)."""
+    px = (cfg.ellipse_scale * axis_m + ctx.footprint_radius_m) / px_m + cfg.ellipse_margin_px
     return np.maximum(np.ceil(px / cfg.ellipse_axis_step_px), 1).astype(np.int32)
 
 
@@ -86,38 +104,41 @@ def ring_geometry(polar: PolarGrids, px_m: float, cfg: PlannerConfig, ctx: PlanC
     d_all = polar.dist_m.ravel()
     idx = np.flatnonzero((d_all >= cfg.d_min_m) & (d_all <= cfg.d_max_m))
     d = d_all[idx]
-    minor = np.sqrt(d**2 * np.sin(ctx.sigma_theta_rad) ** 2 + ctx.sigma_position_m**2)
+    minor = np.sqrt(d**2 * np.sin(ctx.sigma_azimuth_rad) ** 2 + ctx.sigma_position_m**2)
     o_q = orientation_bin(polar.bearing_rad.ravel()[idx], cfg.ellipse_orientations)
-    return Ring(idx, d, minor, _quantise(minor, px_m, cfg), o_q)
+    return Ring(idx, d, minor, _quantise(minor, px_m, cfg, ctx), o_q)
 
 
 def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m: float, z_launch: float,
-                  cfg: PlannerConfig, ctx: PlanContext, ring: Ring | None = None) -> EllipseField:
+                  cfg: PlannerConfig, ctx: PlanContext, ring: Ring | None = None,
+                  theta_rad: np.ndarray | float | None = None) -> EllipseField:
     """Eqs. (1)-(3) at every pixel of the annulus with data, then the conservative quantisation.
 
     ``ring`` (from :func:`ring_geometry`) may be passed to reuse the hop-independent part.
+    ``theta_rad`` is the launch elevation toward each ring pixel (shape of ``ring.idx``; from the
+    rover's sensed attitude, :class:`hopsim.planning.launch_geometry.LaunchAttitude`), or one value;
+    default Θ (level ground). A pixel no speed within the spring's range reaches is no candidate.
     """
     n = height.shape[0]
     ring = ring or ring_geometry(polar, px_m, cfg, ctx)
     sel = np.flatnonzero(valid.ravel()[ring.idx])
     idx, d = ring.idx[sel], ring.d_m[sel]
     h = z_launch - height.ravel()[idx].astype(np.float64)
-    th, g = ctx.launch_angle_rad, ctx.gravity_mps2
+    theta_all = np.broadcast_to(np.asarray(ctx.launch_angle_rad if theta_rad is None else theta_rad, float),
+                                ring.idx.shape)
+    th, g = theta_all[sel], ctx.gravity_mps2
     v = launch_speed(d, th, g, h)
-    with np.errstate(invalid="ignore", divide="ignore"):
-        dth, dv = hop_distance_derivatives(v, th, g, h, landing_branch(d, v, th, g))
-        major = np.sqrt((dth * ctx.sigma_theta_rad) ** 2 + (dv * ctx.sigma_speed_mps) ** 2
-                        + ctx.sigma_position_m**2)
-    minor = ring.minor_m[sel]
-    s, foot = cfg.ellipse_sigma, cfg.footprint_radius_m
-    ok = np.isfinite(v) & np.isfinite(major)
-    ok &= (s * np.where(ok, major, 0.0) + foot <= cfg.ellipse_max_m) & (s * minor + foot <= cfg.ellipse_max_m)
+    major, minor = landing_sigma_axes(d, v, th, g, h, ctx)
+    k, foot = cfg.ellipse_scale, ctx.footprint_radius_m
+    ok = np.isfinite(v) & np.isfinite(major) & (np.where(np.isfinite(v), v, np.inf) <= ctx.max_speed_mps)
+    ok &= (k * np.where(ok, major, 0.0) + foot <= cfg.ellipse_max_m) & (k * minor + foot <= cfg.ellipse_max_m)
     keep = sel[ok]
-    idx, d, h, v, major = idx[ok], d[ok], h[ok], v[ok], major[ok]
+    idx, d, h, v, major, th = idx[ok], d[ok], h[ok], v[ok], major[ok], th[ok]
     cand = np.zeros(n * n, bool)
     cand[idx] = True
-    return EllipseField(cand.reshape(n, n), idx, d, h, v, major, ring.minor_m[keep], _quantise(major, px_m, cfg),
-                        ring.b_q[keep], ring.o_q[keep], cfg.ellipse_axis_step_px, cfg.ellipse_orientations)
+    return EllipseField(cand.reshape(n, n), idx, d, h, v, th, major, ring.minor_m[keep],
+                        _quantise(major, px_m, cfg, ctx), ring.b_q[keep], ring.o_q[keep], cfg.ellipse_axis_step_px,
+                        cfg.ellipse_orientations)
 
 
 def orientation_bin(bearing_rad: np.ndarray, n_orient: int) -> np.ndarray:

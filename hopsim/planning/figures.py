@@ -149,7 +149,7 @@ def write_comparison_figure(cloud: PointCloud, position: np.ndarray, goal: np.nd
                             ctx: PlanContext | None = None) -> list[PlanResult]:
     """Fig. 15: each planner's flat mask and target on the same cloud, side by side."""
     if ctx is None:
-        ctx = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), 0.05, 0.1)
+        ctx = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
     results, panels = [], []
     for cfg in cfgs:
         res = make_planner(cfg, ctx).plan(cloud, position, goal)

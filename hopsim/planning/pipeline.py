@@ -15,6 +15,7 @@ from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import ellipse_field, ring_geometry, safe_mask
 from hopsim.planning.geometry import MapGeometry, polar_grids
+from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.planning.masks import FlatMask
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
 from hopsim.planning.selection import TERMS, select, static_terms
@@ -42,7 +43,10 @@ class ImagePlanner:
     def geometry(self, position: np.ndarray, goal: np.ndarray) -> MapGeometry:
         return MapGeometry.facing(position, goal, self.half_size_m, self.n_px)
 
-    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray) -> PlanResult:
+    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray,
+             attitude: LaunchAttitude | None = None) -> PlanResult:
+        """Plan the next landing; ``attitude`` (the rover's sensed resting attitude) gives the launch
+        elevation toward every pixel, default level ground (Θ everywhere)."""
         cfg, ctx = self.cfg, self.ctx
         position = np.asarray(position, float)
         timing: dict[str, float] = {}
@@ -62,7 +66,11 @@ class ImagePlanner:
         fm = self.flat_mask(cloud, pyr, geom, position)
         lap("flat_mask")
         z_launch = float(position[2]) - ctx.ground_offset_m
-        ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx, self.ring)
+        theta = None
+        if attitude is not None:  # pixel azimuth in the world = goal heading - bearing (bearing is clockwise)
+            bearing = self.polar.bearing_rad.ravel()[self.ring.idx]
+            theta = attitude.elevation_for_azimuth(geom.goal_heading_rad - bearing)
+        ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx, self.ring, theta)
         lap("ellipse")
         sm = safe_mask(fm.flat, ef)
         lap("safe_mask")
@@ -86,6 +94,7 @@ class ImagePlanner:
         if fm.plane is not None:
             extras["ground_plane"] = fm.plane.tolist()
         result = PlanResult("no_safe_target", launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras,
+                            ellipse_scale=cfg.ellipse_scale,
                             geometry=geom, details={"ellipse_field": ef, "score_terms": sel.log_terms,
                                      "color_source": (cloud, geom, cfg.pyramid_levels)})
         if sel.pixel is None:
@@ -106,6 +115,7 @@ class ImagePlanner:
         result.heading_rad = float(np.arctan2(delta[1], delta[0]))
         i = ef.at(r, c)
         result.launch_speed_mps = float(ef.speed_mps[i])
+        result.launch_angle_rad = float(ef.theta_rad[i])
         result.ellipse_major_m = float(ef.major_m[i])
         result.ellipse_minor_m = float(ef.minor_m[i])
         f = geom.forward  # deviation: + = counter-clockwise of the goal direction
@@ -115,6 +125,7 @@ class ImagePlanner:
             "deviation_deg": float(dev), "h_m": float(ef.h_m[i]), "score": float(sel.score[r, c]),
             "ellipse_axes_px": [float(ef.a_q[i] * ef.axis_step_px), float(ef.b_q[i] * ef.axis_step_px)],
             "ellipse_orientation_bin": int(ef.o_q[i]),
+            "ellipse_scale_k": cfg.ellipse_scale, "footprint_radius_m": ctx.footprint_radius_m,
         })
         lap("target")
         return result

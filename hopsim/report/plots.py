@@ -16,7 +16,7 @@ COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:b
 STATUS_COLORS = {"reached_goal": "tab:green", "collision": "tab:red", "unsafe_landing": "tab:orange",
                  "tipped": "tab:purple", "no_safe_target": "tab:gray", "max_hops": "tab:olive",
                  "perception_failed": "tab:cyan", "out_of_bounds": "tab:brown", "physics_error": "tab:pink",
-                 "crashed": "black", "timeout": "dimgray"}
+                 "time_limit": "peru", "stuck": "navy", "crashed": "black", "timeout": "dimgray"}
 
 
 def _plt() -> Any:

@@ -22,6 +22,11 @@ class RoverConfig(Section):
         1.5, unit="-", doc="friction of the launcher foot pad (spiked; must exceed 1/tanΘ so the push does not slip)",
         gt=0, le=5,
     )
+    shell_rolling_friction_m: float = param(
+        0.02, unit="m", ge=0, le=0.1,
+        doc="rolling-friction length of the shell on the ground (MuJoCo condim 6): resisting torque = this x "
+            "normal force; 0.02 m on the 0.125 m shell is a rolling-resistance coefficient of 0.16, loose "
+            "regolith, so a shell rolls only on slopes over ~9 deg")
     wheel_friction: float = param(1.5, unit="-", doc="friction of the turning wheel", gt=0, le=5)
     foot_mass_kg: float = param(0.08, unit="kg", doc="mass of the launcher foot (part of body_mass_kg)", gt=0.005)
     wheel_mass_kg: float = param(0.1, unit="kg", doc="mass of the turning wheel (part of body_mass_kg)", gt=0.005)

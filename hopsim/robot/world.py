@@ -128,6 +128,11 @@ class World:
         return float(np.deg2rad(self.rover.launch_angle_deg))
 
     @property
+    def footprint_radius_m(self) -> float:
+        """The rover's footprint for planning, judging and ground truth: the shell's radius (model)."""
+        return float(self.fixed.shell_size[0])
+
+    @property
     def standing_cog_height(self) -> float:
         """Height of the CoG above flat ground when the rover stands on its foot and wheel, m."""
         return float(-self.fixed.ground_z)
@@ -186,7 +191,11 @@ def build_world(
     for geom in spec.geoms:
         if geom.contype == 2:  # rover collision geoms (class "rover")
             geom.solref = list(solref)
-    spec.geom(names.SHELL_GEOM).friction = [rover.friction, 0.005, 0.0001]
+    shell = spec.geom(names.SHELL_GEOM)
+    # condim 6: sliding, torsional and rolling friction; the rolling term is regolith's rolling
+    # resistance (without it the shell rolled 8-16 m over 1-3 deg slopes until the hop time limit)
+    shell.condim = 6
+    shell.friction = [rover.friction, 0.005, rover.shell_rolling_friction_m]
     for name in names.FOOT_PAD_GEOMS:
         spec.geom(name).friction = [rover.foot_friction, 0.005, 0.0001]
     spec.geom(names.WHEEL_GEOM).friction = [rover.wheel_friction, 0.005, 0.0001]

@@ -22,9 +22,9 @@ from hopsim.robot.world import HOPPER_XML, World, build_world
 from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.types import Terrain
 
-CALIBRATION_VERSION = 5  # bump when the launch procedure changes
+CALIBRATION_VERSION = 6  # bump when the launch procedure changes
 N_POINTS = 17
-_FIELDS = ("compressions", "speeds", "elevations_deg", "trims_m")
+_FIELDS = ("compressions", "speeds", "elevations_deg", "trims_m", "liftoff_x_m", "liftoff_z_m")
 
 
 @dataclass(frozen=True)
@@ -35,6 +35,13 @@ class Calibration:
     speeds: np.ndarray
     elevations_deg: np.ndarray  # measured launch elevation at each point (diagnostic)
     trims_m: np.ndarray  # CoG lift above the thrust axis that cancels the measured pitch rate
+    liftoff_x_m: np.ndarray  # CoG displacement from rest to lift-off, body x (the push extends the leg)
+    liftoff_z_m: np.ndarray  # same, body z: the ballistic flight starts there, not at the resting CoG
+
+    def liftoff_offset_body(self, compression_m: float) -> np.ndarray:
+        """(3,) CoG displacement from rest to lift-off in the body frame at this compression, m."""
+        return np.array([float(np.interp(compression_m, self.compressions, self.liftoff_x_m)), 0.0,
+                         float(np.interp(compression_m, self.compressions, self.liftoff_z_m))])
 
     def trim_for_compression(self, compression_m: float) -> float:
         return float(np.interp(compression_m, self.compressions, self.trims_m))
@@ -101,27 +108,30 @@ def measure_calibration(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2
 
     world = build_world(_flat_terrain(), rover, CameraConfig(), physics, gravity_mps2)
     cs = np.linspace(0.05, 1.0, N_POINTS) * rover.max_compression_m
-    speeds, elev, trims = [], [], []
+    speeds, elev, trims, offsets = [], [], [], []
 
-    def launch(c: float, trim: float) -> tuple[np.ndarray, float]:
+    def launch(c: float, trim: float) -> tuple[np.ndarray, float, np.ndarray]:
         place_rover(world, 0.0, 0.0, 0.0)
+        rest = world.cog_position()
         arm(world, c, NO_ERRORS, trim)
         lo = push(world, c)
-        return lo.velocity, float((body_rotation(world).T @ body_angular_velocity(world))[1])
+        return lo.velocity, float((body_rotation(world).T @ body_angular_velocity(world))[1]), lo.cog - rest
 
     for c in cs:
         place_rover(world, 0.0, 0.0, 0.0)
         i_pitch = _pitch_inertia(world)
-        v, w0 = launch(float(c), 0.0)
+        v, w0, _ = launch(float(c), 0.0)
         speed = float(np.linalg.norm(v))
         speeds.append(speed)
         elev.append(float(np.degrees(np.arctan2(v[2], np.hypot(v[0], v[1])))))
         # first guess from the angular impulse J·trim = I ω, then one secant step on the measured rate
         t1 = w0 * i_pitch / (rover.body_mass_kg * max(speed, 1e-3))
-        _, w1 = launch(float(c), t1)
+        _, w1, _ = launch(float(c), t1)
         trims.append(t1 * w0 / (w0 - w1) if abs(w0 - w1) > 1e-9 else t1)
+        offsets.append(launch(float(c), trims[-1])[2])  # heading 0 on flat ground: world = body axes
     sp = np.maximum.accumulate(np.array(speeds))  # guard monotonicity for the inverse
-    return Calibration(cs, sp, np.array(elev), np.array(trims))
+    off = np.array(offsets)
+    return Calibration(cs, sp, np.array(elev), np.array(trims), off[:, 0], off[:, 2])
 
 
 def _pitch_inertia(world: World) -> float:

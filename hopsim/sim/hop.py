@@ -19,7 +19,6 @@ from hopsim.sim import readouts as ro
 from hopsim.sim.calibration import world_calibration
 from hopsim.sim.launch import NO_ERRORS, LaunchErrors, arm, push
 from hopsim.sim.stance import TurnResult, place_rover, turn_to
-from hopsim.terrain.groundtruth import ground_normal
 
 __all__ = ["HopResult", "LaunchErrors", "TurnResult", "execute_hop", "launch_errors", "place_rover", "turn_to"]
 
@@ -28,7 +27,9 @@ MIN_BOUNCE_AIRTIME_S = 0.03  # shorter contact gaps are chatter, not bounces
 GROUND_CHECK_S = 0.01  # after touchdown, outcome / settle checks run at this interval
 FLIGHT_CHUNK = 10  # steps per call while high above the ground
 CHECK_EVERY = 10  # steps between NaN / bounds / time checks in flight
-FOOTPRINT_M = 0.3  # ground patch used for the resting slope
+# The rover notices a failed launch from its IMU: free fall (accelerometer ~0) for less than this
+# fraction of the flight time the commanded speed gives on level ground.
+STUCK_FREEFALL_FRACTION = 0.5
 
 
 @dataclass
@@ -54,20 +55,78 @@ class HopResult:
     compression_m: float  # spring compression used (errors included)
     cog_from_cam: np.ndarray = field(default_factory=lambda: np.eye(4))  # camera pose (OpenCV) in CoG frame
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))  # (K, 8) t, x, y, z, qw, qx, qy, qz
+    launched: bool = True  # False: the IMU saw no real free fall (a failed launch; outcome ``stuck``)
+    rock_impact_speed_mps: float = 0.0  # fastest approach to a rock face in the whole hop (0: none)
+    rock_impact_time_s: float = float("nan")  # when (s after release)
+    resting_on_rock: bool = False  # a rock carries the rover at rest
+    support_slope_deg: float = float("nan")  # slope of the surface the rover rests on, from its contact normals
 
 
-def launch_errors(world: World, speed_error_mps: float, tilt_rad: float, tilt_azimuth_rad: float) -> LaunchErrors:
+def launch_errors(world: World, speed_error_mps: float, d_elevation_rad: float, d_azimuth_rad: float) -> LaunchErrors:
     """LaunchErrors from a speed error (m/s, turned into a compression error with the calibration's
-    mean slope, so it does not depend on the hop) and a tilt of the launch direction by ``tilt_rad``
-    towards ``tilt_azimuth_rad`` (0 = up in the launch plane, π/2 = left)."""
+    mean slope, so it does not depend on the hop) and the errors of the launch elevation and of the
+    horizontal launch direction (rad; definitions in ``hopsim.sim.launch``)."""
     compression = speed_error_mps / world_calibration(world).mean_slope
-    return LaunchErrors.from_tilt(compression, tilt_rad, tilt_azimuth_rad, world.theta_rad)
+    return LaunchErrors(float(compression), float(d_elevation_rad), float(d_azimuth_rad))
 
 
-def _rest_slope(world: World, xyz: np.ndarray) -> float:
-    """Slope of the ground (rocks excluded) under the rest point, over the rover's footprint."""
-    n = np.asarray(ground_normal(world.terrain, float(xyz[0]), float(xyz[1]), FOOTPRINT_M), float).ravel()
-    return float(np.degrees(np.arccos(np.clip(abs(n[2]) / np.linalg.norm(n), -1.0, 1.0))))
+class _RockContacts:
+    """Per-step scan for the rover striking a rock face (contact normal more than α from vertical).
+
+    The approach speed is the rover's velocity at the contact point, before the step's contact
+    impulse, along the contact normal. A rock face hit faster than ``physics.rock_impact_speed_mps`` is
+    a collision, in flight or while bouncing; touching a rock top (normal within α of vertical) is a
+    landing surface like any other and is judged by the rest rules.
+    """
+
+    def __init__(self, world: World, max_slope_deg: float) -> None:
+        self.world = world
+        self.is_rock = np.zeros(world.model.ngeom, bool)
+        self.is_rock[list(world.ids.rock_geoms)] = True
+        self.cos_face = float(np.cos(np.deg2rad(max_slope_deg)))
+        self.worst_speed, self.worst_time = 0.0, float("nan")
+        self._dof = world.ids.free_dof
+        self.v_prev = np.zeros(6)
+
+    def before_step(self) -> None:
+        d = self.world.data
+        self.v_prev[:] = d.qvel[self._dof : self._dof + 6]
+
+    def after_step(self, t_rel: float) -> None:
+        d = self.world.data
+        n = d.ncon
+        if n == 0 or not self.is_rock.any():
+            return
+        g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+        hit = np.flatnonzero(self.is_rock[g1] | self.is_rock[g2])
+        if hit.size == 0:
+            return
+        ids = self.world.ids
+        normals = d.contact.frame[hit, :3]
+        face = np.abs(normals[:, 2]) < self.cos_face
+        if not face.any():
+            return
+        R = d.xmat[ids.rover_body].reshape(3, 3)
+        origin = d.xpos[ids.rover_body]
+        w = R @ self.v_prev[3:6]  # the free joint's angular velocity is body-local
+        p = d.contact.pos[hit[face]]
+        v_point = self.v_prev[:3] + np.cross(w, p - origin)
+        speed = float(np.max(np.abs(np.sum(v_point * normals[face], axis=1))))
+        if speed > self.worst_speed:
+            self.worst_speed, self.worst_time = speed, t_rel
+
+
+def _support(world: World) -> tuple[bool, float]:
+    """(a rock carries the rover, slope of the supporting surface from the mean contact normal)."""
+    d, ids = world.data, world.ids
+    n = int(d.ncon)
+    if n == 0:
+        return False, float("nan")
+    g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
+    on_rock = any(int(a) in ids.rock_geoms or int(b) in ids.rock_geoms for a, b in zip(g1, g2, strict=True))
+    normal = d.contact.frame[:n, :3] * np.sign(d.contact.frame[:n, 2:3] + 1e-12)  # orient all upwards
+    m = normal.mean(axis=0)
+    return on_rock, float(np.degrees(np.arccos(np.clip(m[2] / np.linalg.norm(m), -1.0, 1.0))))
 
 
 def execute_hop(
@@ -78,12 +137,18 @@ def execute_hop(
     frame_interval_s: float,
     on_frame: Callable[[int, float], None] | None = None,
     max_slope_deg: float,
+    ground_slope_deg: Callable[[np.ndarray], float] | None = None,
 ) -> HopResult:
     """Hop at ``speed_mps`` along the rover's launch axis from where it rests now.
 
     ``on_frame(index, t)`` is called after ``mj_forward`` at t = 0, Δ, 2Δ ... since release until
     the first touchdown (frames are on the physics time grid; frames due during the ~11 ms push
     other than t = 0 are skipped).
+
+    Judging (``hopsim.sim.outcomes``): ``ground_slope_deg(rest_xyz)`` is the evaluation's slope of the
+    bare ground under the rover at rest (ground truth: the caller passes it, this module never reads
+    the terrain's truth); without it, or when a rock carries the rover, the slope is that of the
+    surface it rests on, from its contact normals.
     """
     m, d, ids = world.model, world.data, world.ids
     p = world.physics
@@ -109,7 +174,8 @@ def execute_hop(
     need_still = int(np.ceil(p.settle_time_s / (chunk * dt)))
     n_limit = int(np.ceil(p.hop_time_limit_s / dt))
     touchdown, t_touch = None, float("nan")
-    collision = physics_error = out_of_bounds = time_limit = False
+    physics_error = out_of_bounds = time_limit = False
+    rocks = _RockContacts(world, max_slope_deg)
     bounces = still = 0
     airborne_s = 0.0
     qpos, qvel = d.qpos, d.qvel  # views: cheap per-step access
@@ -139,7 +205,9 @@ def execute_hop(
             m.opt.disableflags = flags
         else:
             n = 1
+            rocks.before_step()
             mujoco.mj_step(m, d)
+            rocks.after_step(d.time - dt - t_rel)
         step += n
         if step % traj_every < n:
             record()
@@ -154,14 +222,15 @@ def execute_hop(
                 time_limit = True
                 break
         if n == 1 and d.ncon > 0:  # contacts and subtree_com both describe the pre-step state
-            collision = ro.contact_state(world).rock
             touchdown = d.subtree_com[ids.rover_body].copy()
             t_touch = d.time - dt - t_rel
             break
-    # ground: bounces and settling, checked every GROUND_CHECK_S
+    # ground: bounces and settling, checked every GROUND_CHECK_S; rock contacts every step
     while touchdown is not None and not (physics_error or out_of_bounds or time_limit):
         for _ in range(chunk):
+            rocks.before_step()
             mujoco.mj_step(m, d)
+            rocks.after_step(d.time - dt - t_rel)
             step += 1
             if step % traj_every == 0:
                 record()
@@ -189,9 +258,17 @@ def execute_hop(
         touchdown = rest.copy()
     finite = ro.state_is_finite(world)
     tilt = ro.tilt_deg(world) if finite else float("nan")
-    slope = _rest_slope(world, rest) if finite and not out_of_bounds else float("nan")
+    on_rock, support = _support(world) if finite else (False, float("nan"))
+    slope = support
+    if finite and not out_of_bounds and not on_rock and ground_slope_deg is not None:
+        slope = float(ground_slope_deg(rest))
+    flight_time = float(t_touch - lo.time_s)
+    # what the IMU shows: a launch that fell freely for under half its expected time did not happen
+    expected = 2.0 * speed_mps * np.sin(world.theta_rad) / world.gravity_mps2
+    launched = bool(lo.ok and np.isfinite(flight_time) and flight_time >= STUCK_FREEFALL_FRACTION * expected)
     outcome = outcomes.classify(
-        physics_error=physics_error, out_of_bounds=out_of_bounds, time_limit=time_limit, collision=collision,
+        physics_error=physics_error, out_of_bounds=out_of_bounds, time_limit=time_limit, stuck=not launched,
+        collision=rocks.worst_speed > p.rock_impact_speed_mps,
         rest_tilt_deg=tilt, max_tip_deg=world.rover.max_tip_deg, rest_slope_deg=slope, max_slope_deg=max_slope_deg,
     )
     v = lo.velocity
@@ -205,7 +282,7 @@ def execute_hop(
         launch_angle_actual_rad=float(np.arctan2(v[2], np.hypot(v[0], v[1]))),
         release_time_s=float(t_rel),
         liftoff_time_s=float(lo.time_s),
-        flight_time_s=float(t_touch - lo.time_s),
+        flight_time_s=flight_time,
         liftoff_true=lo.cog,
         touchdown_true=touchdown,
         rest_true=rest,
@@ -216,4 +293,9 @@ def execute_hop(
         compression_m=float(compression),
         cog_from_cam=cam_in_cog,
         trajectory=np.array(traj) if traj else np.zeros((0, 8)),
+        launched=launched,
+        rock_impact_speed_mps=rocks.worst_speed,
+        rock_impact_time_s=rocks.worst_time,
+        resting_on_rock=on_rock,
+        support_slope_deg=support,
     )

@@ -3,6 +3,19 @@
 The spring is preloaded by moving its rest position (``model.qpos_spring`` = springref) to the
 compression while the latch equality holds the foot at q = 0, so the stance does not change with the
 compression. Releasing deactivates the latch; the foot pushes on the ground until it lifts off.
+
+The noise model (one definition; ``hopsim.sim.config.NoiseConfig`` holds the σ's, the mission draws
+them in ``hopsim.mission.noise``, the planner's ellipse in ``hopsim.planning.ellipse`` uses the same):
+  * Δθ (``noise.launch_angle_deg``) is the 1-σ error of EACH of the two angles of the launch
+    direction: the elevation above the horizontal (along-range error through ∂f/∂Θ, Eq. 2) and the
+    horizontal launch direction (azimuth; cross-range error d·sinΔθ, Eq. 3). Both are angles the
+    paper's equations use directly, so the azimuth error is a rotation about the vertical and is NOT
+    divided by cosΘ (an earlier sampler did that: its cross-range dispersion was 1/cos45° = √2 wider
+    than the ellipse).
+  * Δv (``noise.launch_speed_mps``) is the 1-σ launch-speed error, realised as a spring-compression
+    error through the calibration's mean slope (so it does not depend on the hop, as the paper says).
+  * Δs (``noise.position_m``) is the 1-σ error, per horizontal axis, of the position estimate relative
+    to the map it plans on, added at each landing.
 """
 
 from __future__ import annotations
@@ -14,7 +27,6 @@ import numpy as np
 
 from hopsim.robot.geometry import launch_layout
 from hopsim.robot.world import World, apply_layout
-from hopsim.sim.config import NoiseConfig
 
 ARM_HOLD_S = 0.1  # let the latch take the preload before releasing (same in calibration and hops)
 PUSH_TIMEOUT_S = 0.3  # the foot must leave the ground within this time after release
@@ -24,40 +36,18 @@ PUSH_TIMEOUT_S = 0.3  # the foot must leave the ground within this time after re
 class LaunchErrors:
     """Execution errors injected into one launch (drawn by the caller from seeded streams).
 
-    ``compression_m`` is added to the spring compression (so the speed error, via the calibration
-    slope, does not depend on the hop distance). The launch direction is turned by
-    ``d_elevation_rad`` (elevation change, up positive) and ``d_azimuth_rad`` (yaw change,
-    counter-clockwise about the body's up axis; the angular deviation it causes is d_azimuth·cosΘ).
+    ``compression_m`` is added to the spring compression. The launch direction is turned by
+    ``d_elevation_rad`` (about the body's lateral axis, up positive) and ``d_azimuth_rad`` (about the
+    body's up axis, counter-clockwise): on level ground these are exactly the elevation and horizontal
+    direction errors of the module docstring.
     """
 
     compression_m: float = 0.0
     d_elevation_rad: float = 0.0
     d_azimuth_rad: float = 0.0
 
-    @staticmethod
-    def from_tilt(compression_m: float, tilt_rad: float, tilt_azimuth_rad: float, theta_rad: float) -> LaunchErrors:
-        """A tilt of angle ``tilt_rad`` around the nominal direction, towards ``tilt_azimuth_rad``
-        (0 = upwards in the launch plane, +π/2 = to the left)."""
-        return LaunchErrors(
-            compression_m,
-            float(tilt_rad * np.cos(tilt_azimuth_rad)),
-            float(tilt_rad * np.sin(tilt_azimuth_rad) / np.cos(theta_rad)),
-        )
-
 
 NO_ERRORS = LaunchErrors()
-
-
-def sample_launch_errors(
-    rng: np.random.Generator, noise: NoiseConfig, compression_std_m: float, theta_rad: float
-) -> LaunchErrors:
-    """Draw errors: compression ~ N(0, compression_std_m); tilt components ~ N(0, Δθ) each.
-
-    ``compression_std_m`` comes from :func:`hopsim.sim.calibration.compression_std_for_speed_std`.
-    """
-    sigma = np.deg2rad(noise.launch_angle_deg)
-    c, up, left = rng.normal(0.0, 1.0, 3)
-    return LaunchErrors(float(c * compression_std_m), float(up * sigma), float(left * sigma / np.cos(theta_rad)))
 
 
 def arm(world: World, compression_m: float, errors: LaunchErrors, trim_m: float = 0.0) -> None:
@@ -125,7 +115,10 @@ def push(world: World, compression_m: float) -> Liftoff:
                     relatch(world)
                     m.qpos_spring[ids.spring_qpos] = 0.0
                     unloaded = True
-                if result is None and d.ncon == 0:  # sensors/contacts of the same (pre-step) state
+                # Lift-off needs the spring unloaded: before that, a contact count of zero for one
+                # sub-step is the shell or a pad breaking contact while the foot still pushes (a
+                # rover resting on its shell lost the whole push to this test, |v| = 0.02 m/s).
+                if result is None and unloaded and d.ncon == 0:  # contacts of the pre-step state
                     a = ids.cog_vel_adr
                     result = Liftoff(True, d.time - m.opt.timestep - t0, d.subtree_com[ids.rover_body].copy(),
                                      d.sensordata[a : a + 3].copy())

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import mujoco
@@ -104,21 +105,29 @@ class TurnResult:
     success: bool  # |error| <= turn_tolerance_deg
 
 
-def turn_to(world: World, heading_rad: float) -> TurnResult:
-    """Turn on the spot with the wheel (P control of the yaw rate), then let the rover settle."""
+def turn_to(world: World, heading_rad: float, yaw: Callable[[], float] | None = None,
+            tolerance_deg: float | None = None) -> TurnResult:
+    """Turn on the spot with the wheel (P control of the yaw rate), then let the rover settle.
+
+    ``yaw()`` is the rover's own heading estimate (the mission passes its gyro-integrated
+    :class:`hopsim.sim.sensing.AttitudeEstimator`); the default, the true body yaw, is for calibration
+    and tests only. The result's headings and error are in the same (estimated) terms.
+    ``tolerance_deg`` (default ``physics.turn_tolerance_deg``): the turn stops within a quarter of it.
+    """
     m, d, ids = world.model, world.data, world.ids
-    tol = np.deg2rad(world.physics.turn_tolerance_deg)
+    heading_now = yaw or (lambda: ro.heading_rad(world))
+    tol = np.deg2rad(world.physics.turn_tolerance_deg if tolerance_deg is None else tolerance_deg)
     t0 = d.time
-    h0 = ro.heading_rad(world)
+    h0 = heading_now()
     lever = float(world.fixed.wheel_pos[0] - world.layout.contact[0])
     wheel_per_yaw = WHEEL_YAW_SIGN * lever / world.fixed.wheel_radius  # wheel rad per body rad
     dt = m.opt.timestep
     for _attempt in range(4):
-        err = ro.wrap_angle(heading_rad - ro.heading_rad(world))
+        err = ro.wrap_angle(heading_rad - heading_now())
         if abs(err) <= 0.5 * tol:
             break
         for _ in range(int(TURN_MAX_S / (CONTROL_STEPS * dt))):
-            err = ro.wrap_angle(heading_rad - ro.heading_rad(world))
+            err = ro.wrap_angle(heading_rad - heading_now())
             if abs(err) <= 0.25 * tol or d.time - t0 > TURN_MAX_S:
                 break
             # a floor on the rate: at creeping speeds the foot's static friction stalls the pivot
@@ -132,5 +141,5 @@ def turn_to(world: World, heading_rad: float) -> TurnResult:
         settle(world, 5.0)
         if d.time - t0 > TURN_MAX_S:  # stuck (e.g. wedged against a rock): give up, report the error
             break
-    err = ro.wrap_angle(ro.heading_rad(world) - heading_rad)
-    return TurnResult(h0, ro.heading_rad(world), float(np.degrees(err)), float(d.time - t0), abs(err) <= tol)
+    err = ro.wrap_angle(heading_now() - heading_rad)
+    return TurnResult(h0, heading_now(), float(np.degrees(err)), float(d.time - t0), abs(err) <= tol)

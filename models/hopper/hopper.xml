@@ -4,7 +4,9 @@
      parameters from RoverConfig / CameraConfig / PhysicsConfig (see README.md). -->
 <mujoco model="hopper">
   <compiler angle="radian" autolimits="true"/>
-  <option timestep="0.002" gravity="0 0 -1.62" integrator="implicitfast"/>
+  <!-- elliptic friction cones: the pyramidal default is weaker along its diagonals (mu/sqrt2), so the
+       foot slipped during the push at some headings (up to 0.2 m/s lost at a 41 deg launch) -->
+  <option timestep="0.002" gravity="0 0 -1.62" integrator="implicitfast" cone="elliptic"/>
 
   <default>
     <!-- Rover geoms: collide with the world only (contype 2 & conaffinity 1); priority 1 so that the

@@ -1,0 +1,242 @@
+"""``hopsim dispersion``: Monte Carlo validation of the landing model against the simulator.
+
+The hazard-detection check landers get: fly N planned hops from varied rest positions of a scenario
+with the injected noise and measure where the rover comes down against the ellipse the planner
+promised. Each hop is independent:
+
+1. place the rover at a seeded random position and heading, let it settle (a rover lying on its side
+   is re-placed);
+2. give it a perfect map (ground truth: the surface, rocks included, sampled on a grid around it, with
+   normals at the perception's scale) in the true frame, and a position estimate off by a Δs draw
+   (the error of the position relative to the map, as in a mission);
+3. plan with the scenario's planner toward a seeded random goal direction, from the attitude the IMU
+   senses, and execute exactly as a mission does (:func:`hopsim.mission.execute.execute_plan`);
+4. express touchdown and rest in the planned ellipse's frame (along / across the range direction,
+   in units of its 1-σ axes): the normalised Mahalanobis radius r; a point is inside the cleared
+   region of confidence p when r <= k(p) = sqrt(-2 ln(1 - p)).
+
+``--no-noise`` zeroes every injected σ (launch, position, IMU): what remains is the model's bias.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from hopsim.config import ScenarioConfig, dump_scenario
+from hopsim.evaluation.judge import ground_slope_judge
+from hopsim.perception.cloud import PointCloud
+from hopsim.planning.config import ellipse_scale
+
+COVERAGE_LEVELS = (0.3935, 0.5, 0.9, 0.95, 0.99)  # 0.3935 = the paper's 1-σ ellipse
+MAP_SPACING_M = 0.04  # grid of the perfect map (the planner's top level is ~2 cm; levels fill the rest)
+PLACEMENT_TRIES = 20
+
+
+def no_noise_overrides() -> list[str]:
+    """``--set`` items that zero every injected σ."""
+    return ["noise.launch_angle_deg=0", "noise.launch_speed_mps=0", "noise.position_m=0", "noise.imu_tilt_deg=0",
+            "noise.gyro_bias_deg_per_h=0", "noise.gyro_arw_deg_per_sqrt_h=0"]
+
+
+def perfect_map(terrain: Any, center_xy: np.ndarray, half_size_m: float, normal_radius_m: float) -> PointCloud:
+    """The true surface (ground and rock tops) on a grid, normals from its slope over the radius."""
+    from scipy import ndimage
+
+    from hopsim.terrain.groundtruth import surface_height
+
+    n = int(np.ceil(2 * half_size_m / MAP_SPACING_M)) + 1
+    xs = center_xy[0] + np.linspace(-half_size_m, half_size_m, n)
+    ys = center_xy[1] + np.linspace(-half_size_m, half_size_m, n)
+    X, Y = np.meshgrid(xs, ys)
+    lim = terrain.size_m / 2 - 0.05
+    Z = surface_height(terrain, np.clip(X, -lim, lim), np.clip(Y, -lim, lim))
+    size = max(1, round(2 * normal_radius_m / MAP_SPACING_M))
+    gy, gx = np.gradient(ndimage.uniform_filter(Z, size=size, mode="nearest"), MAP_SPACING_M)
+    normals = np.stack([-gx, -gy, np.ones_like(Z)], axis=-1)
+    normals /= np.linalg.norm(normals, axis=-1, keepdims=True)
+    inside = (np.abs(X) < lim) & (np.abs(Y) < lim)
+    pts = np.stack([X, Y, Z], axis=-1)[inside]
+    return PointCloud(pts, normals[inside], np.full((len(pts), 3), 0.5))
+
+
+def _ellipse_frame(start: np.ndarray, target: np.ndarray, point: np.ndarray, major: float,
+                   minor: float) -> tuple[float, float, float]:
+    """(along, across, r): offsets of ``point`` from ``target`` along/across the range direction in m,
+    and the normalised Mahalanobis radius in units of the 1-σ axes."""
+    u = np.asarray(target[:2], float) - np.asarray(start[:2], float)
+    u /= max(np.linalg.norm(u), 1e-9)
+    dlt = np.asarray(point[:2], float) - np.asarray(target[:2], float)
+    along, across = float(dlt @ u), float(-dlt[0] * u[1] + dlt[1] * u[0])
+    return along, across, float(np.hypot(along / max(major, 1e-9), across / max(minor, 1e-9)))
+
+
+def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
+                   progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Fly ``n_hops`` independent planned hops; write ``dispersion.json`` and ``dispersion.png``."""
+    from hopsim.mission.execute import execute_plan
+    from hopsim.mission.noise import NoiseStreams
+    from hopsim.planning.base import make_planner, plan_context
+    from hopsim.robot.world import build_world
+    from hopsim.sim.aim import sensed_launch_attitude
+    from hopsim.sim.calibration import world_calibration
+    from hopsim.sim.sensing import AttitudeEstimator
+    from hopsim.sim.stance import place_rover
+    from hopsim.terrain.generators import generate_terrain
+
+    t0 = time.perf_counter()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "config.yaml").write_text(dump_scenario(cfg))
+    terrain = generate_terrain(cfg.terrain, cfg.seed)
+    world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
+    max_speed = world_calibration(world).max_speed
+    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed)
+    planner = make_planner(cfg.planner, ctx)
+    judge = ground_slope_judge(terrain, world.footprint_radius_m)
+    half_map = cfg.planner.map_margin * cfg.planner.d_max_m
+    half_place = terrain.size_m / 2 - half_map - 1.0
+    if half_place <= 0:
+        raise ValueError(f"terrain.size_m = {terrain.size_m} m is too small for a {2 * half_map:.1f} m map")
+    hops: list[dict[str, Any]] = []
+    skipped = {"no_safe_target": 0, "placement": 0}
+    k = cfg.planner.ellipse_scale
+    for i in range(n_hops):
+        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4242, i]))
+        for _ in range(PLACEMENT_TRIES):
+            x, y = rng.uniform(-half_place, half_place, 2)
+            place_rover(world, float(x), float(y), float(rng.uniform(-np.pi, np.pi)))
+            if np.degrees(np.arccos(np.clip(world.data.xmat[world.ids.rover_body][8], -1, 1))) < 30.0:
+                break
+        else:
+            skipped["placement"] += 1
+            continue
+        streams = NoiseStreams(int(rng.integers(2**31)), cfg.noise)
+        start_true = world.cog_position()
+        noise = streams.draw()
+        estimate = start_true + noise.position_error_m  # off its map by Δs, as after a landing
+        estimator = AttitudeEstimator.start(world, streams.imu_rng(), cfg.noise.imu_tilt_deg,
+                                            cfg.noise.gyro_bias_deg_per_h, cfg.noise.gyro_arw_deg_per_sqrt_h,
+                                            float(np.arctan2(world.data.xmat[world.ids.rover_body][3],
+                                                             world.data.xmat[world.ids.rover_body][0])))
+        ground = estimate - np.array([0.0, 0.0, world.standing_cog_height])
+        cloud = perfect_map(terrain, start_true[:2], half_map, cfg.perception.normal_radius_m)
+        goal_dir = float(rng.uniform(-np.pi, np.pi))
+        goal = ground[:2] + 30.0 * np.array([np.cos(goal_dir), np.sin(goal_dir)])
+        attitude = sensed_launch_attitude(world, estimator)
+        plan = planner.plan(cloud, ground, goal, attitude)
+        if plan.status != "ok" or plan.target is None:
+            skipped["no_safe_target"] += 1
+            continue
+        ex = execute_plan(world, None, plan, estimate, noise, streams, estimator, attitude, cfg, max_speed, judge)
+        hop = ex.hop
+        target = plan.target  # the map is in the true frame: the target is a true ground point
+        major, minor = plan.ellipse_major_m, plan.ellipse_minor_m
+        td_along, td_across, td_r = _ellipse_frame(ground, target, hop.touchdown_true, major, minor)
+        rs_along, rs_across, rs_r = _ellipse_frame(ground, target, hop.rest_true, major, minor)
+        hops.append({
+            "index": i, "start": start_true.tolist(), "start_estimate": estimate.tolist(),
+            "target": target.tolist(), "touchdown": hop.touchdown_true.tolist(), "rest": hop.rest_true.tolist(),
+            "distance_m": float(np.hypot(*(target[:2] - ground[:2]))),
+            "launch_elevation_deg": float(np.degrees(ex.aim.launch_elevation_rad)),
+            "launch_elevation_actual_deg": float(np.degrees(hop.launch_angle_actual_rad)),
+            "target_azimuth_deg": float(np.degrees(np.arctan2(*(target[:2] - ground[:2])[::-1]))),
+            "launch_azimuth_est_deg": float(np.degrees(ex.aim.launch_azimuth_rad)),
+            "launch_azimuth_actual_deg": float(np.degrees(hop.heading_actual_rad)),
+            "turn_error_deg": float(ex.aim.turn.heading_error_deg),
+            "start_tilt_deg": float(np.degrees(attitude.tilt_rad)),
+            "ellipse": {"major_m": major, "minor_m": minor, "axes": "1-sigma", "scale": k,
+                        "footprint_m": ctx.footprint_radius_m},
+            "touchdown_along_m": td_along, "touchdown_across_m": td_across, "touchdown_r": td_r,
+            "rest_along_m": rs_along, "rest_across_m": rs_across, "rest_r": rs_r,
+            "rest_minus_touchdown_m": float(np.hypot(*(hop.rest_true[:2] - hop.touchdown_true[:2]))),
+            "outcome": hop.outcome, "launch_attempts": ex.attempts, "launched": hop.launched,
+            "speed_commanded": ex.aim.speed_mps, "speed_actual": hop.speed_actual, "n_bounces": hop.n_bounces,
+            "noise": {"speed_mps": ex.noise.speed_error_mps,
+                      "elevation_deg": float(np.degrees(ex.noise.elevation_error_rad)),
+                      "azimuth_deg": float(np.degrees(ex.noise.azimuth_error_rad)),
+                      "position_m": ex.noise.position_error_m[:2].tolist()},
+            "liftoff_time_s": hop.liftoff_time_s, "compression_m": hop.compression_m,
+        })
+        if progress is not None and (len(hops) % 25 == 0):
+            progress(f"{len(hops)} hops flown ({i + 1} tried)")
+    summary = summarise(hops, cfg.planner.confidence)
+    summary.update({"skipped": skipped, "scenario": cfg.name, "planner": cfg.planner.name, "seed": cfg.seed,
+                    "wall_time_s": time.perf_counter() - t0})
+    result = {"summary": summary, "hops": hops}
+    (out_dir / "dispersion.json").write_text(json.dumps(result, indent=1))
+    try:
+        plot_dispersion(hops, cfg.planner.confidence, out_dir / "dispersion.png")
+    except Exception as exc:  # a figure must never cost the measurement
+        (out_dir / "dispersion_plot_error.txt").write_text(f"{type(exc).__name__}: {exc}\n")
+    return result
+
+
+def summarise(hops: list[dict[str, Any]], confidence: float) -> dict[str, Any]:
+    """Coverage at the nominal confidence and at the standard levels, biases, bounce distances."""
+    flown = [h for h in hops if h["launched"]]
+    n = len(flown)
+    td = np.array([h["touchdown_r"] for h in flown]) if n else np.zeros(0)
+    rs = np.array([h["rest_r"] for h in flown]) if n else np.zeros(0)
+
+    def cov(r: np.ndarray, p: float) -> float | None:
+        return float(np.mean(r <= ellipse_scale(p))) if len(r) else None
+
+    bounce = np.array([h["rest_minus_touchdown_m"] for h in flown]) if n else np.zeros(0)
+    along = np.array([h["touchdown_along_m"] for h in flown]) if n else np.zeros(0)
+    across = np.array([h["touchdown_across_m"] for h in flown]) if n else np.zeros(0)
+    outcomes: dict[str, int] = {}
+    for h in hops:
+        outcomes[h["outcome"]] = outcomes.get(h["outcome"], 0) + 1
+    return {
+        "n_hops": n,
+        "nominal_coverage": confidence,
+        "touchdown_coverage": cov(td, confidence),
+        "rest_coverage": cov(rs, confidence),
+        "touchdown_coverage_by_level": {f"{p:g}": cov(td, p) for p in COVERAGE_LEVELS},
+        "rest_coverage_by_level": {f"{p:g}": cov(rs, p) for p in COVERAGE_LEVELS},
+        "bias_along_m": float(along.mean()) if n else None,
+        "bias_across_m": float(across.mean()) if n else None,
+        "std_along_m": float(along.std()) if n else None,
+        "std_across_m": float(across.std()) if n else None,
+        # spread in units of the planned 1-σ axes: 1 when the model is calibrated (None without noise)
+        "std_along_over_sigma": float(np.std([h["touchdown_along_m"] / h["ellipse"]["major_m"] for h in flown]))
+        if n and min(h["ellipse"]["major_m"] for h in flown) > 0 else None,
+        "std_across_over_sigma": float(np.std([h["touchdown_across_m"] / h["ellipse"]["minor_m"] for h in flown]))
+        if n and min(h["ellipse"]["minor_m"] for h in flown) > 0 else None,
+        "rest_minus_touchdown_m": {f"p{q}": float(np.percentile(bounce, q)) for q in (50, 90, 99)}
+        | {"max": float(bounce.max())} if n else {},
+        "failed_launches": int(sum(h["launch_attempts"] - 1 for h in hops) + sum(not h["launched"] for h in hops)),
+        "outcomes": outcomes,
+    }
+
+
+def plot_dispersion(hops: list[dict[str, Any]], confidence: float, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharex=True, sharey=True)
+    for ax, key, title in ((axes[0], "touchdown", "touchdowns"), (axes[1], "rest", "rests")):
+        a = [h[f"{key}_along_m"] / h["ellipse"]["major_m"] for h in hops if h["launched"]]
+        c = [h[f"{key}_across_m"] / h["ellipse"]["minor_m"] for h in hops if h["launched"]]
+        ax.scatter(c, a, s=6, alpha=0.6)
+        t = np.linspace(0, 2 * np.pi, 200)
+        for p, style in ((0.3935, "--"), (confidence, "-")):
+            kk = ellipse_scale(p)
+            ax.plot(kk * np.cos(t), kk * np.sin(t), style, color="k", lw=1, label=f"p = {p:g} (k = {kk:.2f})")
+        ax.set_title(f"{title} in ellipse-normalised coordinates")
+        ax.set_xlabel("across range / σ_minor")
+        ax.set_aspect("equal")
+        ax.set_xlim(-6, 6)
+        ax.set_ylim(-6, 6)
+    axes[0].set_ylabel("along range / σ_major")
+    axes[0].legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
