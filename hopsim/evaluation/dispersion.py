@@ -80,6 +80,7 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Fly ``n_hops`` independent planned hops; write ``dispersion.json`` and ``dispersion.png``."""
     from hopsim.mission.execute import execute_plan
+    from hopsim.mission.loop import mission_bounce_model
     from hopsim.mission.noise import NoiseStreams
     from hopsim.planning.base import make_planner, plan_context
     from hopsim.robot.world import build_world
@@ -95,7 +96,8 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
     terrain = generate_terrain(cfg.terrain, cfg.seed)
     world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
     max_speed = world_calibration(world).max_speed
-    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed)
+    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed,
+                       bounce=mission_bounce_model(cfg))
     planner = make_planner(cfg.planner, ctx)
     judge = ground_slope_judge(terrain, world.footprint_radius_m)
     half_map = cfg.planner.map_margin * cfg.planner.d_max_m
@@ -137,7 +139,13 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
         target = plan.target  # the map is in the true frame: the target is a true ground point
         major, minor = plan.ellipse_major_m, plan.ellipse_minor_m
         td_along, td_across, td_r = _ellipse_frame(ground, target, hop.touchdown_true, major, minor)
-        rs_along, rs_across, rs_r = _ellipse_frame(ground, target, hop.rest_true, major, minor)
+        rs_along, rs_across, _ = _ellipse_frame(ground, target, hop.rest_true, major, minor)
+        # the predicted rest region: the touchdown distribution moved by the mean bounce, widened by its
+        # spread (bounce-aware planner); without the model, the touchdown ellipse itself
+        u = (target[:2] - ground[:2]) / max(float(np.hypot(*(target[:2] - ground[:2]))), 1e-9)
+        rest_centre = np.r_[target[:2] + plan.rest_shift_m * u, target[2]]
+        rest_major, rest_minor = (plan.rest_major_m, plan.rest_minor_m) if plan.rest_major_m > 0 else (major, minor)
+        _, _, rs_r = _ellipse_frame(ground, rest_centre, hop.rest_true, rest_major, rest_minor)
         hops.append({
             "index": i, "start": start_true.tolist(), "start_estimate": estimate.tolist(),
             "target": target.tolist(), "touchdown": hop.touchdown_true.tolist(), "rest": hop.rest_true.tolist(),
@@ -150,7 +158,8 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
             "turn_error_deg": float(ex.aim.turn.heading_error_deg),
             "start_tilt_deg": float(np.degrees(attitude.tilt_rad)),
             "ellipse": {"major_m": major, "minor_m": minor, "axes": "1-sigma", "scale": k,
-                        "footprint_m": ctx.footprint_radius_m},
+                        "footprint_m": ctx.footprint_radius_m, "rest_shift_m": plan.rest_shift_m,
+                        "rest_major_m": rest_major, "rest_minor_m": rest_minor},
             "touchdown_along_m": td_along, "touchdown_across_m": td_across, "touchdown_r": td_r,
             "rest_along_m": rs_along, "rest_across_m": rs_across, "rest_r": rs_r,
             "rest_minus_touchdown_m": float(np.hypot(*(hop.rest_true[:2] - hop.touchdown_true[:2]))),

@@ -38,6 +38,16 @@ class MissionState:
     status: str | None = None
 
 
+def mission_bounce_model(cfg: ScenarioConfig) -> Any:
+    """The simulator-measured bounce model when the planner is bounce-aware (cached), else None."""
+    if not cfg.planner.bounce_aware:
+        return None
+    from hopsim.sim.bounce import get_bounce_model
+
+    return get_bounce_model(cfg.rover, cfg.physics, cfg.gravity_mps2, cfg.terrain.roughness_m,
+                            cfg.terrain.roughness_wavelength_m)
+
+
 def _plan_numbers(plan: PlanResult) -> dict[str, Any]:
     return {k: v for k, v in plan.extras.items() if isinstance(v, int | float | str | bool)}
 
@@ -90,7 +100,9 @@ def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, ex: Executi
         "yaw_error_at_launch_deg": float(np.rad2deg(ex.yaw_error_at_launch_rad)),
         # 1-σ axes (Eqs. 2-3); the cleared ellipse is scale·σ + footprint
         "ellipse": {"major_m": plan.ellipse_major_m, "minor_m": plan.ellipse_minor_m, "axes": "1-sigma",
-                    "scale": plan.ellipse_scale, "footprint_m": plan.extras.get("footprint_radius_m", 0.0)},
+                    "scale": plan.ellipse_scale, "footprint_m": plan.extras.get("footprint_radius_m", 0.0),
+                    "rest_shift_m": plan.rest_shift_m, "rest_major_m": plan.rest_major_m,
+                    "rest_minor_m": plan.rest_minor_m},
         "noise": {"speed_mps": noise.speed_error_mps, "elevation_deg": float(np.rad2deg(noise.elevation_error_rad)),
                   "azimuth_deg": float(np.rad2deg(noise.azimuth_error_rad)),
                   "position_m": noise.position_error_m},
@@ -142,7 +154,8 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                                         n.gyro_arw_deg_per_sqrt_h, np.deg2rad(cfg.start.heading_deg))
     max_speed = world_calibration(world).max_speed
     judge_slope = ground_slope_judge(terrain, world.footprint_radius_m)  # evaluation: the referee's truth
-    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed)
+    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed,
+                       bounce=mission_bounce_model(cfg))
     planners = GoalAwarePlanners(cfg, ctx)
     planner = planners.base
     blind = BlindPlanner(cfg.planner, ctx)

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any, Literal, Protocol
 import numpy as np
 
 from hopsim.perception.cloud import PointCloud
+from hopsim.planning.bounce import BounceModel
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import MapGeometry
 from hopsim.planning.launch_geometry import LaunchAttitude
@@ -36,6 +37,7 @@ class PlanContext:
     ground_offset_m: float = 0.0
     footprint_radius_m: float = 0.0  # the rover's shell radius (from the model), added to the ellipse
     max_speed_mps: float = float("inf")  # the spring's top launch speed (calibration)
+    bounce: BounceModel | None = None  # rest-minus-touchdown model (hopsim.sim.bounce); used when bounce_aware
 
 
 @dataclass
@@ -50,6 +52,10 @@ class PlanResult:
     ellipse_major_m: float = 0.0  # 1-σ along-range axis of the touchdown distribution (Eq. 2), m
     ellipse_minor_m: float = 0.0  # 1-σ cross-range axis (Eq. 3), m
     ellipse_scale: float = 1.0  # k: the cleared ellipse is k·σ + footprint (k from planner.confidence)
+    # predicted rest distribution (bounce-aware): centre moved by rest_shift_m along range, 1-σ axes
+    rest_shift_m: float = 0.0
+    rest_major_m: float = 0.0
+    rest_minor_m: float = 0.0
     reason: str = ""
     maps: dict[str, np.ndarray] = field(default_factory=dict)  # named intermediate images for figures
     extras: dict[str, Any] = field(default_factory=dict)  # planner-specific numbers for the record (JSON-able)
@@ -70,7 +76,7 @@ PLANNERS: Registry[Any] = Registry("planner")
 
 
 def plan_context(cfg: ScenarioConfig, *, footprint_radius_m: float = 0.0,
-                 max_speed_mps: float = float("inf")) -> PlanContext:
+                 max_speed_mps: float = float("inf"), bounce: BounceModel | None = None) -> PlanContext:
     """The planner's physical context from a scenario: launch angle, gravity and the 1-σ errors.
 
     The ellipse uses the same error magnitudes the simulator injects (``noise.*``); the footprint and
@@ -92,6 +98,7 @@ def plan_context(cfg: ScenarioConfig, *, footprint_radius_m: float = 0.0,
         sigma_position_m=float(n.position_m),
         footprint_radius_m=float(footprint_radius_m) if cfg.planner.add_footprint else 0.0,
         max_speed_mps=float(max_speed_mps),
+        bounce=bounce,
     )
 
 

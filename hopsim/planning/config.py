@@ -40,6 +40,10 @@ class PlannerConfig(Section):
         doc="probability mass of the 2-D Gaussian touchdown distribution the cleared ellipse holds; its "
             "semi-axes are k·Eqs. (2)-(3) with k² the chi-square quantile for 2 dof, k = sqrt(-2 ln(1-p)) "
             "(0.3935 gives the paper's 1-σ ellipse, 0.9 gives k = 2.15)")
+    bounce_aware: bool = param(
+        False, unit="bool",
+        doc="require the predicted rest region (touchdown ellipse moved and widened by the simulator-measured "
+            "bounce, hopsim.planning.bounce) to be safe too, not only the touchdown ellipse (the paper's method)")
     add_footprint: bool = param(
         True, unit="bool", doc="add the rover's shell radius (read from the model) to both semi-axes; off for "
                                "the paper's bare ellipse")

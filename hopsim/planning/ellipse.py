@@ -28,6 +28,7 @@ import numpy as np
 
 from hopsim.planning.ballistics import hop_distance_derivatives, landing_branch, launch_speed
 from hopsim.planning.base import PlanContext
+from hopsim.planning.bounce import rest_region
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import PolarGrids
 
@@ -60,6 +61,9 @@ class EllipseField:
     theta_rad: np.ndarray  # (K,) launch elevation toward the pixel (attitude-aware)
     major_m: np.ndarray  # (K,) Eq. (2), 1 σ, without footprint or margin
     minor_m: np.ndarray  # (K,) Eq. (3)
+    rest_shift_m: np.ndarray  # (K,) mean bounce along range (0 unless bounce-aware)
+    rest_major_m: np.ndarray  # (K,) 1-σ axes of the predicted rest distribution (= touchdown's unless bounce-aware)
+    rest_minor_m: np.ndarray  # (K,)
     a_q: np.ndarray  # (K,) int32, quantised range semi-axis in units of axis_step_px
     b_q: np.ndarray  # (K,) int32, quantised cross-range semi-axis, same units
     o_q: np.ndarray  # (K,) int32, orientation bin
@@ -95,7 +99,12 @@ class Ring:
 
 def _quantise(axis_m: np.ndarray, px_m: float, cfg: PlannerConfig, ctx: PlanContext) -> np.ndarray:
     """Semi-axis (k·σ + footprint) in units of ellipse_axis_step_px, rounded UP (conservative)."""
-    px = (cfg.ellipse_scale * axis_m + ctx.footprint_radius_m) / px_m + cfg.ellipse_margin_px
+    return _quantise_cleared(cfg.ellipse_scale * axis_m, px_m, cfg, ctx)
+
+
+def _quantise_cleared(cleared_m: np.ndarray, px_m: float, cfg: PlannerConfig, ctx: PlanContext) -> np.ndarray:
+    """A cleared semi-axis (m, before the footprint) in units of ellipse_axis_step_px, rounded UP."""
+    px = (cleared_m + ctx.footprint_radius_m) / px_m + cfg.ellipse_margin_px
     return np.maximum(np.ceil(px / cfg.ellipse_axis_step_px), 1).astype(np.int32)
 
 
@@ -111,13 +120,15 @@ def ring_geometry(polar: PolarGrids, px_m: float, cfg: PlannerConfig, ctx: PlanC
 
 def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m: float, z_launch: float,
                   cfg: PlannerConfig, ctx: PlanContext, ring: Ring | None = None,
-                  theta_rad: np.ndarray | float | None = None) -> EllipseField:
+                  theta_rad: np.ndarray | float | None = None, n_v: np.ndarray | None = None) -> EllipseField:
     """Eqs. (1)-(3) at every pixel of the annulus with data, then the conservative quantisation.
 
     ``ring`` (from :func:`ring_geometry`) may be passed to reuse the hop-independent part.
     ``theta_rad`` is the launch elevation toward each ring pixel (shape of ``ring.idx``; from the
     rover's sensed attitude, :class:`hopsim.planning.launch_geometry.LaunchAttitude`), or one value;
     default Θ (level ground). A pixel no speed within the spring's range reaches is no candidate.
+    With ``planner.bounce_aware`` (and ``ctx.bounce``, ``n_v`` = the map's vertical normal component)
+    the cleared region also holds the predicted rest region (``hopsim.planning.bounce``).
     """
     n = height.shape[0]
     ring = ring or ring_geometry(polar, px_m, cfg, ctx)
@@ -131,14 +142,26 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     major, minor = landing_sigma_axes(d, v, th, g, h, ctx)
     k, foot = cfg.ellipse_scale, ctx.footprint_radius_m
     ok = np.isfinite(v) & np.isfinite(major) & (np.where(np.isfinite(v), v, np.inf) <= ctx.max_speed_mps)
-    ok &= (k * np.where(ok, major, 0.0) + foot <= cfg.ellipse_max_m) & (k * minor + foot <= cfg.ellipse_max_m)
+    bounce = cfg.bounce_aware and ctx.bounce is not None and n_v is not None
+    if bounce:
+        assert ctx.bounce is not None and n_v is not None
+        slope = np.degrees(np.arccos(np.clip(n_v.ravel()[idx].astype(np.float64), -1.0, 1.0)))
+        shift, rest_major, rest_minor = rest_region(ctx.bounce, np.where(ok, v, 0.0), slope,
+                                                    np.where(ok, major, 0.0), minor)
+        along = np.maximum(k * major, np.abs(shift) + k * rest_major)
+        across = np.maximum(k * minor, k * rest_minor)
+    else:
+        shift, rest_major, rest_minor = np.zeros_like(d), major, minor
+        along, across = k * major, k * minor
+    ok &= (np.where(ok, along, np.inf) + foot <= cfg.ellipse_max_m) & (across + foot <= cfg.ellipse_max_m)
     keep = sel[ok]
     idx, d, h, v, major, th = idx[ok], d[ok], h[ok], v[ok], major[ok], th[ok]
     cand = np.zeros(n * n, bool)
     cand[idx] = True
-    return EllipseField(cand.reshape(n, n), idx, d, h, v, th, major, ring.minor_m[keep],
-                        _quantise(major, px_m, cfg, ctx), ring.b_q[keep], ring.o_q[keep], cfg.ellipse_axis_step_px,
-                        cfg.ellipse_orientations)
+    b_q = _quantise_cleared(across[ok], px_m, cfg, ctx) if bounce else ring.b_q[keep]
+    return EllipseField(cand.reshape(n, n), idx, d, h, v, th, major, ring.minor_m[keep], shift[ok], rest_major[ok],
+                        rest_minor[ok], _quantise_cleared(along[ok], px_m, cfg, ctx), b_q, ring.o_q[keep],
+                        cfg.ellipse_axis_step_px, cfg.ellipse_orientations)
 
 
 def orientation_bin(bearing_rad: np.ndarray, n_orient: int) -> np.ndarray:

@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+MONOTONE_MARGIN_DEG = 5.0
 N_HEADINGS = 1440  # 0.25° steps: the interpolation error is far below the turn tolerance
 
 
@@ -36,8 +37,11 @@ class LaunchAttitude:
     @staticmethod
     def from_up(up_world: np.ndarray, theta_body_rad: float) -> LaunchAttitude:
         n = np.asarray(up_world, float) / np.linalg.norm(up_world)
-        if n[2] < np.cos(np.deg2rad(60.0)):
-            raise ValueError(f"body up axis {n.round(3).tolist()} is more than 60° from vertical")
+        # the azimuth turns monotonically with the heading only while the tilt stays below 90° - Θ
+        max_tilt = np.pi / 2 - theta_body_rad - np.deg2rad(MONOTONE_MARGIN_DEG)
+        if n[2] < np.cos(max_tilt):
+            raise ValueError(f"body up axis {n.round(3).tolist()} is more than {np.degrees(max_tilt):.0f}° from "
+                             "vertical: the launch cannot be aimed by turning")
         phi = np.linspace(-np.pi, np.pi, N_HEADINGS, endpoint=False)
         h = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
         x = h - (h @ n)[:, None] * n

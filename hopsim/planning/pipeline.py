@@ -70,7 +70,8 @@ class ImagePlanner:
         if attitude is not None:  # pixel azimuth in the world = goal heading - bearing (bearing is clockwise)
             bearing = self.polar.bearing_rad.ravel()[self.ring.idx]
             theta = attitude.elevation_for_azimuth(geom.goal_heading_rad - bearing)
-        ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx, self.ring, theta)
+        ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx, self.ring, theta,
+                           pyr.n_v)
         lap("ellipse")
         sm = safe_mask(fm.flat, ef)
         lap("safe_mask")
@@ -118,6 +119,9 @@ class ImagePlanner:
         result.launch_angle_rad = float(ef.theta_rad[i])
         result.ellipse_major_m = float(ef.major_m[i])
         result.ellipse_minor_m = float(ef.minor_m[i])
+        result.rest_shift_m = float(ef.rest_shift_m[i])
+        result.rest_major_m = float(ef.rest_major_m[i])
+        result.rest_minor_m = float(ef.rest_minor_m[i])
         f = geom.forward  # deviation: + = counter-clockwise of the goal direction
         dev = np.degrees(np.arctan2(f[0] * delta[1] - f[1] * delta[0], f @ delta))
         extras.update({

@@ -38,11 +38,14 @@ class Aim:
 
 def sensed_launch_attitude(world: World, estimator: AttitudeEstimator) -> LaunchAttitude:
     """The launch geometry for the attitude the rover senses now (level if it lies on its side)."""
-    R = estimator.attitude_at_rest(world)
+    return _launch_attitude(estimator.attitude_at_rest(world), world.theta_rad, LaunchAttitude.level(world.theta_rad))
+
+
+def _launch_attitude(world_from_body: np.ndarray, theta_rad: float, fallback: LaunchAttitude) -> LaunchAttitude:
     try:
-        return LaunchAttitude.from_up(R[:, 2], world.theta_rad)
-    except ValueError:  # tilted beyond 60°: it cannot aim; the nominal geometry is its best guess
-        return LaunchAttitude.level(world.theta_rad)
+        return LaunchAttitude.from_up(world_from_body[:, 2], theta_rad)
+    except ValueError:  # tilted too far to aim by turning: the fallback geometry is its best guess
+        return fallback
 
 
 def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.ndarray, target: np.ndarray,
@@ -67,7 +70,7 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
         miss = (azimuth - az + np.pi) % (2 * np.pi) - np.pi
         if abs(miss) <= tol:
             break
-        att = LaunchAttitude.from_up(R[:, 2], world.theta_rad) if R[2, 2] > 0.5 else att
+        att = _launch_attitude(R, world.theta_rad, att)
         turn = turn_to(world, att.heading_for_azimuth(azimuth), yaw=lambda: estimator.update(world),
                        tolerance_deg=world.physics.aim_tolerance_deg)
     else:

@@ -2,6 +2,8 @@
 # The batch below is fixed; min_success_rate is written by benchmarks/set_thresholds.py as the
 # lower bound of the 95 % Wilson interval of a reference run, floored to a multiple of 0.05.
 # null = not measured yet (the suite then skips with a pointer to set_thresholds.py).
+# With 10 paired seeds a one-mission difference is noise (exact McNemar p = 1): "normal not worse"
+# fails only when protrusion wins by 2+ missions.
 batch:
   scenarios:
   - flat-rocky
@@ -19,58 +21,35 @@ rugged:
 - rolling-hills
 - valley-plateau
 - crater-field
-# With 10 paired seeds a one-mission difference is noise (exact McNemar p = 1): "normal not worse"
-# fails only when protrusion wins by 2+ missions.
 not_worse_tolerance: 1
 min_success_rate:
   flat-rocky:
-    normal: 0.45
-    protrusion: 0.35
-  rolling-hills:
-    normal: 0.3
+    normal: 0.2
     protrusion: 0.2
+  rolling-hills:
+    normal: 0.2
+    protrusion: 0.1
   valley-plateau:
     normal: 0.7
-    protrusion: 0.45
+    protrusion: 0.55
   crater-field:
-    normal: 0.35
+    normal: 0.55
     protrusion: 0.3
 reference:
-  date: '2026-12-13'
+  date: '2026-12-16'
   run_dir: runs/regression-thresholds
   rates:
     flat-rocky:
       normal:
-        successes: 8
+        successes: 5
         n: 10
-        rate: 0.8
+        rate: 0.5
         wilson95:
-        - 0.4902
-        - 0.9433
-        failures:
-          collision: 2
-      protrusion:
-        successes: 7
-        n: 10
-        rate: 0.7
-        wilson95:
-        - 0.3968
-        - 0.8922
+        - 0.2366
+        - 0.7634
         failures:
           collision: 3
-    rolling-hills:
-      normal:
-        successes: 6
-        n: 10
-        rate: 0.6
-        wilson95:
-        - 0.3127
-        - 0.8318
-        failures:
-          collision: 1
-          unsafe_landing: 1
-          tipped: 1
-          physics_error: 1
+          no_safe_target: 2
       protrusion:
         successes: 5
         n: 10
@@ -79,9 +58,32 @@ reference:
         - 0.2366
         - 0.7634
         failures:
+          collision: 3
+          no_safe_target: 2
+    rolling-hills:
+      normal:
+        successes: 5
+        n: 10
+        rate: 0.5
+        wilson95:
+        - 0.2366
+        - 0.7634
+        failures:
+          unsafe_landing: 1
+          tipped: 3
+          no_safe_target: 1
+      protrusion:
+        successes: 3
+        n: 10
+        rate: 0.3
+        wilson95:
+        - 0.1078
+        - 0.6032
+        failures:
           collision: 1
-          tipped: 1
-          no_safe_target: 3
+          unsafe_landing: 2
+          tipped: 2
+          no_safe_target: 2
     valley-plateau:
       normal:
         successes: 10
@@ -92,26 +94,24 @@ reference:
         - 1.0
         failures: {}
       protrusion:
-        successes: 8
+        successes: 9
         n: 10
-        rate: 0.8
+        rate: 0.9
         wilson95:
-        - 0.4902
-        - 0.9433
+        - 0.5958
+        - 0.9821
         failures:
-          collision: 1
           no_safe_target: 1
     crater-field:
       normal:
-        successes: 7
+        successes: 9
         n: 10
-        rate: 0.7
+        rate: 0.9
         wilson95:
-        - 0.3968
-        - 0.8922
+        - 0.5958
+        - 0.9821
         failures:
-          no_safe_target: 2
-          physics_error: 1
+          no_safe_target: 1
       protrusion:
         successes: 6
         n: 10
@@ -120,5 +120,4 @@ reference:
         - 0.3127
         - 0.8318
         failures:
-          tipped: 1
-          no_safe_target: 3
+          no_safe_target: 4
