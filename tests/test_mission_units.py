@@ -20,9 +20,12 @@ def test_noise_streams_are_reproducible_and_independent() -> None:
     s1, s2 = NoiseStreams(5, cfg.noise), NoiseStreams(5, cfg.noise)
     seq1 = [s1.draw() for _ in range(4)]
     s2.camera_rng().normal(size=100)  # consuming another stream must not shift the hop noise
+    s2.imu_rng().normal(size=7)
+    s2.draw_retry()  # nor does a retry after a failed launch
     seq2 = [s2.draw() for _ in range(4)]
     for x, y in zip(seq1, seq2, strict=True):
-        assert x.speed_error_mps == y.speed_error_mps and x.tilt_rad == y.tilt_rad
+        assert x.speed_error_mps == y.speed_error_mps
+        assert x.elevation_error_rad == y.elevation_error_rad and x.azimuth_error_rad == y.azimuth_error_rad
         assert np.array_equal(x.position_error_m, y.position_error_m)
     assert seq1[0].speed_error_mps == a.speed_error_mps
     assert NoiseStreams(6, cfg.noise).draw().speed_error_mps != a.speed_error_mps

@@ -18,7 +18,7 @@ from hopsim.planning.figures import FIGURES, write_comparison_figure
 from hopsim.planning.plan_cli import run_plan
 from hopsim.planning.synthetic import flat_ground, plateau, rock, terrain_cloud
 
-CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), 0.05, 0.1)
+CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
 POS = np.zeros(3)
 GOAL = np.array([20.0, 0.0])
 ROCK = (5.5, 0.8, 0.6)  # x, y, radius: in the way of the straight hop
@@ -124,8 +124,19 @@ def test_plan_context_from_scenario() -> None:
     ctx = plan_context(cfg)
     assert ctx.launch_angle_rad == pytest.approx(np.radians(cfg.rover.launch_angle_deg))
     assert ctx.gravity_mps2 == cfg.gravity_mps2
-    assert ctx.sigma_theta_rad == pytest.approx(np.radians(cfg.noise.launch_angle_deg))
+    # Δθ on each angle, plus the accelerometer's tilt error (elevation and azimuth) and the aim loop's
+    # residual launch azimuth, uniform within ±physics.aim_tolerance_deg (azimuth only)
+    launch, imu = np.radians(cfg.noise.launch_angle_deg), np.radians(cfg.noise.imu_tilt_deg)
+    turn = np.radians(cfg.physics.aim_tolerance_deg) / np.sqrt(3)
+    assert ctx.sigma_elevation_rad == pytest.approx(np.hypot(launch, imu))
+    assert ctx.sigma_azimuth_rad == pytest.approx(np.sqrt(launch**2 + imu**2 + turn**2))
+    assert ctx.sigma_elevation_rad >= launch and ctx.sigma_azimuth_rad >= ctx.sigma_elevation_rad
     assert (ctx.sigma_speed_mps, ctx.sigma_position_m) == (cfg.noise.launch_speed_mps, cfg.noise.position_m)
+    assert ctx.footprint_radius_m == 0.0 and ctx.max_speed_mps == np.inf
+    ctx = plan_context(cfg, footprint_radius_m=0.125, max_speed_mps=3.0)
+    assert (ctx.footprint_radius_m, ctx.max_speed_mps) == (0.125, 3.0)
+    bare = ScenarioConfig.model_validate({"planner": {"add_footprint": False}})
+    assert plan_context(bare, footprint_radius_m=0.125).footprint_radius_m == 0.0
 
 
 def test_run_plan_writes_plan_json_and_figures(tmp_path: Path) -> None:

@@ -14,7 +14,7 @@ from hopsim.planning.masks import fit_ground_plane, normal_flat_mask
 from hopsim.planning.pyramid import build_pyramid
 from hopsim.planning.selection import angular_map, distance_map, select
 
-CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), 0.05, 0.1)
+CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
 
 
 def test_geometry_round_trip_and_goal_up() -> None:
@@ -109,12 +109,18 @@ def _field(n: int, half: float, cfg: PlannerConfig, seed: int) -> tuple[EllipseF
     return ellipse_field(height, valid, polar_grids(n, half), 2 * half / n, 0.0, cfg, CTX), valid
 
 
+def _confidence_for_scale(k: float) -> float:
+    """planner.confidence whose ellipse scale (k = sqrt(-2 ln(1-p))) is k."""
+    return float(-np.expm1(-0.5 * k * k))
+
+
 @pytest.mark.parametrize(("seed", "unsafe_frac", "sigma", "half"),
                          [(0, 0.002, 3.0, 8.4), (1, 0.01, 2.0, 8.4), (2, 0.05, 1.0, 8.4), (3, 0.0005, 5.0, 8.4),
                           (4, 0.001, 4.0, 7.0)])  # half = d_max: ellipses reach beyond the map's edge
 def test_safe_mask_identical_to_naive_reference(seed: int, unsafe_frac: float, sigma: float, half: float) -> None:
     n = 150
-    cfg = PlannerConfig(ellipse_sigma=sigma, ellipse_orientations=24)
+    cfg = PlannerConfig(confidence=_confidence_for_scale(sigma), ellipse_orientations=24)
+    assert cfg.ellipse_scale == pytest.approx(sigma)
     ef, valid = _field(n, half, cfg, seed)
     rng = np.random.default_rng(100 + seed)
     flat = valid & (rng.random((n, n)) > unsafe_frac)
@@ -291,7 +297,7 @@ def test_colour_pass_has_the_same_support_as_the_planning_pass() -> None:
 
 def test_naive_reference_with_rebuilt_ellipses_agrees() -> None:
     n, half = 70, 8.4
-    cfg = PlannerConfig(ellipse_sigma=3.0, ellipse_orientations=12)
+    cfg = PlannerConfig(confidence=_confidence_for_scale(3.0), ellipse_orientations=12)
     ef, valid = _field(n, half, cfg, 7)
     flat = valid & (np.random.default_rng(8).random((n, n)) > 0.01)
     np.testing.assert_array_equal(safe_mask_naive(flat, ef, cached_kernels=False), safe_mask(flat, ef).safe)

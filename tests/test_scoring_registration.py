@@ -21,7 +21,7 @@ from hopsim.planning.synthetic import terrain_cloud
 from hopsim.terrain.groundtruth import hfield_height, surface_height
 from hopsim.terrain.types import Rock, Terrain
 
-CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), 0.05, 0.1)
+CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
 OFFSET = np.array([0.3, -0.2, 0.05])  # map = true + OFFSET (0.36 m horizontally, ~6 planner pixels)
 GOAL = np.array([20.0, 5.0])
 MAX_SLOPE_DEG, FOOTPRINT_M = 20.0, 0.3
@@ -118,9 +118,12 @@ def test_mission_scoring_passes_the_offset(scene: SimpleNamespace) -> None:
 
     cfg = ScenarioConfig()
     assert cfg.planner.max_slope_deg == MAX_SLOPE_DEG
-    ref = score_hop_plan(scene.true_plan, scene.terrain, cfg)
-    reg = score_hop_plan(scene.map_plan, scene.terrain, cfg, OFFSET)
-    unreg = score_hop_plan(scene.map_plan, scene.terrain, cfg)
+    radius = FOOTPRINT_M / 2  # score_hop_plan takes the shell radius; the truth footprint is its diameter
+    ref = score_hop_plan(scene.true_plan, scene.terrain, cfg, radius)
+    reg = score_hop_plan(scene.map_plan, scene.terrain, cfg, radius, OFFSET)
+    unreg = score_hop_plan(scene.map_plan, scene.terrain, cfg, radius)
+    assert ref == score_plan(scene.true_plan, *truth_on_plan_grid(scene.terrain, scene.true_plan, MAX_SLOPE_DEG,
+                                                                  FOOTPRINT_M))
     for k in RATES:
         assert reg[k] == pytest.approx(ref[k], abs=0.001)
     assert unreg["miss_rate"] > ref["miss_rate"] + 0.05

@@ -51,18 +51,24 @@ def test_launch_accuracy_on_flat_ground(flat, d: float) -> None:
     h = r.start_true[2] - r.touchdown_true[2]
     travelled = np.linalg.norm((r.touchdown_true - r.start_true)[:2])
     assert abs(travelled / float(hop_distance(v, THETA, G, h)) - 1) < 0.03
-    # no spin in flight: the attitude stays within a degree until touchdown
+    # little spin in flight: the attitude stays within 2° until touchdown. Elliptic friction cones
+    # (isotropic: the pyramidal default let the foot slip at some headings and lose up to 0.2 m/s)
+    # leave a small roll rate from the two pads: measured 0.44° / 0.78° / 0.80° / 1.61° at
+    # d = 2 / 3.5 / 5 / 7 m (pyramidal: 0.09° ... 0.30°)
     t_td = r.liftoff_time_s + r.flight_time_s
     q = r.trajectory[r.trajectory[:, 0] < t_td, 4:8]
     up_z = 1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2)
-    assert np.degrees(np.arccos(up_z.min())) < 1.5
+    assert np.degrees(np.arccos(up_z.min())) < 2.0
 
 
 @pytest.mark.parametrize("block_m", [-0.8, 0.0, 0.8])
 def test_range_equation_with_height_difference(block_m: float) -> None:
     """h > 0 (landing on a lowered block), h = 0, h < 0 (raised block) against the simulator."""
     world = _world(step_terrain(step_x_m=-1.0, step_m=block_m, size_m=30.0, n=301))
-    place_rover(world, -6.0, 0.0, 0.0)
+    # off the 0.1 m grid's symmetry lines: at (-6.0, 0) each foot pad gets two coincident heightfield
+    # contacts (one per triangle), which stiffens the push and cost 4.8 % of the speed; 0 of 80
+    # random starts hit that, so it is a grid artefact, not the launch model
+    place_rover(world, -5.97, 0.0, 0.0)
     d_target = 6.0
     v = float(launch_speed(d_target, THETA, G, -block_m))
     r = _hop(world, v)
@@ -105,7 +111,9 @@ def test_determinism() -> None:
         results.append(_hop(w, 2.5, LaunchErrors(0.0005, 0.01, -0.02)))
     a, b = results
     for key, val in vars(a).items():
-        assert np.array_equal(np.asarray(val), np.asarray(getattr(b, key))), key
+        x, y = np.asarray(val), np.asarray(getattr(b, key))
+        # NaN fields (e.g. rock_impact_time_s when no rock was touched) must be NaN in both runs
+        assert np.array_equal(x, y, equal_nan=x.dtype.kind == "f"), key
 
 
 def test_calibration_is_cached_and_monotone(flat) -> None:
@@ -130,17 +138,22 @@ def test_speed_error_is_independent_of_distance(flat) -> None:
     assert dv[0] == pytest.approx(0.1, abs=0.01) and dv[1] == pytest.approx(0.1, abs=0.01)
 
 
-@pytest.mark.parametrize(("tilt_deg", "azimuth_deg"), [(2.0, 0.0), (2.0, 90.0), (3.0, -135.0)])
-def test_launch_direction_tilt(flat, tilt_deg: float, azimuth_deg: float) -> None:
+@pytest.mark.parametrize(("d_elev_deg", "d_azim_deg"), [(2.0, 0.0), (0.0, 2.0), (-2.1, -3.0)])
+def test_launch_direction_errors(flat, d_elev_deg: float, d_azim_deg: float) -> None:
+    """LaunchErrors turn the launch velocity by exactly d_elevation in elevation and d_azimuth in
+    horizontal direction (on level ground, heading 0): no 1/cosΘ factor on the azimuth."""
     place_rover(flat, -12.0, 2.0, 0.0)
-    r = _hop(flat, 2.5, launch_errors(flat, 0.0, np.deg2rad(tilt_deg), np.deg2rad(azimuth_deg)))
+    heading = ro.heading_rad(flat)
+    r = _hop(flat, 2.5, launch_errors(flat, 0.0, np.deg2rad(d_elev_deg), np.deg2rad(d_azim_deg)))
+    assert np.degrees(r.launch_angle_actual_rad) == pytest.approx(45.0 + d_elev_deg, abs=0.3)
+    assert np.degrees(ro.wrap_angle(r.heading_actual_rad - heading)) == pytest.approx(
+        d_azim_deg, abs=0.3)
+    # the total angular deviation is the one of the two angles combined on the sphere
+    el, az = np.deg2rad(45.0 + d_elev_deg), np.deg2rad(d_azim_deg)
+    expect = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
     nominal = np.array([np.cos(THETA), 0.0, np.sin(THETA)])
     dev = np.degrees(np.arccos(np.clip(r.launch_direction_actual @ nominal, -1, 1)))
-    assert dev == pytest.approx(tilt_deg, abs=0.3)
-    up = np.array([-np.sin(THETA), 0.0, np.cos(THETA)])
-    left = np.array([0.0, 1.0, 0.0])
-    az = np.degrees(np.arctan2(r.launch_direction_actual @ left, r.launch_direction_actual @ up))
-    assert ro.wrap_angle(np.deg2rad(az - azimuth_deg)) == pytest.approx(0.0, abs=np.deg2rad(10))
+    assert dev == pytest.approx(np.degrees(np.arccos(expect @ nominal)), abs=0.3)
 
 
 def test_frames_are_current_and_on_the_grid(flat) -> None:

@@ -27,12 +27,18 @@ def _hop(world, v: float, max_slope_deg: float = 20.0):
 
 
 def test_collision_with_a_rock_in_the_path() -> None:
-    terrain = with_rocks(plane_terrain(size_m=20.0, n=81), [make_rock((-1.5, 0.0), 0.5)])
+    # the rock stands on the ballistic landing point (x = -1): the descending flight strikes its
+    # face (a rock centred further back, at x = -1.5, is overflown and landed on from the top,
+    # which is judged by the rest rules, not as a collision)
+    terrain = with_rocks(plane_terrain(size_m=20.0, n=81), [make_rock((-0.8, 0.0), 0.5)])
     world = build_world(terrain, RoverConfig(), CameraConfig(), PhysicsConfig(), G)
     place_rover(world, -6.0, 0.0, 0.0)
     r = _hop(world, float(launch_speed(5.0, THETA, G, 0.0)))
     assert r.outcome == outcomes.COLLISION
     assert r.touchdown_true[0] < -1.0  # stopped by the rock before the ballistic landing point
+    assert r.rock_impact_speed_mps > world.physics.rock_impact_speed_mps
+    # struck at the first contact, i.e. in flight
+    assert r.rock_impact_time_s == pytest.approx(r.liftoff_time_s + r.flight_time_s, abs=0.01)
 
 
 def test_clear_path_lands() -> None:
@@ -50,15 +56,20 @@ def _slope_hop(slope_deg: float, heading: float, max_slope_deg: float):
 
 
 def test_unsafe_slope_on_tilted_ground() -> None:
-    _, r = _slope_hop(20.0, np.pi / 2, 15.0)  # across the slope: stays on its feet, but on 20°
+    # up the slope: lands on its feet (tilt = slope), but on 20°. (Across a 20° slope the rover now
+    # rolls onto its side after landing, rest tilt ~70°: tipped, so that no longer tests this rule.)
+    _, r = _slope_hop(20.0, 0.0, 15.0)
     assert r.outcome == outcomes.UNSAFE_LANDING
     assert r.rest_slope_deg == pytest.approx(20.0, abs=1.0)
-    _, r = _slope_hop(20.0, np.pi / 2, 25.0)
+    assert r.rest_tilt_deg == pytest.approx(20.0, abs=2.0)
+    _, r = _slope_hop(20.0, 0.0, 25.0)
     assert r.outcome == outcomes.LANDED
 
 
 def test_tipping_on_steep_ground() -> None:
-    world, r = _slope_hop(25.0, 0.0, 15.0)  # uphill on 25°: falls back on its shell
+    # uphill on 31°: falls back on its shell (with the shell's rolling resistance it now stays on its
+    # feet on 25°, rest tilt 25°; it tips from ~30° up: rest tilt 81° at 31°)
+    world, r = _slope_hop(31.0, 0.0, 15.0)
     assert r.rest_tilt_deg > world.rover.max_tip_deg
     assert r.outcome == outcomes.TIPPED
 
@@ -95,5 +106,10 @@ def test_classify_precedence() -> None:
     assert outcomes.classify(**{**base, "rest_slope_deg": 25.0, "rest_tilt_deg": 90.0}) == outcomes.TIPPED
     assert outcomes.classify(**{**base, "collision": True, "rest_tilt_deg": 90.0}) == outcomes.COLLISION
     assert outcomes.classify(**{**base, "physics_error": True, "out_of_bounds": True}) == outcomes.PHYSICS_ERROR
+    # a failed launch is stuck before the slope rule, after the in-flight failures; a tipped rover is tipped
+    assert outcomes.classify(**{**base, "stuck": True, "rest_slope_deg": 25.0}) == outcomes.STUCK
+    assert outcomes.classify(**{**base, "stuck": True, "rest_tilt_deg": 90.0}) == outcomes.TIPPED
+    assert outcomes.classify(**{**base, "stuck": True, "collision": True}) == outcomes.COLLISION
+    assert outcomes.classify(**{**base, "time_limit": True, "collision": True}) == outcomes.TIME_LIMIT
     assert set(outcomes.ALL_OUTCOMES) == {"landed", "collision", "tipped", "unsafe_landing", "out_of_bounds",
-                                         "physics_error", "time_limit"}
+                                         "physics_error", "time_limit", "stuck"}

@@ -32,6 +32,7 @@ class Execution:
     attempts: int  # launches tried (1 = no retry)
     yaw_estimate_at_launch_rad: float  # the rover's body-yaw estimate at release (vision's heading reference)
     yaw_error_at_launch_rad: float  # estimate - truth at release (evaluation, and the oracle's map frame)
+    position_est_at_launch: np.ndarray  # (3,) the rover's CoG estimate at release (after the turns)
 
 
 def execute_plan(world: World, camera: BodyCamera | None, plan: PlanResult, position_est: np.ndarray, noise: HopNoise,
@@ -50,6 +51,7 @@ def execute_plan(world: World, camera: BodyCamera | None, plan: PlanResult, posi
         hop_noise = noise if attempt == 0 else streams.draw_retry()
         aim = aim_and_turn(world, estimator, position_est, plan.target, world.standing_cog_height, max_speed_mps,
                            attitude if attempt == 0 else None)
+        position_est = aim.position_est
         frames = (camera.new_frameset(world.cog_from_cam) if camera is not None
                   else FrameSet(PinholeIntrinsics(1, 1, 1.0, 1.0, 0.5, 0.5)))
 
@@ -67,4 +69,4 @@ def execute_plan(world: World, camera: BodyCamera | None, plan: PlanResult, posi
         frames.cog_from_cam = hop.cog_from_cam  # with this hop's trim and tilt applied (they move the CoG)
         if hop.outcome != outcomes.STUCK:
             break
-    return Execution(aim, hop, frames, hop_noise, attempt + 1, yaw_est, yaw_err)
+    return Execution(aim, hop, frames, hop_noise, attempt + 1, yaw_est, yaw_err, position_est)

@@ -83,6 +83,7 @@ def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, ex: Executi
         "planner_used": plan.extras.get("planner", ""),
         "start_true": hop.start_true,
         "start_estimate": start_est,
+        "launch_estimate": ex.position_est_at_launch,  # after the turns (the rover pivots about its foot)
         "target": plan.target,
         "heading_deg": float(np.rad2deg(plan.heading_rad)),
         "heading_actual_deg": float(np.rad2deg(hop.heading_actual_rad)),
@@ -195,6 +196,8 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
             ex = execute_plan(world, camera, plan, state.estimate, noise, noise_streams, estimator, attitude, cfg,
                               max_speed, judge_slope)
             hop, frames = ex.hop, ex.frames
+            start_est = state.estimate
+            state.estimate = ex.position_est_at_launch  # dead-reckoned through the turns
             timing["fly"] = time.perf_counter() - t0
             fatal = status_for_hop_outcome(hop.outcome)
             perceived = None
@@ -205,7 +208,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                 timing["perceive"] = time.perf_counter() - t0
                 timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
             rest_est = perceived.estimate if perceived is not None else state.estimate
-            state.hops.append(_hop_record(index, state.estimate, plan, ex, rest_est,
+            state.hops.append(_hop_record(index, start_est, plan, ex, rest_est,
                                           perceived.metrics if perceived else {}, timing))
             state.hops[-1]["plan_score"] = plan_score
             if progress is not None:

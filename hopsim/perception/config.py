@@ -90,7 +90,10 @@ class PerceptionConfig(Section):
     """How the rover sees: ground-truth depth (oracle) or monocular vision (SfM + dense)."""
 
     mode: Literal["oracle", "vision"] = param("oracle", unit="name", doc="perception pipeline")
-    normal_radius_m: float = param(0.5, unit="m", doc="PCA neighbourhood for normals (footprint scale)", gt=0)
+    normal_radius_m: float = param(
+        0.15, unit="m", gt=0,
+        doc="PCA neighbourhood for normals: the footprint scale (the shell's 0.125 m radius), so rocks of "
+            "0.1-0.3 m show as steep; 0.5 m flattened them (registered flat-mask miss rate 0.50 vs 0.29)")
     voxel_m: float = param(0.05, unit="m", doc="voxel size the cloud is thinned to", gt=0)
     max_range_m: float = param(25.0, unit="m", doc="points farther than this from the camera are dropped", gt=0)
     vision: VisionConfig = param(VisionConfig, unit="-", doc="monocular vision pipeline settings")

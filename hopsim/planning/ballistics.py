@@ -55,9 +55,10 @@ def hop_distance_derivatives(
     """
     v = np.asarray(v, dtype=float)
     s, c = np.sin(theta), np.cos(theta)
-    R = np.asarray(branch, float) * np.sqrt(v**2 * s**2 + 2 * g * np.asarray(h, float))
-    dd_dv = (c * (v * s + R) + v * c * (s + v * s**2 / R)) / g
-    dd_dtheta = (-v * s * (v * s + R) + v * c * (v * c + v**2 * s * c / R)) / g
+    with np.errstate(invalid="ignore", divide="ignore"):  # unreachable (disc < 0): NaN, as hop_distance
+        R = np.asarray(branch, float) * np.sqrt(v**2 * s**2 + 2 * g * np.asarray(h, float))
+        dd_dv = (c * (v * s + R) + v * c * (s + v * s**2 / R)) / g
+        dd_dtheta = (-v * s * (v * s + R) + v * c * (v * c + v**2 * s * c / R)) / g
     return dd_dtheta, dd_dv
 
 

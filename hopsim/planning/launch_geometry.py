@@ -3,8 +3,8 @@
 The paper folds the tilt of launching from uneven ground into Δθ. A rover with an IMU can do better:
 at rest it senses which way is up in its body frame. Turning on the spot with the wheel keeps the
 body on its three supports, i.e. on the ground plane, so the body's up axis ``n`` (in the world)
-stays put while the heading changes. For a body heading φ (the horizontal direction of body x), body
-x is that heading projected onto the plane normal to ``n``, and the launch direction is
+stays put while the heading changes. For a body heading φ (the azimuth of body x's horizontal
+projection), body x is the unit vector of azimuth φ in the plane normal to ``n``, and the launch direction is
 d(φ) = cosΘ·x(φ) + sinΘ·n. Its horizontal azimuth β(φ) and elevation θ(φ) are tabulated over φ; the
 table is inverted to give, for a wanted azimuth β, the heading to turn to and the elevation the
 launch will then have. On level ground β = φ and θ = Θ.
@@ -43,8 +43,9 @@ class LaunchAttitude:
             raise ValueError(f"body up axis {n.round(3).tolist()} is more than {np.degrees(max_tilt):.0f}° from "
                              "vertical: the launch cannot be aimed by turning")
         phi = np.linspace(-np.pi, np.pi, N_HEADINGS, endpoint=False)
-        h = np.stack([np.cos(phi), np.sin(phi), np.zeros_like(phi)], axis=1)
-        x = h - (h @ n)[:, None] * n
+        # heading = azimuth of body x's horizontal projection (readouts.heading_rad, the gyro yaw,
+        # turn_to): x = (cos φ, sin φ, z) with z making it lie in the plane normal to n
+        x = np.stack([np.cos(phi), np.sin(phi), -(np.cos(phi) * n[0] + np.sin(phi) * n[1]) / n[2]], axis=1)
         x /= np.linalg.norm(x, axis=1, keepdims=True)
         d = np.cos(theta_body_rad) * x + np.sin(theta_body_rad) * n
         az = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))

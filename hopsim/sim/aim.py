@@ -34,6 +34,7 @@ class Aim:
     speed_mps: float  # commanded launch speed
     reachable: bool  # False: the target needs more than the spring's top speed (speed is clipped)
     turn: TurnResult
+    position_est: np.ndarray  # (3,) CoG estimate after the turn (it pivots about the foot)
 
 
 def sensed_launch_attitude(world: World, estimator: AttitudeEstimator) -> LaunchAttitude:
@@ -57,6 +58,10 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
     (sensed afresh if None).
     """
     att = attitude or sensed_launch_attitude(world, estimator)
+    # The wheel pivots the rover about its foot, so the CoG moves a few cm as it turns: dead-reckon it
+    # from the foot's place (fixed on the ground) and the sensed attitude before and after.
+    foot_from_cog = world.layout.contact - world.layout.cog  # body frame
+    foot = np.asarray(position_est, float) + estimator.attitude_at_rest(world) @ foot_from_cog
     delta = np.asarray(target[:2], float) - np.asarray(position_est[:2], float)
     distance, azimuth = float(np.hypot(*delta)), float(np.arctan2(delta[1], delta[0]))
     tol = np.deg2rad(world.physics.aim_tolerance_deg)
@@ -76,9 +81,12 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
     else:
         R = estimator.attitude_at_rest(world)
         az, el = azimuth_elevation(launch_direction(R, world.theta_rad))
+    position_est = foot - R @ foot_from_cog
     h = float(position_est[2]) - standing_cog_height_m - float(target[2])
     # any residual azimuth error cannot be removed without turning again; the along-range distance
     # to the target is what the speed can still serve
+    delta = np.asarray(target[:2], float) - position_est[:2]
+    distance, azimuth = float(np.hypot(*delta)), float(np.arctan2(delta[1], delta[0]))
     along = distance * max(np.cos(az - azimuth), 0.5)
     v = float(launch_speed(along, el, world.gravity_mps2, h))
     cal = world_calibration(world)
@@ -91,4 +99,4 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
     reachable = bool(np.isfinite(v) and v <= max_speed_mps)
     if not np.isfinite(v):  # below the ascending branch's reach: hop as far as the flat range allows
         v = float(launch_speed(distance, el, world.gravity_mps2, 0.0))
-    return Aim(float(turn.heading_final_rad), az, el, float(min(v, max_speed_mps)), reachable, turn)
+    return Aim(float(turn.heading_final_rad), az, el, float(min(v, max_speed_mps)), reachable, turn, position_est)

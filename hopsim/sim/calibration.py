@@ -22,7 +22,7 @@ from hopsim.robot.world import HOPPER_XML, World, build_world
 from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.types import Terrain
 
-CALIBRATION_VERSION = 6  # bump when the launch procedure changes
+CALIBRATION_VERSION = 7  # bump when the launch procedure changes
 N_POINTS = 17
 _FIELDS = ("compressions", "speeds", "elevations_deg", "trims_m", "liftoff_x_m", "liftoff_z_m")
 
@@ -113,8 +113,7 @@ def measure_calibration(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2
     def launch(c: float, trim: float) -> tuple[np.ndarray, float, np.ndarray]:
         place_rover(world, 0.0, 0.0, 0.0)
         rest = world.cog_position()
-        arm(world, c, NO_ERRORS, trim)
-        lo = push(world, c)
+        lo = push(world, c, arm(world, c, NO_ERRORS, trim))
         return lo.velocity, float((body_rotation(world).T @ body_angular_velocity(world))[1]), lo.cog - rest
 
     for c in cs:

@@ -23,7 +23,7 @@ class PhysicsConfig(Section):
             "at any time in flight or while bouncing, is a collision")
     max_launch_retries: int = param(
         2, unit="-", ge=0, le=10,
-        doc="launch attempts after one the IMU saw fail (no free fall) before the hop ends as `stuck`")
+        doc="launch attempts after one the IMU saw fail (push under half the speed) before the hop ends as `stuck`")
 
 
 class NoiseConfig(Section):

@@ -27,9 +27,11 @@ MIN_BOUNCE_AIRTIME_S = 0.03  # shorter contact gaps are chatter, not bounces
 GROUND_CHECK_S = 0.01  # after touchdown, outcome / settle checks run at this interval
 FLIGHT_CHUNK = 10  # steps per call while high above the ground
 CHECK_EVERY = 10  # steps between NaN / bounds / time checks in flight
-# The rover notices a failed launch from its IMU: free fall (accelerometer ~0) for less than this
-# fraction of the flight time the commanded speed gives on level ground.
-STUCK_FREEFALL_FRACTION = 0.5
+# The rover notices a failed launch from its IMU: the velocity change it integrates from the
+# accelerometer over the push is under this fraction of the commanded speed. (Simplification standing
+# in for that integration: the CoG speed at lift-off, which is what it measures.) A failed launch
+# leaves at a few cm/s; a hop that meets a rock or a cliff early, or lands high, did launch.
+STUCK_SPEED_FRACTION = 0.5
 
 
 @dataclass
@@ -55,7 +57,7 @@ class HopResult:
     compression_m: float  # spring compression used (errors included)
     cog_from_cam: np.ndarray = field(default_factory=lambda: np.eye(4))  # camera pose (OpenCV) in CoG frame
     trajectory: np.ndarray = field(default_factory=lambda: np.zeros((0, 8)))  # (K, 8) t, x, y, z, qw, qx, qy, qz
-    launched: bool = True  # False: the IMU saw no real free fall (a failed launch; outcome ``stuck``)
+    launched: bool = True  # False: the IMU saw the push fail (under half the speed; outcome ``stuck``)
     rock_impact_speed_mps: float = 0.0  # fastest approach to a rock face in the whole hop (0: none)
     rock_impact_time_s: float = float("nan")  # when (s after release)
     resting_on_rock: bool = False  # a rock carries the rover at rest
@@ -158,14 +160,14 @@ def execute_hop(
     mujoco.mj_forward(m, d)
     start = ro.cog_position(world)
     compression = max(0.0, cal.compression_for_speed(speed_mps) + errors.compression_m)
-    arm(world, compression, errors, cal.trim_for_compression(compression))
+    reach = arm(world, compression, errors, cal.trim_for_compression(compression))
     mujoco.mj_forward(m, d)
     cam_in_cog = cog_from_cam(world)
     t_rel = d.time
     if on_frame is not None:
         on_frame(0, 0.0)
     n_frames = 1
-    lo = push(world, compression)
+    lo = push(world, compression, reach)
 
     q0 = ids.free_qpos
     traj_every = max(1, round(1.0 / (TRAJECTORY_HZ * dt)))
@@ -263,9 +265,7 @@ def execute_hop(
     if finite and not out_of_bounds and not on_rock and ground_slope_deg is not None:
         slope = float(ground_slope_deg(rest))
     flight_time = float(t_touch - lo.time_s)
-    # what the IMU shows: a launch that fell freely for under half its expected time did not happen
-    expected = 2.0 * speed_mps * np.sin(world.theta_rad) / world.gravity_mps2
-    launched = bool(lo.ok and np.isfinite(flight_time) and flight_time >= STUCK_FREEFALL_FRACTION * expected)
+    launched = bool(lo.ok and float(np.linalg.norm(lo.velocity)) >= STUCK_SPEED_FRACTION * speed_mps)
     outcome = outcomes.classify(
         physics_error=physics_error, out_of_bounds=out_of_bounds, time_limit=time_limit, stuck=not launched,
         collision=rocks.worst_speed > p.rock_impact_speed_mps,

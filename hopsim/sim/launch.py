@@ -30,6 +30,9 @@ from hopsim.robot.world import World, apply_layout
 
 ARM_HOLD_S = 0.1  # let the latch take the preload before releasing (same in calibration and hops)
 PUSH_TIMEOUT_S = 0.3  # the foot must leave the ground within this time after release
+REACH_STEP_M = 0.0005  # foot extension steps when it hangs in the air (see reach_ground)
+REACH_MAX_M = 0.02
+REACH_SETTLE_STEPS = 5
 
 
 @dataclass(frozen=True)
@@ -50,18 +53,45 @@ class LaunchErrors:
 NO_ERRORS = LaunchErrors()
 
 
-def arm(world: World, compression_m: float, errors: LaunchErrors, trim_m: float = 0.0) -> None:
-    """Tilt the axis by the errors (and the pitch trim), latch the foot and preload the spring."""
+def arm(world: World, compression_m: float, errors: LaunchErrors, trim_m: float = 0.0) -> float:
+    """Tilt the axis by the errors (and the pitch trim), latch the foot on the ground and preload the
+    spring; returns the foot's extension to the ground (:func:`reach_ground`)."""
     m, d, ids = world.model, world.data, world.ids
     layout = launch_layout(
         world.fixed, world.theta_rad, world.masses, errors.d_elevation_rad, errors.d_azimuth_rad, trim_m
     )
     apply_layout(world, layout)
     d.eq_active[ids.latch_eq] = 1
-    m.qpos_spring[ids.spring_qpos] = float(np.clip(compression_m, 0.0, 2.0 * world.rover.max_compression_m))
     d.ctrl[ids.wheel_actuator] = d.qpos[ids.wheel_qpos]
+    reach = reach_ground(world)
+    m.qpos_spring[ids.spring_qpos] = reach + float(np.clip(compression_m, 0.0, 2.0 * world.rover.max_compression_m))
     for _ in range(round(ARM_HOLD_S / m.opt.timestep)):
         mujoco.mj_step(m, d)
+    return reach
+
+
+def _foot_touches(world: World) -> bool:
+    d, ids = world.data, world.ids
+    n = int(d.ncon)
+    return any(int(g) in ids.foot_geoms for g in (*d.contact.geom1[:n], *d.contact.geom2[:n]))
+
+
+def reach_ground(world: World) -> float:
+    """Lower the latched foot until a pad bears on the ground; returns that extension (m, usually 0).
+
+    A rover resting on its shell (a bump under the belly) has its pads a fraction of a millimetre in
+    the air: released there, the foot's free stroke slams into the ground and the launch lost up to
+    two thirds of its speed. A real hopper presses its foot down before it fires; so does this one,
+    by moving the latch's set point in REACH_STEP_M steps (the shell lifts off the bump as it does).
+    """
+    m, d, ids = world.model, world.data, world.ids
+    reach = 0.0
+    while not _foot_touches(world) and reach < REACH_MAX_M:
+        reach += REACH_STEP_M
+        m.eq_data[ids.latch_eq, 0] = reach
+        for _ in range(REACH_SETTLE_STEPS):
+            mujoco.mj_step(m, d)
+    return reach
 
 
 def release(world: World) -> None:
@@ -70,6 +100,7 @@ def release(world: World) -> None:
 
 def relatch(world: World) -> None:
     """Re-engage the latch after lift-off; it pulls the foot back to q = 0 (internal force only)."""
+    world.model.eq_data[world.ids.latch_eq, 0] = 0.0
     world.data.eq_active[world.ids.latch_eq] = 1
 
 
@@ -86,7 +117,7 @@ class Liftoff:
     velocity: np.ndarray  # (3,) CoG velocity at lift-off
 
 
-def push(world: World, compression_m: float) -> Liftoff:
+def push(world: World, compression_m: float, reach_m: float = 0.0) -> Liftoff:
     """Run the push from release to lift-off in sub-steps, then re-latch the foot.
 
     Runs whole main time steps (groups of sub-steps) so frame times stay on the main grid. When the
@@ -110,7 +141,7 @@ def push(world: World, compression_m: float) -> Liftoff:
         for _ in range(int(PUSH_TIMEOUT_S / dt)):
             for _ in range(n_sub):
                 mujoco.mj_step(m, d)
-                if not unloaded and d.qpos[ids.spring_qpos] >= compression_m:
+                if not unloaded and d.qpos[ids.spring_qpos] >= reach_m + compression_m:
                     m.geom_friction[list(ids.foot_geoms), 0] = 0.0
                     relatch(world)
                     m.qpos_spring[ids.spring_qpos] = 0.0

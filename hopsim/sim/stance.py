@@ -28,8 +28,8 @@ WHEEL_YAW_SIGN = -1.0
 def _yaw_quat(heading: float, normal: np.ndarray) -> np.ndarray:
     """Orientation with body z along ``normal`` and body x as close as possible to ``heading``."""
     z = normal / np.linalg.norm(normal)
-    fwd = np.array([np.cos(heading), np.sin(heading), 0.0])
-    x = fwd - np.dot(fwd, z) * z
+    # body x: azimuth ``heading`` (of its horizontal projection, as readouts.heading_rad) in the plane ⟂ z
+    x = np.array([np.cos(heading), np.sin(heading), -(np.cos(heading) * z[0] + np.sin(heading) * z[1]) / z[2]])
     x /= np.linalg.norm(x)
     y = np.cross(z, x)
     q = np.zeros(4)
@@ -43,6 +43,7 @@ def reset_joints(world: World) -> None:
     d.qvel[:] = 0.0
     d.qpos[ids.spring_qpos] = 0.0
     d.eq_active[ids.latch_eq] = 1
+    m.eq_data[ids.latch_eq, 0] = 0.0  # latch set point back at q = 0 (hopsim.sim.launch.reach_ground)
     d.ctrl[ids.wheel_actuator] = d.qpos[ids.wheel_qpos]
     d.qacc_warmstart[:] = 0.0
     m.qpos_spring[ids.spring_qpos] = 0.0
