@@ -29,7 +29,6 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
-from hopsim.evaluation.judge import ground_slope_judge
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import ellipse_scale
 
@@ -79,27 +78,19 @@ def _ellipse_frame(start: np.ndarray, target: np.ndarray, point: np.ndarray, maj
 def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Fly ``n_hops`` independent planned hops; write ``dispersion.json`` and ``dispersion.png``."""
-    from hopsim.mission.execute import execute_plan
-    from hopsim.mission.loop import mission_bounce_model
+    from hopsim.mission.execute import build_mission_world, execute_plan, start_estimator
     from hopsim.mission.noise import NoiseStreams
-    from hopsim.planning.base import make_planner, plan_context
-    from hopsim.robot.world import build_world
+    from hopsim.planning.base import make_planner
     from hopsim.sim.aim import sensed_launch_attitude
-    from hopsim.sim.calibration import world_calibration
-    from hopsim.sim.sensing import AttitudeEstimator
+    from hopsim.sim.readouts import heading_rad, tilt_deg
     from hopsim.sim.stance import place_rover
-    from hopsim.terrain.generators import generate_terrain
 
     t0 = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.yaml").write_text(dump_scenario(cfg))
-    terrain = generate_terrain(cfg.terrain, cfg.seed)
-    world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
-    max_speed = world_calibration(world).max_speed
-    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed,
-                       bounce=mission_bounce_model(cfg))
+    mw = build_mission_world(cfg)
+    terrain, world, ctx, max_speed, judge = mw.terrain, mw.world, mw.ctx, mw.max_speed_mps, mw.judge_slope
     planner = make_planner(cfg.planner, ctx)
-    judge = ground_slope_judge(terrain, world.footprint_radius_m)
     half_map = cfg.planner.map_margin * cfg.planner.d_max_m
     half_place = terrain.size_m / 2 - half_map - 1.0
     if half_place <= 0:
@@ -112,7 +103,7 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
         for _ in range(PLACEMENT_TRIES):
             x, y = rng.uniform(-half_place, half_place, 2)
             place_rover(world, float(x), float(y), float(rng.uniform(-np.pi, np.pi)))
-            if np.degrees(np.arccos(np.clip(world.data.xmat[world.ids.rover_body][8], -1, 1))) < 30.0:
+            if tilt_deg(world) < 30.0:
                 break
         else:
             skipped["placement"] += 1
@@ -121,10 +112,7 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
         start_true = world.cog_position()
         noise = streams.draw()
         estimate = start_true + noise.position_error_m  # off its map by Δs, as after a landing
-        estimator = AttitudeEstimator.start(world, streams.imu_rng(), cfg.noise.imu_tilt_deg,
-                                            cfg.noise.gyro_bias_deg_per_h, cfg.noise.gyro_arw_deg_per_sqrt_h,
-                                            float(np.arctan2(world.data.xmat[world.ids.rover_body][3],
-                                                             world.data.xmat[world.ids.rover_body][0])))
+        estimator = start_estimator(world, cfg, streams.imu_rng(), heading_rad(world))  # knows its start heading
         ground = estimate - np.array([0.0, 0.0, world.standing_cog_height])
         cloud = perfect_map(terrain, start_true[:2], half_map, cfg.perception.normal_radius_m)
         goal_dir = float(rng.uniform(-np.pi, np.pi))

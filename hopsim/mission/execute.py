@@ -10,7 +10,8 @@ import numpy as np
 
 from hopsim.config import ScenarioConfig
 from hopsim.mission.noise import HopNoise, NoiseStreams
-from hopsim.planning.base import PlanResult
+from hopsim.planning.base import PlanContext, PlanResult, plan_context
+from hopsim.planning.bounce import BounceModel
 from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.render.camera import BodyCamera
 from hopsim.render.frames import FrameSet, PinholeIntrinsics
@@ -19,6 +20,52 @@ from hopsim.sim import outcomes
 from hopsim.sim.aim import Aim, aim_and_turn
 from hopsim.sim.hop import HopResult, execute_hop, launch_errors
 from hopsim.sim.sensing import AttitudeEstimator
+from hopsim.terrain.types import Terrain
+
+
+@dataclass
+class MissionWorld:
+    """What a mission (or a dispersion run) flies in: the terrain, the compiled world, the planner's
+    physical context and the referee's ground-truth slope."""
+
+    terrain: Terrain
+    world: World
+    max_speed_mps: float  # the spring's top speed (launch calibration)
+    ctx: PlanContext
+    judge_slope: Callable[[np.ndarray], float]  # evaluation: bare-ground slope at rest (ground truth)
+
+
+def mission_bounce_model(cfg: ScenarioConfig) -> BounceModel | None:
+    """The simulator-measured bounce model when the planner is bounce-aware (cached), else None."""
+    if not cfg.planner.bounce_aware:
+        return None
+    from hopsim.sim.bounce import get_bounce_model
+
+    return get_bounce_model(cfg.rover, cfg.physics, cfg.gravity_mps2, cfg.terrain.roughness_m,
+                            cfg.terrain.roughness_wavelength_m)
+
+
+def build_mission_world(cfg: ScenarioConfig) -> MissionWorld:
+    """Terrain, world, calibration, planner context (footprint and top speed from the model)."""
+    from hopsim.evaluation.judge import ground_slope_judge
+    from hopsim.robot.world import build_world
+    from hopsim.sim.calibration import world_calibration
+    from hopsim.terrain.generators import generate_terrain
+
+    terrain = generate_terrain(cfg.terrain, cfg.seed)
+    world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
+    max_speed = world_calibration(world).max_speed
+    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed,
+                       bounce=mission_bounce_model(cfg))
+    return MissionWorld(terrain, world, max_speed, ctx, ground_slope_judge(terrain, world.footprint_radius_m))
+
+
+def start_estimator(world: World, cfg: ScenarioConfig, rng: np.random.Generator,
+                    heading_rad: float) -> AttitudeEstimator:
+    """The rover's attitude estimator, starting from a known heading, with the scenario's IMU errors."""
+    n = cfg.noise
+    return AttitudeEstimator.start(world, rng, n.imu_tilt_deg, n.gyro_bias_deg_per_h, n.gyro_arw_deg_per_sqrt_h,
+                                   heading_rad)
 
 
 @dataclass

@@ -16,13 +16,13 @@ import numpy as np
 from hopsim.config import ScenarioConfig, dump_scenario
 from hopsim.mission.artifacts import save_hop_artifacts, write_trajectory_plot
 from hopsim.mission.evaluate import score_hop_plan
-from hopsim.mission.execute import Execution, execute_plan
+from hopsim.mission.execute import Execution, build_mission_world, execute_plan, start_estimator
 from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import perceive_hop
 from hopsim.mission.records import RECORD_VERSION, write_record
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PlanContext, Planner, PlanResult, make_planner, plan_context
+from hopsim.planning.base import PlanContext, Planner, PlanResult, make_planner
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.render.camera import BodyCamera
 
@@ -36,16 +36,6 @@ class MissionState:
     cloud_frame_offset: np.ndarray | None = None  # evaluation only: cloud coords = true + this (m)
     hops: list[dict[str, Any]] = field(default_factory=list)
     status: str | None = None
-
-
-def mission_bounce_model(cfg: ScenarioConfig) -> Any:
-    """The simulator-measured bounce model when the planner is bounce-aware (cached), else None."""
-    if not cfg.planner.bounce_aware:
-        return None
-    from hopsim.sim.bounce import get_bounce_model
-
-    return get_bounce_model(cfg.rover, cfg.physics, cfg.gravity_mps2, cfg.terrain.roughness_m,
-                            cfg.terrain.roughness_wavelength_m)
 
 
 def _plan_numbers(plan: PlanResult) -> dict[str, Any]:
@@ -134,29 +124,18 @@ def _hop_line(h: dict[str, Any], goal: np.ndarray) -> str:
 def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
                 progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run one mission to its end and write ``record.json`` and ``config.yaml`` under ``out_dir``."""
-    from hopsim.evaluation.judge import ground_slope_judge
-    from hopsim.robot.world import build_world
     from hopsim.sim.aim import sensed_launch_attitude
-    from hopsim.sim.calibration import world_calibration
     from hopsim.sim.hop import place_rover
-    from hopsim.sim.sensing import AttitudeEstimator
-    from hopsim.terrain.generators import generate_terrain
 
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.yaml").write_text(dump_scenario(cfg))
-    terrain = generate_terrain(cfg.terrain, cfg.seed)
-    world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
+    mw = build_mission_world(cfg)
+    terrain, world, ctx, max_speed, judge_slope = mw.terrain, mw.world, mw.ctx, mw.max_speed_mps, mw.judge_slope
     place_rover(world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
     camera = BodyCamera(world.model, cfg.camera, with_depth=cfg.perception.mode == "oracle")
     noise_streams = NoiseStreams(cfg.seed, cfg.noise)
-    n = cfg.noise
-    estimator = AttitudeEstimator.start(world, noise_streams.imu_rng(), n.imu_tilt_deg, n.gyro_bias_deg_per_h,
-                                        n.gyro_arw_deg_per_sqrt_h, np.deg2rad(cfg.start.heading_deg))
-    max_speed = world_calibration(world).max_speed
-    judge_slope = ground_slope_judge(terrain, world.footprint_radius_m)  # evaluation: the referee's truth
-    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed,
-                       bounce=mission_bounce_model(cfg))
+    estimator = start_estimator(world, cfg, noise_streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
     planners = GoalAwarePlanners(cfg, ctx)
     planner = planners.base
     blind = BlindPlanner(cfg.planner, ctx)
