@@ -3,7 +3,8 @@
     python benchmarks/set_thresholds.py [--workers N] [--out RUN_DIR] [--dry-run]
 
 Threshold = lower bound of the 95 % Wilson interval of the measured rate, floored to 0.05. The run is
-resumable (same --out). Also checks and reports "normal not worse than protrusion" on rugged scenarios.
+resumable (same --out). Also reports the paired "normal not significantly worse than protrusion" test on
+the rugged scenarios (exact one-sided McNemar, not_worse_alpha).
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ import yaml
 
 from hopsim.batch.compare import compare_store, format_text
 from hopsim.batch.regression import DEFAULT_FILE, load_definition, run_definition, thresholds_from
+from hopsim.batch.stats import one_sided_worse_p
 
 
 def main() -> int:
@@ -30,9 +32,12 @@ def main() -> int:
     c = compare_store(out)
     print(format_text(c))
     mins, ref = thresholds_from(c)
-    for scen in definition.get("rugged", []):
-        n, p = ref[scen]["normal"]["successes"], ref[scen]["protrusion"]["successes"]
-        print(f"{scen}: normal {n} vs protrusion {p} -> {'ok' if n >= p else 'NORMAL IS WORSE'}")
+    alpha = float(definition.get("not_worse_alpha", 0.05))
+    for pr in c.pairs:
+        if pr.scenario in definition.get("rugged", []) and (pr.planner_a, pr.planner_b) == ("normal", "protrusion"):
+            p = one_sided_worse_p(pr.result.a_only, pr.result.b_only)
+            print(f"{pr.scenario}: normal only {pr.result.a_only}, protrusion only {pr.result.b_only}, "
+                  f"one-sided p = {p:.3f} -> {'ok' if p >= alpha else 'NORMAL IS SIGNIFICANTLY WORSE'}")
     print(yaml.safe_dump({"min_success_rate": mins}, sort_keys=False))
     if args.dry_run:
         return 0

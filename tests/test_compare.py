@@ -243,3 +243,13 @@ def test_cli_compare_bad_arguments_are_one_line_errors(argv: list[str], two_runs
     captured = capsys.readouterr()
     assert captured.out == ""
     assert len(captured.err.splitlines()) == 1 and captured.err.startswith("hopsim: error: ")
+
+
+def test_one_sided_worse_p_is_the_exact_binomial_tail() -> None:
+    from hopsim.batch.stats import one_sided_worse_p
+
+    assert one_sided_worse_p(0, 0) == 1.0
+    assert one_sided_worse_p(0, 2) == pytest.approx(0.25)
+    assert one_sided_worse_p(0, 5) == pytest.approx(1 / 32)
+    assert one_sided_worse_p(1, 5) == pytest.approx(7 / 64)
+    assert one_sided_worse_p(5, 0) == pytest.approx(1.0)

@@ -52,3 +52,12 @@ def mcnemar_from_outcomes(a: dict[object, bool], b: dict[object, bool]) -> McNem
     a_only = sum(1 for k in common if a[k] and not b[k])
     b_only = sum(1 for k in common if b[k] and not a[k])
     return mcnemar_exact(a_only, b_only, len(common))
+
+
+def one_sided_worse_p(a_only: int, b_only: int) -> float:
+    """Exact one-sided p-value that A is worse than B on paired missions: P(X <= a_only) for
+    X ~ Binomial(a_only + b_only, 1/2) (1.0 without discordant pairs)."""
+    from scipy.stats import binomtest
+
+    n_disc = a_only + b_only
+    return 1.0 if n_disc == 0 else float(binomtest(a_only, n_disc, 0.5, alternative="less").pvalue)

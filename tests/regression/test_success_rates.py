@@ -27,7 +27,11 @@ def comparison(tmp_path_factory: pytest.TempPathFactory):
 
     out = Path(os.environ.get("HOPSIM_REGRESSION_RUN_DIR") or tmp_path_factory.mktemp("regression") / "run")
     run_definition(DEF, out)
-    return {(r.scenario, r.planner): r for r in compare_store(out).rows}
+    c = compare_store(out)
+    rows = {(r.scenario, r.planner): r for r in c.rows}
+    pairs = {("pairs", pr.scenario): pr.result for pr in c.pairs
+             if (pr.planner_a, pr.planner_b) == ("normal", "protrusion")}
+    return {**rows, **pairs}
 
 
 @pytest.mark.parametrize("scenario", DEF["batch"]["scenarios"])
@@ -45,7 +49,14 @@ def test_success_rate_above_threshold(comparison, scenario: str, planner: str) -
 
 @pytest.mark.parametrize("scenario", DEF["rugged"])
 def test_normal_not_worse_than_protrusion_on_rugged(comparison, scenario: str) -> None:
+    """The paper's claim, as a paired test: fails when protrusion beats normal significantly (exact
+    one-sided McNemar on the seeds where exactly one of them reached the goal, p < not_worse_alpha)."""
+    from hopsim.batch.stats import one_sided_worse_p
+
     normal, protrusion = comparison[(scenario, "normal")], comparison[(scenario, "protrusion")]
-    tol = int(DEF.get("not_worse_tolerance", 0))
-    assert normal.successes + tol >= protrusion.successes, (
-        f"{scenario}: normal {normal.successes}/{normal.n} < protrusion {protrusion.successes}/{protrusion.n}")
+    pair = comparison[("pairs", scenario)]
+    p = one_sided_worse_p(pair.a_only, pair.b_only)
+    assert p >= float(DEF["not_worse_alpha"]), (
+        f"{scenario}: normal {normal.successes}/{normal.n} significantly worse than protrusion "
+        f"{protrusion.successes}/{protrusion.n} (normal only {pair.a_only}, protrusion only {pair.b_only}, "
+        f"p = {p:.3f})")

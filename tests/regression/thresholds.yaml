@@ -2,8 +2,8 @@
 # The batch below is fixed; min_success_rate is written by benchmarks/set_thresholds.py as the
 # lower bound of the 95 % Wilson interval of a reference run, floored to a multiple of 0.05.
 # null = not measured yet (the suite then skips with a pointer to set_thresholds.py).
-# With 10 paired seeds a one-mission difference is noise (exact McNemar p = 1): "normal not worse"
-# fails only when protrusion wins by 2+ missions.
+# "Normal not worse than protrusion" on the rugged scenarios is a paired test: it fails when the
+# exact one-sided McNemar p-value of protrusion being better is below not_worse_alpha.
 batch:
   scenarios:
   - flat-rocky
@@ -21,19 +21,19 @@ rugged:
 - rolling-hills
 - valley-plateau
 - crater-field
-not_worse_tolerance: 1
+not_worse_alpha: 0.05
 min_success_rate:
   flat-rocky:
-    normal: 0.2
-    protrusion: 0.2
+    normal: 0.45
+    protrusion: 0.35
   rolling-hills:
-    normal: 0.2
+    normal: 0.3
     protrusion: 0.1
   valley-plateau:
-    normal: 0.7
-    protrusion: 0.55
+    normal: 0.45
+    protrusion: 0.7
   crater-field:
-    normal: 0.55
+    normal: 0.35
     protrusion: 0.3
 reference:
   date: '2026-12-16'
@@ -41,36 +41,35 @@ reference:
   rates:
     flat-rocky:
       normal:
-        successes: 5
+        successes: 8
         n: 10
-        rate: 0.5
+        rate: 0.8
         wilson95:
-        - 0.2366
-        - 0.7634
+        - 0.4902
+        - 0.9433
         failures:
-          collision: 3
-          no_safe_target: 2
+          collision: 2
       protrusion:
-        successes: 5
+        successes: 7
         n: 10
-        rate: 0.5
+        rate: 0.7
         wilson95:
-        - 0.2366
-        - 0.7634
+        - 0.3968
+        - 0.8922
         failures:
-          collision: 3
-          no_safe_target: 2
+          collision: 2
+          no_safe_target: 1
     rolling-hills:
       normal:
-        successes: 5
+        successes: 6
         n: 10
-        rate: 0.5
+        rate: 0.6
         wilson95:
-        - 0.2366
-        - 0.7634
+        - 0.3127
+        - 0.8318
         failures:
           unsafe_landing: 1
-          tipped: 3
+          tipped: 2
           no_safe_target: 1
       protrusion:
         successes: 3
@@ -86,6 +85,16 @@ reference:
           no_safe_target: 2
     valley-plateau:
       normal:
+        successes: 8
+        n: 10
+        rate: 0.8
+        wilson95:
+        - 0.4902
+        - 0.9433
+        failures:
+          collision: 1
+          no_safe_target: 1
+      protrusion:
         successes: 10
         n: 10
         rate: 1.0
@@ -93,24 +102,17 @@ reference:
         - 0.7225
         - 1.0
         failures: {}
-      protrusion:
-        successes: 9
-        n: 10
-        rate: 0.9
-        wilson95:
-        - 0.5958
-        - 0.9821
-        failures:
-          no_safe_target: 1
     crater-field:
       normal:
-        successes: 9
+        successes: 7
         n: 10
-        rate: 0.9
+        rate: 0.7
         wilson95:
-        - 0.5958
-        - 0.9821
+        - 0.3968
+        - 0.8922
         failures:
+          collision: 1
+          tipped: 1
           no_safe_target: 1
       protrusion:
         successes: 6
@@ -120,4 +122,6 @@ reference:
         - 0.3127
         - 0.8318
         failures:
-          no_safe_target: 4
+          collision: 1
+          tipped: 1
+          no_safe_target: 2
