@@ -151,12 +151,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("scenarios", help="list the shipped scenarios")
     p.set_defaults(func=cmd_scenarios)
 
-    try:
-        from hopsim.batch.cli_args import add_batch_parsers
-    except ImportError:
-        pass
-    else:
-        add_batch_parsers(sub)
+    from hopsim.batch.cli_args import add_batch_parsers  # a broken batch module must fail loudly
+
+    add_batch_parsers(sub)
     return parser
 
 
