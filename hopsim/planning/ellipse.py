@@ -280,8 +280,11 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     d = dist.ravel()[cidx - w0 * n]
     border = _border_d(n)[cidx]
     eps = np.float32(1e-3)
-    lower = np.minimum(d * np.float32(1.0 / CHAMFER_HI), border) - eps
-    upper = np.minimum(d * np.float32(1.0 / CHAMFER_LO), border) + eps
+    # a window with no unsafe pixel gives OpenCV's "infinite" distance (FLT_MAX): the scaled value
+    # overflows to inf, and the border distance bounds it anyway
+    with np.errstate(over="ignore"):
+        lower = np.minimum(d * np.float32(1.0 / CHAMFER_HI), border) - eps
+        upper = np.minimum(d * np.float32(1.0 / CHAMFER_LO), border) + eps
     hi = np.maximum(a, b).astype(np.float32) * np.float32(step)
     lo = np.minimum(a, b).astype(np.float32) * np.float32(step)
     sure = lower > hi
