@@ -110,6 +110,65 @@ def cmd_scenarios(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_terrain_import(args: argparse.Namespace) -> int:
+    from hopsim.paths import data_dir
+    from hopsim.terrain.dem import SUFFIX, save_grid
+    from hopsim.terrain.demio import import_raster
+
+    src = Path(args.file)
+    name = args.name or src.stem
+    out = Path(args.out) if args.out else data_dir("terrains") / f"{name}{SUFFIX}"
+    if out.suffix != SUFFIX:
+        raise UserError(f"--out: must end in {SUFFIX}, got {out}")
+    if out.exists() and not args.force:
+        raise UserError(f"{out}: exists; pass --force to replace it")
+    grid, filled = import_raster(
+        src, cell_m=args.cell_m, z_scale=args.z_scale, z_offset=args.z_offset, crop=args.crop,
+        resample_m=args.resample_m, nodata=args.nodata, max_hole_cells=args.max_hole_cells, name=name,
+        source=args.source or str(src.name), attribution=args.attribution or "", vertical_datum=args.datum or "",
+    )
+    save_grid(grid, out)
+    ex, ey = grid.extent_m
+    print(f"wrote {out}: {grid.rows} rows x {grid.cols} columns, cell {grid.cell_m:g} m, extent {ex:g} x {ey:g} m, "
+          f"heights {float(grid.heights.min()):.2f}..{float(grid.heights.max()):.2f} m"
+          f"{f', {filled} no-data cells filled' if filled else ''}")
+    return 0
+
+
+def cmd_terrain_info(args: argparse.Namespace) -> int:
+    import json
+
+    from hopsim.terrain.dem import grid_info, load_grid, resolve_grid_path
+
+    path = resolve_grid_path(args.grid, what=args.grid)
+    print(json.dumps(grid_info(load_grid(path), path)))
+    return 0
+
+
+def _add_terrain_parsers(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser("terrain", help="import and inspect real elevation grids (terrains/)")
+    tsub = p.add_subparsers(dest="terrain_command", required=True)
+    q = tsub.add_parser("import", help="import a .npy, 8/16-bit PNG or GeoTIFF height grid as terrains/NAME.npz")
+    q.add_argument("file", help="heights: .npy (m), .png (grey levels, needs --z-scale) or .tif/.tiff")
+    q.add_argument("--cell-m", type=float, help="grid spacing, m (optional for a GeoTIFF with ModelPixelScale)")
+    q.add_argument("--z-scale", type=float, help="metres per stored unit (per grey step for a PNG); default 1")
+    q.add_argument("--z-offset", type=float, default=0.0, help="added to every height after scaling, m")
+    q.add_argument("--crop", help="R0:R1,C0:C1: keep these rows and columns of the file (half-open)")
+    q.add_argument("--resample-m", type=float, help="resample to this cell size, m (anti-aliased when coarser)")
+    q.add_argument("--nodata", type=float, help="stored value that marks a hole (NaN always does)")
+    q.add_argument("--max-hole-cells", type=int, default=25, help="fill holes up to this size; refuse larger")
+    q.add_argument("--name", help="grid name (default: the file's stem)")
+    q.add_argument("--source", help="where the data came from (stored with the grid)")
+    q.add_argument("--attribution", help="licence / credit line (stored with the grid)")
+    q.add_argument("--datum", help="what height 0 means before --z-offset (stored with the grid)")
+    q.add_argument("--out", help="output .npz (default: terrains/NAME.npz)")
+    q.add_argument("--force", action="store_true", help="replace an existing output file")
+    q.set_defaults(func=cmd_terrain_import)
+    q = tsub.add_parser("info", help="print a grid's size, extent, heights and slopes as one JSON object")
+    q.add_argument("grid", help="grid name in terrains/ or path to a .npz")
+    q.set_defaults(func=cmd_terrain_info)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="hopsim", description="Closed-loop hopping-rover simulator")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -150,12 +209,12 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("scenarios", help="list the shipped scenarios")
     p.set_defaults(func=cmd_scenarios)
+    _add_terrain_parsers(sub)
 
     from hopsim.batch.cli_args import add_batch_parsers  # a broken batch module must fail loudly
 
     add_batch_parsers(sub)
     return parser
-
 
 
 def main(argv: list[str] | None = None) -> int:

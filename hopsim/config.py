@@ -14,6 +14,7 @@ from pydantic import ValidationError
 
 from hopsim.configbase import Section, param
 from hopsim.errors import UserError
+from hopsim.paths import data_dir
 from hopsim.perception.config import PerceptionConfig
 from hopsim.planning.config import PlannerConfig
 from hopsim.render.config import CameraConfig
@@ -21,7 +22,7 @@ from hopsim.robot.config import RoverConfig
 from hopsim.sim.config import NoiseConfig, PhysicsConfig
 from hopsim.terrain.config import TerrainConfig
 
-SCENARIO_DIR = Path(__file__).resolve().parent.parent / "scenarios"
+SCENARIO_DIR = data_dir("scenarios")
 DEFAULT_SCENARIO = "valley-plateau"
 
 
@@ -123,6 +124,20 @@ def resolve_scenario_path(name_or_path: str) -> Path:
     raise UserError(f"unknown scenario {name_or_path!r}; valid: {valid} (or a path to a .yaml file)")
 
 
+def _anchor_dem_path(data: dict[str, Any], folder: Path) -> None:
+    """A relative ``terrain.dem.path`` written in a scenario file is relative to that file's folder.
+
+    Only the file's own value: a ``--set`` override stays relative to the working directory.
+    """
+    dem = (data.get("terrain") or {}).get("dem") if isinstance(data.get("terrain"), dict) else None
+    text = dem.get("path") if isinstance(dem, dict) else None
+    if not isinstance(text, str):
+        return
+    p = Path(text).expanduser()
+    if not p.is_absolute() and (p.suffix or len(p.parts) > 1) and (folder / p).is_file():
+        dem["path"] = str((folder / p).resolve())
+
+
 def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> ScenarioConfig:
     """Load and validate a scenario; every user mistake becomes a one-line UserError."""
     path = resolve_scenario_path(name_or_path)
@@ -139,6 +154,7 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     if not isinstance(data, dict):
         raise UserError(f"{source}: expected a mapping of sections at the top level")
     data.setdefault("name", path.stem)
+    _anchor_dem_path(data, path.parent)
     apply_overrides(data, list(overrides or []))
     return scenario_from_dict(data, source)
 

@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from functools import lru_cache
-from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from hopsim.paths import data_dir
 from hopsim.render.config import CameraConfig
 from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
@@ -21,7 +21,7 @@ from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.mjcf import add_terrain_to_spec
 from hopsim.terrain.types import Terrain
 
-HOPPER_XML = Path(__file__).resolve().parents[2] / "models" / "hopper" / "hopper.xml"
+HOPPER_XML = data_dir("models") / "hopper" / "hopper.xml"
 NEAR_CLIP_M = 0.01  # absolute near clipping distance of the renderer
 FAR_CLIP_M = 400.0  # absolute far clipping distance (keeps depth precision reasonable)
 

@@ -16,23 +16,29 @@ from pathlib import Path
 
 import numpy as np
 
+from hopsim.paths import CHECKOUT_ROOT
 from hopsim.terrain.config import TerrainConfig
 from hopsim.terrain.types import Rock, Terrain
 
 # Bump whenever generated output changes for the same config and seed (invalidates old entries).
 GENERATOR_VERSION = 2
 
-_REPO_ROOT = Path(__file__).resolve().parents[2]
-
 
 def cache_dir() -> Path:
     root = os.environ.get("HOPSIM_CACHE")
-    base = Path(root) if root else _REPO_ROOT / ".cache" / "hopsim"
+    base = Path(root) if root else CHECKOUT_ROOT / ".cache" / "hopsim"
     return base / "terrain"
 
 
 def cache_key(cfg: TerrainConfig, seed: int) -> str:
-    payload = {"version": GENERATOR_VERSION, "terrain": cfg.model_dump(mode="json"), "seed": int(seed)}
+    terrain = cfg.model_dump(mode="json")
+    payload = {"version": GENERATOR_VERSION, "terrain": terrain, "seed": int(seed)}
+    if cfg.generator == "dem":  # the grid's content, not only its name: a re-import invalidates the entry
+        from hopsim.terrain import dem
+
+        payload["dem_grid"] = dem.grid_digest(dem.resolve_grid_path(cfg.dem.path))
+    else:  # keys of the other generators stay what they were before the dem section existed
+        terrain.pop("dem", None)
     return hashlib.sha256(json.dumps(payload, sort_keys=True).encode()).hexdigest()[:32]
 
 

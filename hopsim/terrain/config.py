@@ -73,6 +73,31 @@ class InclineConfig(Section):
     )
 
 
+class DemConfig(Section):
+    """A real elevation grid (dem generator): an imported ``terrains/*.npz`` sets the large-scale shape.
+
+    The terrain square (terrain.size_m) is cut from the grid around (center_x_m, center_y_m) of the
+    grid's frame (+x along columns, +y toward row 0 = north; ``hopsim terrain info`` prints the
+    extent); that point becomes the world origin and height z = 0 there. Fractal roughness
+    (terrain.roughness_m) adds the sub-cell detail the grid cannot resolve.
+    """
+
+    path: str = param(
+        "apollo15", unit="name",
+        doc="grid name in terrains/ (e.g. mars-hirise) or a .npz path, relative to the scenario file's folder, "
+            "else to the working directory",
+    )
+    center_x_m: float | None = param(None, unit="m", doc="grid-frame x of the world origin (default: grid centre)")
+    center_y_m: float | None = param(None, unit="m", doc="grid-frame y of the world origin (default: grid centre)")
+    vertical_exaggeration: float = param(1.0, unit="-", doc="heights relative to the origin are scaled by this",
+                                         gt=0, le=10)
+    smooth_sigma_cells: float = param(
+        1.0, unit="cells",
+        doc="Gaussian σ (grid cells) applied before interpolation to quantised grids only (z_step_m > 0), so "
+            "grey-level steps do not become ledges; 0 = off", ge=0, le=10,
+    )
+
+
 class TerrainConfig(Section):
     """Procedural height field: hills, valleys, plateaus, craters and fractal roughness, plus rocks."""
 
@@ -95,3 +120,4 @@ class TerrainConfig(Section):
     craters: CraterConfig = param(CraterConfig, unit="-", doc="craters (crater_field generator)")
     plateau: PlateauConfig = param(PlateauConfig, unit="-", doc="valley and plateau (valley_plateau generator)")
     incline: InclineConfig = param(InclineConfig, unit="-", doc="uniform slope through the start (incline generator)")
+    dem: DemConfig = param(DemConfig, unit="-", doc="real elevation grid (dem generator)")

@@ -3,7 +3,8 @@
 A generator maps (config, height stream, X, Y) to the height grid; rocks and the albedo texture are
 added the same way for every generator, each from its own random stream. Every shipped scene keeps
 the start (0, 0) on level ground and its interesting relief inside ±25 m, tapering toward the edges;
-the exception is ``incline``, an untapered plane whose slope passes through the start at z = 0.
+the exceptions are ``incline``, an untapered plane whose slope passes through the start at z = 0,
+and ``dem``, a real elevation grid re-referenced to z = 0 at the start.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from scipy import ndimage
 
 from hopsim.registry import Registry
 from hopsim.terrain import cache
+from hopsim.terrain import dem as demgrid
 from hopsim.terrain.config import TerrainConfig
 from hopsim.terrain.groundtruth import hfield_height
 from hopsim.terrain.noise import (
@@ -187,6 +189,29 @@ def crater_field(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y:
         h += crater_profile(np.hypot(X - cx, Y - cy) / r, c.depth_ratio * d, c.rim_ratio * d)
     h = _smooth(cfg, h * _edge_weight(cfg, X, Y), 0.2)
     return h + _hills(cfg, rng, X, Y) + _roughness(cfg, rng, X, Y)
+
+
+@TERRAIN_GENERATORS.register("dem")
+def dem(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
+    """A real elevation grid (``terrain.dem``) for the large-scale shape, fractal roughness on top.
+
+    The terrain square is cut from the grid around (center_x_m, center_y_m), which becomes the world
+    origin at z = 0 (the start of every shipped scene); heights are the grid's cubic spline (after
+    smoothing quantised grids by ``smooth_sigma_cells``), times ``vertical_exaggeration``. Nothing
+    is edge-tapered: real relief runs to the border. ``terrain.roughness_m`` (seeded) supplies the
+    sub-cell detail the grid cannot resolve; choose ``roughness_wavelength_m`` near the grid's
+    cell size. A grid too small for ``terrain.size_m`` is refused with a one-line error.
+    """
+    p = cfg.dem
+    path = demgrid.resolve_grid_path(p.path)
+    grid = demgrid.load_prepared_grid(path, p.smooth_sigma_cells)
+    gx0, gy0 = grid.center_m
+    cx = gx0 if p.center_x_m is None else p.center_x_m
+    cy = gy0 if p.center_y_m is None else p.center_y_m
+    demgrid.check_coverage(grid, (cx, cy), cfg.size_m, "terrain.dem.path")
+    z = demgrid.sample(path, cx + X, cy + Y, p.smooth_sigma_cells)
+    z0 = float(demgrid.sample(path, np.array(cx), np.array(cy), p.smooth_sigma_cells))
+    return p.vertical_exaggeration * (z - z0) + _roughness(cfg, rng, X, Y)
 
 
 def build_terrain(cfg: TerrainConfig, seed: int) -> Terrain:
