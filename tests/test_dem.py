@@ -13,6 +13,7 @@ import tifffile
 from hopsim.cli import main
 from hopsim.config import load_scenario
 from hopsim.errors import UserError
+from hopsim.paths import data_dir
 from hopsim.terrain.config import TerrainConfig
 from hopsim.terrain.dem import load_grid, resolve_grid_path, sample
 from hopsim.terrain.demio import import_raster
@@ -224,3 +225,9 @@ def test_shipped_grids_and_scenarios() -> None:
     for cfg in (mars, moon):
         assert cfg.terrain.generator == "dem"
         assert 15.0 <= float(np.hypot(cfg.goal.x_m - cfg.start.x_m, cfg.goal.y_m - cfg.start.y_m)) <= 30.0
+
+
+def test_data_folders_resolve_from_the_checkout() -> None:
+    assert (data_dir("models") / "hopper" / "hopper.xml").is_file()
+    assert (data_dir("scenarios") / "mars-hirise.yaml").is_file()
+    assert (data_dir("terrains") / "apollo15.npz").is_file()

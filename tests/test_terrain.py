@@ -55,7 +55,7 @@ def compile_world(t: Terrain) -> mujoco.MjModel:
 
 
 def test_registry_has_required_generators() -> None:
-    assert {"flat", "flat_rocky", "rolling", "valley_plateau", "crater_field", "incline"} <= set(GENERATORS)
+    assert {"flat", "flat_rocky", "rolling", "valley_plateau", "crater_field", "incline", "dem"} <= set(GENERATORS)
 
 
 @pytest.mark.parametrize("gen", GENERATORS)
