@@ -231,3 +231,15 @@ def test_data_folders_resolve_from_the_checkout() -> None:
     assert (data_dir("models") / "hopper" / "hopper.xml").is_file()
     assert (data_dir("scenarios") / "mars-hirise.yaml").is_file()
     assert (data_dir("terrains") / "apollo15.npz").is_file()
+
+
+def test_resample_keeps_the_south_west_point_and_a_plane(tmp_path: Path) -> None:
+    r, c = np.mgrid[0:ROWS, 0:COLS].astype(np.float64)
+    plane = 0.3 * c * CELL + 0.1 * (ROWS - 1 - r) * CELL  # z = 0.3 x + 0.1 y in the grid frame
+    src = tmp_path / "plane.npy"
+    np.save(src, plane)
+    grid, _ = import_raster(src, cell_m=CELL, resample_m=2 * CELL)
+    assert grid.cell_m == 2 * CELL and grid.heights.shape == (15, 20) and grid.origin_m == (0.0, 0.0)
+    rr, cc = np.mgrid[0:15, 0:20]
+    expect = 0.3 * cc * 2 * CELL + 0.1 * (14 - rr) * 2 * CELL
+    assert np.max(np.abs(grid.heights - expect)[2:-2, 2:-2]) < 1e-3  # interior: anti-aliasing keeps a plane
