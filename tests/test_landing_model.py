@@ -15,7 +15,7 @@ from scipy.spatial import ConvexHull
 
 from hopsim.evaluation.judge import ground_slope_judge
 from hopsim.mission.noise import NoiseStreams
-from hopsim.planning.ballistics import launch_speed
+from hopsim.planning.ballistics import hop_distance_derivatives, launch_speed
 from hopsim.planning.launch_geometry import LaunchAttitude, azimuth_elevation, launch_direction
 from hopsim.render.config import CameraConfig
 from hopsim.robot import constants as names
@@ -217,6 +217,39 @@ def test_attitude_aware_aim_on_an_incline(slope_deg: float, direction: str, dist
     az_err = np.degrees(ro.wrap_angle(r.heading_actual_rad - beta))
     assert abs(lateral) <= bound, (f"lateral miss {100 * lateral:+.1f} cm > {100 * bound:.1f} cm; launch azimuth "
                                    f"error {az_err:+.2f}°, turn error {aim.turn.heading_error_deg:+.2f}°")
+
+
+@pytest.mark.parametrize("direction", ["uphill", "downhill"])
+def test_landing_slope_stretches_the_along_range_error(direction: str) -> None:
+    """An elevation error of ±δ moves the touchdown by ∂d/∂Θ·δ on level ground but by
+    tanγ/(tanγ + s)·∂d/∂Θ·δ on ground of slope s along range (planning.ellipse.landing_slope_factor):
+    15° down the fall line the stretch is ~1.3, up it ~0.8. Measured in MuJoCo, central difference."""
+    slope_deg, distance, delta = 15.0, 4.5, np.radians(2.0)
+    beta = {"uphill": 0.0, "downhill": np.pi}[direction]
+    u = np.array([np.cos(beta), np.sin(beta)])
+    along = []
+    for sign in (1.0, -1.0):
+        world = _incline(slope_deg)
+        place_rover(world, *(-0.5 * distance * u), beta)
+        est = AttitudeEstimator.start(world, np.random.default_rng(0), 0.0, 0.0, 0.0, ro.heading_rad(world))
+        position = ro.cog_position(world)
+        target_xy = position[:2] + distance * u
+        target = np.array([*target_xy, np.tan(np.deg2rad(slope_deg)) * target_xy[0]])
+        aim = aim_and_turn(world, est, position, target, world.standing_cog_height,
+                           world_calibration(world).max_speed)
+        r = _hop(world, aim.speed_mps, LaunchErrors(0.0, sign * delta, 0.0), max_slope_deg=30.0)
+        assert r.launched
+        along.append(float((r.touchdown_true[:2] - r.start_true[:2]) @ u))
+    measured = (along[0] - along[1]) / 2
+    h = float(aim.position_est[2]) - world.standing_cog_height - float(target[2])
+    d_theta, _ = hop_distance_derivatives(aim.speed_mps, aim.launch_elevation_rad, G, h)
+    s = np.tan(np.deg2rad(slope_deg)) * (1.0 if direction == "uphill" else -1.0)  # dz/dr along the hop
+    tan_descent = np.tan(aim.launch_elevation_rad) + 2 * h / distance
+    factor = tan_descent / (tan_descent + s)
+    assert (factor > 1.2) if direction == "downhill" else (factor < 0.85)
+    level = float(d_theta) * delta
+    assert measured == pytest.approx(factor * level, rel=0.08), (
+        f"measured {measured:.3f} m, slope model {factor * level:.3f} m, level-ground Eq. (2) {level:.3f} m")
 
 
 # ---------------------------------------------------------------- d. outcome rules

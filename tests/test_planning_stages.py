@@ -6,9 +6,18 @@ import numpy as np
 import pytest
 
 from hopsim.perception.cloud import PointCloud
+from hopsim.planning.ballistics import launch_speed
 from hopsim.planning.base import PlanContext
 from hopsim.planning.config import PlannerConfig, SelectionWeights
-from hopsim.planning.ellipse import EllipseField, ellipse_field, kernel, safe_mask, safe_mask_naive
+from hopsim.planning.ellipse import (
+    EllipseField,
+    ellipse_field,
+    kernel,
+    landing_sigma_axes,
+    landing_slope_factor,
+    safe_mask,
+    safe_mask_naive,
+)
 from hopsim.planning.geometry import MapGeometry, polar_grids
 from hopsim.planning.masks import fit_ground_plane, normal_flat_mask
 from hopsim.planning.pyramid import build_pyramid
@@ -163,6 +172,49 @@ def test_ellipse_axes_follow_eqs_2_and_3() -> None:
     assert ef.major_m[i] == pytest.approx(np.hypot(2 * d / v * 0.05, 0.1))
     assert ef.minor_m[i] == pytest.approx(np.hypot(d * np.sin(np.radians(2.0)), 0.1))
     assert ef.d_m.min() >= cfg.d_min_m and ef.d_m.max() <= cfg.d_max_m
+
+
+def _plane_image(n: int, half: float, slope_up: float) -> np.ndarray:
+    """Heights of a plane rising toward the goal (image up) by ``slope_up`` m per m."""
+    forward = -(np.arange(n) + 0.5 - n / 2.0) * (2 * half / n)  # row -> forward coordinate
+    return np.broadcast_to(slope_up * forward[:, None], (n, n)).astype(np.float32)
+
+
+@pytest.mark.parametrize("slope_up", [-0.3, 0.0, 0.25])
+def test_landing_slope_factor_on_a_plane(slope_up: float) -> None:
+    """The secant slope along range is slope·cos(bearing); the factor is tanγ/(tanγ + s)."""
+    n, half = 201, 8.4
+    polar = polar_grids(n, half)
+    height = _plane_image(n, half, slope_up)
+    d_all = polar.dist_m.ravel()
+    idx = np.flatnonzero((d_all > 2.0) & (d_all < 7.0))
+    d, bearing = d_all[idx], polar.bearing_rad.ravel()[idx]
+    theta, g = np.radians(45.0), 1.62
+    h = -slope_up * d * np.cos(bearing)  # z_launch (0) - z_target
+    v = launch_speed(d, theta, g, h)
+    factor, s = landing_slope_factor(height, idx, bearing, polar.px_m, np.full(idx.size, 0.3), d, v, theta, g)
+    np.testing.assert_allclose(s, slope_up * np.cos(bearing), atol=1e-6)
+    tan_descent = np.tan(theta) + 2 * h / d  # from v² = g d² / (2 cos²Θ (d tanΘ + h))
+    np.testing.assert_allclose(factor, tan_descent / (tan_descent + s), rtol=1e-9)
+    if slope_up == 0.0:
+        np.testing.assert_allclose(factor, 1.0)
+
+
+def test_ellipse_field_scales_the_major_axis_by_the_slope_factor() -> None:
+    n, half = 101, 8.4
+    polar = polar_grids(n, half)
+    height = _plane_image(n, half, -0.2)  # ground falls away toward the goal
+    cfg, paper = PlannerConfig(), PlannerConfig(landing_slope=False)
+    ef = ellipse_field(height, np.ones((n, n), bool), polar, 2 * half / n, 0.0, cfg, CTX)
+    ef0 = ellipse_field(height, np.ones((n, n), bool), polar, 2 * half / n, 0.0, paper, CTX)
+    np.testing.assert_array_equal(ef.idx, ef0.idx)
+    major0, _ = landing_sigma_axes(ef0.d_m, ef0.speed_mps, ef0.theta_rad, 1.62, ef0.h_m, CTX)
+    np.testing.assert_allclose(ef0.major_m, major0)
+    ahead = np.abs(polar.bearing_rad.ravel()[ef.idx]) < 0.3  # downhill along range: stretched
+    behind = np.abs(polar.bearing_rad.ravel()[ef.idx]) > np.pi - 0.3  # uphill: shortened
+    assert (ef.major_m[ahead] > 1.05 * ef0.major_m[ahead]).all()
+    assert (ef.major_m[behind] < 0.97 * ef0.major_m[behind]).all()
+    np.testing.assert_array_equal(ef.minor_m, ef0.minor_m)
 
 
 # ---------------------------------------------------------------- selection
@@ -334,3 +386,19 @@ def test_safety_term_saturates_at_the_configured_clearance() -> None:
     assert 0.5 < sat[100, 22] < 0.7
     paper = _safety_term(dt, polar, 0.0)  # the paper's max-normalisation
     assert paper.max() == 1.0 and paper[100, 22] == pytest.approx(dt[100, 22] / dt.max(), rel=1e-6)
+
+
+def test_kernel_memo_stays_within_its_byte_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    from hopsim.planning import ellipse
+
+    monkeypatch.setattr(ellipse, "KERNEL_MEMO_BYTES", 2 * 2**20)
+    monkeypatch.setattr(ellipse, "_KERNELS_BY_KEY", {})
+    monkeypatch.setattr(ellipse, "_kernel_memo_bytes", 0)
+    keys = [(a << 24) | (b << 12) | o for a in range(100, 140, 4) for b in range(60, 100, 8) for o in range(0, 36, 6)]
+    kernels = ellipse._kernels_for_keys(keys, 0.5, 36)
+    assert sum(k.nbytes for k in kernels) > 4 * ellipse.KERNEL_MEMO_BYTES  # the budget had to act
+    assert ellipse._kernel_memo_bytes <= ellipse.KERNEL_MEMO_BYTES
+    assert sum(k.nbytes for k in ellipse._KERNELS_BY_KEY.values()) == ellipse._kernel_memo_bytes
+    again = ellipse._kernels_for_keys(keys[-1:], 0.5, 36)[0]  # a memoised kernel is the kernel
+    np.testing.assert_array_equal(again.mask, kernel(136, 92, 30, 0.5, 36).mask)
+    np.testing.assert_array_equal(again.dy, kernel(136, 92, 30, 0.5, 36).dy)

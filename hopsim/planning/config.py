@@ -44,6 +44,11 @@ class PlannerConfig(Section):
         False, unit="bool",
         doc="require the predicted rest region (touchdown ellipse moved and widened by the simulator-measured "
             "bounce, hopsim.planning.bounce) to be safe too, not only the touchdown ellipse (the paper's method)")
+    landing_slope: bool = param(
+        True, unit="bool",
+        doc="scale Eq. (2)'s along-range axis by tanγ/(tanγ + s) for the map's slope s = dz/dr of the landing "
+            "site along range (γ the descent angle): the level-ground Eq. (2) under-covers landings on ground "
+            "falling away from the rover; off for the paper's Eq. (2)")
     add_footprint: bool = param(
         True, unit="bool", doc="add the rover's shell radius (read from the model) to both semi-axes; off for "
                                "the paper's bare ellipse")

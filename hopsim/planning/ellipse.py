@@ -25,6 +25,7 @@ from functools import lru_cache
 
 import cv2
 import numpy as np
+from scipy import ndimage
 
 from hopsim.planning.ballistics import hop_distance_derivatives, landing_branch, launch_speed
 from hopsim.planning.base import PlanContext
@@ -49,6 +50,46 @@ def landing_sigma_axes(d: np.ndarray, v: np.ndarray, theta: np.ndarray | float, 
     return major, minor
 
 
+# The along-range factor tanγ/(tanγ + s) grows without bound as the ground falls away as steeply as
+# the descent; beyond this the ellipse is no longer a useful model and the pixel drops out via ellipse_max_m.
+MAX_SLOPE_FACTOR = 3.0
+# Half-baseline of the secant slope along range: at least a few top-level pixels, at most the 1.5 m
+# of the largest allowed ellipse (the slope that matters is the one over the region touchdowns fall in).
+SLOPE_BASELINE_MIN_M, SLOPE_BASELINE_MAX_M = 0.1, 1.5
+
+
+def landing_slope_factor(height: np.ndarray, idx: np.ndarray, bearing_rad: np.ndarray, px_m: float,
+                         half_baseline_m: np.ndarray, d: np.ndarray, v: np.ndarray, theta: np.ndarray | float,
+                         g: float) -> tuple[np.ndarray, np.ndarray]:
+    """(factor, s): how much the landing site's slope along range stretches Eq. (2)'s along-range error.
+
+    Eq. (2) gives the error of the point where the flight crosses the horizontal plane through the
+    target. Near touchdown the flight is a line z = z_t + m (r - d') (m = dz/dr of the parabola at d,
+    m = tanΘ - g d / (v² cos²Θ), m = -tanγ on the descending branch) and the ground a line
+    z = z_t + s (r - d); they meet at r - d = m / (m - s) · (d' - d). So a landing on ground falling
+    away from the rover (s < 0) spreads more than on level ground, one rising toward it (s > 0) less.
+    ``s`` is the map's secant slope over ±``half_baseline_m`` along range (bilinear, NaN-free map
+    assumed; NaN → level). Ascending-branch landings (m > 0) keep factor 1. Derived here; the paper's
+    Eq. (2) is the level-ground case s = 0 (see README, departures).
+    """
+    n = height.shape[1]
+    rows, cols = idx // n + 0.5, idx % n + 0.5  # pixel centres, (u, v) = (col, row)
+    step = half_baseline_m / px_m
+    du, dv = np.sin(bearing_rad) * step, -np.cos(bearing_rad) * step  # range direction in the image
+    # map_coordinates samples at integer positions = pixel centres, hence the -0.5.
+    far = ndimage.map_coordinates(height, [rows + dv - 0.5, cols + du - 0.5], order=1, mode="nearest")
+    near = ndimage.map_coordinates(height, [rows - dv - 0.5, cols - du - 0.5], order=1, mode="nearest")
+    s = np.nan_to_num((far - near) / (2.0 * half_baseline_m), nan=0.0)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        m = np.tan(theta) - g * d / (v**2 * np.cos(theta) ** 2)
+        descent = -m
+        denom = descent + s
+        factor = np.where(descent > 0,
+                          np.where(denom * MAX_SLOPE_FACTOR > descent, descent / np.where(denom > 0, denom, 1.0),
+                                   MAX_SLOPE_FACTOR), 1.0)
+    return np.nan_to_num(factor, nan=1.0), s
+
+
 @dataclass
 class EllipseField:
     """Hop parameters and quantised ellipses of the candidate pixels (1-D, in row-major order)."""
@@ -69,6 +110,7 @@ class EllipseField:
     o_q: np.ndarray  # (K,) int32, orientation bin
     axis_step_px: float
     n_orient: int
+    slope_factor: np.ndarray | None = None  # (K,) tanγ/(tanγ + s) applied to major_m (None: level-ground Eq. 2)
 
     def full(self, name: str, fill: float = np.nan) -> np.ndarray:
         """A per-candidate quantity as an (n, n) image (``fill`` elsewhere)."""
@@ -141,6 +183,12 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     v = launch_speed(d, th, g, h)
     major, minor = landing_sigma_axes(d, v, th, g, h, ctx)
     k, foot = cfg.ellipse_scale, ctx.footprint_radius_m
+    slope_factor = np.ones_like(d)
+    if cfg.landing_slope and idx.size:
+        baseline = np.clip(k * np.nan_to_num(major, nan=0.0), SLOPE_BASELINE_MIN_M, SLOPE_BASELINE_MAX_M)
+        slope_factor, _ = landing_slope_factor(height, idx, polar.bearing_rad.ravel()[idx], px_m, baseline, d, v,
+                                               th, g)
+        major = major * slope_factor
     ok = np.isfinite(v) & np.isfinite(major) & (np.where(np.isfinite(v), v, np.inf) <= ctx.max_speed_mps)
     bounce = cfg.bounce_aware and ctx.bounce is not None and n_v is not None
     if bounce:
@@ -161,7 +209,8 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     b_q = _quantise_cleared(across[ok], px_m, cfg, ctx) if bounce else ring.b_q[keep]
     return EllipseField(cand.reshape(n, n), idx, d, h, v, th, major, ring.minor_m[keep], shift[ok], rest_major[ok],
                         rest_minor[ok], _quantise_cleared(along[ok], px_m, cfg, ctx), b_q, ring.o_q[keep],
-                        cfg.ellipse_axis_step_px, cfg.ellipse_orientations)
+                        cfg.ellipse_axis_step_px, cfg.ellipse_orientations,
+                        slope_factor[ok] if cfg.landing_slope else None)
 
 
 def orientation_bin(bearing_rad: np.ndarray, n_orient: int) -> np.ndarray:
@@ -177,13 +226,17 @@ def orientation_bin(bearing_rad: np.ndarray, n_orient: int) -> np.ndarray:
 class Kernel:
     """Covered offsets of one (a_q, b_q, o_q) bin."""
 
-    dy: np.ndarray  # (K,) int, row offsets, sorted by r2
-    dx: np.ndarray  # (K,) int, column offsets
-    r2: np.ndarray  # (K,) int, dy² + dx², ascending
+    dy: np.ndarray  # (K,) int16, row offsets, sorted by r2
+    dx: np.ndarray  # (K,) int16, column offsets
+    r2: np.ndarray  # (K,) int32, dy² + dx², ascending
     mask: np.ndarray  # (2w+1, 2w+1) bool, the kernel image (centre = offset 0)
 
+    @property
+    def nbytes(self) -> int:
+        return self.dy.nbytes + self.dx.nbytes + self.r2.nbytes + self.mask.nbytes
 
-@lru_cache(maxsize=8192)
+
+@lru_cache(maxsize=256)
 def kernel(a_q: int, b_q: int, o_q: int, axis_step_px: float, n_orient: int) -> Kernel:
     """The union over the orientation bin of the ellipse with semi-axes (a, b) px.
 
@@ -205,22 +258,33 @@ def kernel(a_q: int, b_q: int, o_q: int, axis_step_px: float, n_orient: int) -> 
     for arr in (dy, dx, r2, mask):
         arr.setflags(write=False)
     order = np.argsort(r2[mask], kind="stable")
-    return Kernel(dy[mask][order], dx[mask][order], r2[mask][order], mask)
+    # compact dtypes: a 1.5 m semi-axis at 2 cm pixels is a ~20 000-offset kernel, and bounce-aware
+    # planning meets thousands of distinct kernels (the int64 version held ~0.5 MB each)
+    return Kernel(dy[mask][order].astype(np.int16), dx[mask][order].astype(np.int16),
+                  r2[mask][order].astype(np.int32), mask)
 
 
 _KERNELS_BY_KEY: dict[tuple[float, int, int], Kernel] = {}
+# Memo budget: the memo is emptied when it would pass this (a mission meets the same few hundred
+# kernels hop after hop; an unbounded memo grew a bounce-aware batch worker past its memory).
+KERNEL_MEMO_BYTES = 256 * 2**20
+_kernel_memo_bytes = 0
 
 
 def _kernels_for_keys(keys: list[int], step: float, n_orient: int) -> list[Kernel]:
     """Kernels for packed keys (a << 24 | b << 12 | o), memoised by key (a dict is ~10x cheaper per
     lookup than the lru_cache call with unpacked arguments, and hops reuse the same few hundred)."""
+    global _kernel_memo_bytes
     out = []
     for k in keys:
         ker = _KERNELS_BY_KEY.get((step, n_orient, k))
         if ker is None:
-            ker = kernel(k >> 24, (k >> 12) & 0xFFF, k & 0xFFF, step, n_orient)
-            if len(_KERNELS_BY_KEY) < 65536:
-                _KERNELS_BY_KEY[(step, n_orient, k)] = ker
+            ker = kernel.__wrapped__(k >> 24, (k >> 12) & 0xFFF, k & 0xFFF, step, n_orient)
+            if _kernel_memo_bytes + ker.nbytes > KERNEL_MEMO_BYTES:
+                _KERNELS_BY_KEY.clear()
+                _kernel_memo_bytes = 0
+            _KERNELS_BY_KEY[(step, n_orient, k)] = ker
+            _kernel_memo_bytes += ker.nbytes
         out.append(ker)
     return out
 
@@ -304,8 +368,8 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     stats["bins"] = len(kernels)
     lens = np.array([k.r2.size for k in kernels], np.int64)
     seg0 = np.cumsum(lens) - lens
-    dy = np.concatenate([k.dy for k in kernels])
-    dx = np.concatenate([k.dx for k in kernels])
+    dy = np.concatenate([k.dy for k in kernels]).astype(np.int64)  # int16 * row width would overflow
+    dx = np.concatenate([k.dx for k in kernels]).astype(np.int64)
     big = int(reach * reach * 4 + 8)  # > any |o|²: makes (kernel, |o|²) one sortable key
     comb = np.repeat(np.arange(len(kernels), dtype=np.int64), lens) * big + np.concatenate([k.r2 for k in kernels])
     low = np.maximum(lower[rest], 0.0).astype(np.float64)

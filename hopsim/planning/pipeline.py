@@ -130,6 +130,7 @@ class ImagePlanner:
             "ellipse_axes_px": [float(ef.a_q[i] * ef.axis_step_px), float(ef.b_q[i] * ef.axis_step_px)],
             "ellipse_orientation_bin": int(ef.o_q[i]),
             "ellipse_scale_k": cfg.ellipse_scale, "footprint_radius_m": ctx.footprint_radius_m,
+            "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
         })
         lap("target")
         return result
