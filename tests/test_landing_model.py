@@ -421,6 +421,18 @@ def test_noise_free_attitude_at_rest_is_the_body_rotation() -> None:
     check()
 
 
+def test_a_vision_yaw_fix_removes_the_heading_error() -> None:
+    """ICP turns a map anchored on a wrong heading by minus that error: applying its yaw to the
+    estimator (mission loop) leaves the heading the next turn uses right."""
+    world = _incline(0.0)
+    place_rover(world, 0.0, 0.0, 0.3)
+    est = AttitudeEstimator.start(world, np.random.default_rng(0), 0.0, 0.0, 0.0, ro.heading_rad(world) - 0.05)
+    assert est.yaw_error_rad(world) == pytest.approx(-0.05)
+    est.correct_yaw(0.05)  # what ICP finds for a map anchored 0.05 rad short
+    assert est.yaw_error_rad(world) == pytest.approx(0.0, abs=1e-12)
+    assert est.correct_yaw(2 * np.pi) == pytest.approx(ro.heading_rad(world))  # wrapped
+
+
 def test_yaw_error_grows_like_bias_and_random_walk() -> None:
     """yaw error(T) ~ N(0, (σ_b T)² + ARW² T) over seeds (rover at rest; the clock is advanced)."""
     world = _flat()

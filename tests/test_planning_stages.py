@@ -402,3 +402,52 @@ def test_kernel_memo_stays_within_its_byte_budget(monkeypatch: pytest.MonkeyPatc
     again = ellipse._kernels_for_keys(keys[-1:], 0.5, 36)[0]  # a memoised kernel is the kernel
     np.testing.assert_array_equal(again.mask, kernel(136, 92, 30, 0.5, 36).mask)
     np.testing.assert_array_equal(again.dy, kernel(136, 92, 30, 0.5, 36).dy)
+
+
+# ---------------------------------------------------------------- flight path clearance
+
+
+def _wall_image(n: int, half: float, at_m: float, height_m: float, width_m: float = 0.2) -> np.ndarray:
+    """Level ground with a wall across the goal direction at forward distance ``at_m``."""
+    forward = -(np.arange(n) + 0.5 - n / 2.0) * (2 * half / n)
+    row = np.where(np.abs(forward - at_m) <= width_m / 2, height_m, 0.0)
+    return np.broadcast_to(row[:, None], (n, n)).astype(np.float32)
+
+
+def test_flight_path_over_a_wall() -> None:
+    """A 1 m wall 3 m ahead: a 45° hop to 6 m passes 1.5 m over it (clear), one to 4 m only 0.75 m
+    (blocked); hops sideways never cross it. Unobserved ground counts as clear."""
+    from hopsim.planning.clearance import flight_clearance
+
+    n, half = 400, 8.4
+    polar = polar_grids(n, half)
+    px = 2 * half / n
+    height = _wall_image(n, half, 3.0, 1.0)
+    valid = np.ones((n, n), bool)
+    cfg = PlannerConfig()
+    ef = ellipse_field(height, valid, polar, px, 0.0, cfg, CTX)
+    fc = flight_clearance(height, valid, ef, px, 0.0, 1.62, cfg)
+
+    def at(forward: float, right: float) -> bool:
+        r, c = int(n / 2 - forward / px), int(n / 2 + right / px)
+        assert ef.candidate[r, c]
+        return bool(fc.clear[r, c])
+
+    assert at(6.0, 0.0) and not at(4.0, 0.0) and not at(3.6, 0.5)
+    assert at(2.4, 0.0)  # short of the wall
+    assert at(0.0, 5.0) and at(0.0, -4.0) and at(-5.0, 0.0)  # sideways and backward
+    assert fc.n_blocked > 0 and fc.n_checked == ef.idx.size
+    no_data = valid & (height == 0)  # the wall unobserved: nothing blocks
+    ef2 = ellipse_field(height, no_data, polar, px, 0.0, cfg, CTX)
+    assert flight_clearance(height, no_data, ef2, px, 0.0, 1.62, cfg).n_blocked == 0
+    low = _wall_image(n, half, 3.0, 0.3)  # a 0.3 m wall 3 m out: only landings just behind it are cut off
+    ef3 = ellipse_field(low, valid, polar, px, 0.0, cfg, CTX)
+    fc3 = flight_clearance(low, valid, ef3, px, 0.0, 1.62, cfg)
+    cos_b = polar.cos_goal
+    with np.errstate(divide="ignore", invalid="ignore"):  # distance along the path behind the wall
+        behind = np.where(cos_b > 0.05, (polar.dist_m * cos_b - 3.0) / cos_b, -np.inf)
+    blocked = ef3.candidate & ~fc3.clear
+    # over a 0.3 m wall the parabola to d = x_w + δ is x_w·δ/d high: under 0.4 m only for δ < ~0.5 m,
+    # plus the wall's and the corridor's width
+    assert blocked.any() and (behind[blocked] > -0.3).all() and (behind[blocked] < 1.2).all()
+    assert fc3.clear[ef3.candidate & (behind > 1.5)].all()

@@ -107,7 +107,8 @@ def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None 
     region = known & (d >= d_min) & (d <= d_max)
     truth = safety.astype(bool)
     flat = _rates(result.maps["flat"], truth, region)
-    safe = _rates(result.maps["safe"], truth, region)
+    # the landing-site mask (before the flight-path check, which the truth's site safety cannot judge)
+    safe = _rates(result.maps.get("landing_site_safe", result.maps["safe"]), truth, region)
     out: dict[str, Any] = {**flat, "safe_mask": safe, "annulus_px": int(region.sum()), "status": result.status}
     if result.status == "ok":
         r, c = result.extras["target_pixel"]

@@ -207,6 +207,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
                 state.status = "perception_failed"
                 break
             state.estimate = perceived.estimate
+            estimator.correct_yaw(perceived.yaw_correction_rad)
             state.cloud = perceived.result.cloud
             state.cloud_frame_offset = perceived.frame_offset
         else:

@@ -32,6 +32,9 @@ class PerceivedHop:
     estimate: np.ndarray  # (3,) CoG estimate after this hop
     metrics: dict[str, Any] = field(default_factory=dict)
     frame_offset: np.ndarray | None = None  # (3,) m, truth-derived; None when there is no cloud
+    # yaw the map was turned by to fit the previous one (vision's ICP): the heading estimate follows it,
+    # or the next turn (gyro frame) and the next plan (map frame) would disagree by that much
+    yaw_correction_rad: float = 0.0
 
 
 def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState, noise: HopNoise,
@@ -55,7 +58,8 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
         # perceive_oracle anchors the exact cloud on the launch estimate it was handed.
         offset = np.asarray(state.estimate, float) - np.asarray(hop.start_true, float)
         metrics["cloud_frame_offset"] = offset.tolist()
-        return PerceivedHop(res, estimate, metrics, offset)
+        yaw_fix = float(np.radians(res.metrics.get("icp_yaw_deg", 0.0))) if res.metrics.get("icp_applied") else 0.0
+    return PerceivedHop(res, estimate, metrics, offset, yaw_fix)
     return _perceive_vision(cfg, frames, hop, state, heading_rad, terrain, hop_dir)
 
 
@@ -102,4 +106,5 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
     # The cloud is anchored on the ICP-corrected launch point (ICP's small yaw is not modelled).
     offset = launch_corrected - np.asarray(hop.start_true, float)
     metrics["cloud_frame_offset"] = offset.tolist()
-    return PerceivedHop(res, estimate, metrics, offset)
+    yaw_fix = float(np.radians(res.metrics.get("icp_yaw_deg", 0.0))) if res.metrics.get("icp_applied") else 0.0
+    return PerceivedHop(res, estimate, metrics, offset, yaw_fix)

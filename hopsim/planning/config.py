@@ -49,6 +49,16 @@ class PlannerConfig(Section):
         doc="scale Eq. (2)'s along-range axis by tanγ/(tanγ + s) for the map's slope s = dz/dr of the landing "
             "site along range (γ the descent angle): the level-ground Eq. (2) under-covers landings on ground "
             "falling away from the rover; off for the paper's Eq. (2)")
+    check_flight_path: bool = param(
+        True, unit="bool",
+        doc="keep only targets whose ballistic path clears the map's ground on the way (hopsim.planning.clearance); "
+            "off for the paper, which checks the landing site only")
+    flight_clearance_m: float = param(
+        0.1, unit="m", doc="the CoG's parabola must pass this high above the map's ground along the path (the "
+                           "rover's lowest point hangs ~5 cm below its CoG; the rest is margin)", ge=0)
+    flight_corridor_m: float = param(
+        0.15, unit="m", doc="half-width of the corridor along the path whose highest ground counts (about the "
+                            "shell's radius)", gt=0)
     add_footprint: bool = param(
         True, unit="bool", doc="add the rover's shell radius (read from the model) to both semi-axes; off for "
                                "the paper's bare ellipse")

@@ -12,6 +12,7 @@ import numpy as np
 
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult
+from hopsim.planning.clearance import flight_clearance
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import ellipse_field, ring_geometry, safe_mask
 from hopsim.planning.geometry import MapGeometry, polar_grids
@@ -75,21 +76,29 @@ class ImagePlanner:
         lap("ellipse")
         sm = safe_mask(fm.flat, ef)
         lap("safe_mask")
-        sel = select(sm.safe, self.polar, cfg, self.static_maps)
+        safe = sm.safe
+        path_stats: dict[str, int] = {}
+        if cfg.check_flight_path:
+            fc = flight_clearance(pyr.height, pyr.valid, ef, geom.px_m, float(position[2]), ctx.gravity_mps2, cfg,
+                                  check=sm.safe)
+            safe = sm.safe & fc.clear
+            path_stats = {"checked": fc.n_checked, "blocked": fc.n_blocked}
+            lap("flight_path")
+        sel = select(safe, self.polar, cfg, self.static_maps)
         lap("selection")
 
         maps: dict[str, np.ndarray] = {
             "height": pyr.height, "n_v": pyr.n_v, "count": pyr.count,
             "level": pyr.level, "valid": pyr.valid, "flat": fm.flat, "candidate": ef.candidate,
             "ellipse_major_m": ef.full("major_m"), "ellipse_minor_m": ef.full("minor_m"),
-            "safe": sm.safe, "selection": sel.score, **sel.maps,
+            "safe": safe, "landing_site_safe": sm.safe, "selection": sel.score, **sel.maps,
         }
         extras: dict[str, Any] = {
             "criterion": self.criterion, "timing_s": timing, "cpu_s": cpu,
             "d_range_m": [cfg.d_min_m, cfg.d_max_m],
             "n_points": len(cloud), "n_points_in_map": pyr.n_points_used,
-            "safe_fraction": float(sm.safe.mean()), **fm.info,
-            "safe_mask_stats": sm.stats, "weights": dict(zip(
+            "safe_fraction": float(safe.mean()), **fm.info,
+            "safe_mask_stats": sm.stats, "flight_path_stats": path_stats, "weights": dict(zip(
                 TERMS, (cfg.weights.safety, cfg.weights.angular, cfg.weights.distance), strict=True)),
         }
         if fm.plane is not None:
@@ -100,6 +109,7 @@ class ImagePlanner:
                                      "color_source": (cloud, geom, cfg.pyramid_levels)})
         if sel.pixel is None:
             result.reason = ("no safe pixel" if not sm.safe.any()
+                             else "no safe pixel the flight reaches over the ground on its way" if not safe.any()
                              else "no safe pixel within 90° of the goal direction")
             if len(cloud) == 0:
                 result.reason = "empty cloud"

@@ -92,6 +92,12 @@ class AttitudeEstimator:
         self._yaw_true_ref, self._time_ref = yaw, t
         return self.yaw_est_rad
 
+    def correct_yaw(self, delta_rad: float) -> float:
+        """Apply an external yaw fix (vision: the yaw ICP turned the new map by to fit the previous
+        one, i.e. the error of the heading the reconstruction was anchored on); returns the estimate."""
+        self.yaw_est_rad = ro.wrap_angle(self.yaw_est_rad + float(delta_rad))
+        return self.yaw_est_rad
+
     def yaw_error_rad(self, world: World) -> float:
         """Estimate minus truth (evaluation and the oracle's map frame only)."""
         return ro.wrap_angle(self.yaw_est_rad - ro.heading_rad(world))
