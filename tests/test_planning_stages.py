@@ -6,9 +6,18 @@ import numpy as np
 import pytest
 
 from hopsim.perception.cloud import PointCloud
+from hopsim.planning.ballistics import launch_speed
 from hopsim.planning.base import PlanContext
 from hopsim.planning.config import PlannerConfig, SelectionWeights
-from hopsim.planning.ellipse import EllipseField, ellipse_field, kernel, safe_mask, safe_mask_naive
+from hopsim.planning.ellipse import (
+    EllipseField,
+    ellipse_field,
+    kernel,
+    landing_sigma_axes,
+    landing_slope_factor,
+    safe_mask,
+    safe_mask_naive,
+)
 from hopsim.planning.geometry import MapGeometry, polar_grids
 from hopsim.planning.masks import fit_ground_plane, normal_flat_mask
 from hopsim.planning.pyramid import build_pyramid
@@ -163,6 +172,49 @@ def test_ellipse_axes_follow_eqs_2_and_3() -> None:
     assert ef.major_m[i] == pytest.approx(np.hypot(2 * d / v * 0.05, 0.1))
     assert ef.minor_m[i] == pytest.approx(np.hypot(d * np.sin(np.radians(2.0)), 0.1))
     assert ef.d_m.min() >= cfg.d_min_m and ef.d_m.max() <= cfg.d_max_m
+
+
+def _plane_image(n: int, half: float, slope_up: float) -> np.ndarray:
+    """Heights of a plane rising toward the goal (image up) by ``slope_up`` m per m."""
+    forward = -(np.arange(n) + 0.5 - n / 2.0) * (2 * half / n)  # row -> forward coordinate
+    return np.broadcast_to(slope_up * forward[:, None], (n, n)).astype(np.float32)
+
+
+@pytest.mark.parametrize("slope_up", [-0.3, 0.0, 0.25])
+def test_landing_slope_factor_on_a_plane(slope_up: float) -> None:
+    """The secant slope along range is slope·cos(bearing); the factor is tanγ/(tanγ + s)."""
+    n, half = 201, 8.4
+    polar = polar_grids(n, half)
+    height = _plane_image(n, half, slope_up)
+    d_all = polar.dist_m.ravel()
+    idx = np.flatnonzero((d_all > 2.0) & (d_all < 7.0))
+    d, bearing = d_all[idx], polar.bearing_rad.ravel()[idx]
+    theta, g = np.radians(45.0), 1.62
+    h = -slope_up * d * np.cos(bearing)  # z_launch (0) - z_target
+    v = launch_speed(d, theta, g, h)
+    factor, s = landing_slope_factor(height, idx, bearing, polar.px_m, np.full(idx.size, 0.3), d, v, theta, g)
+    np.testing.assert_allclose(s, slope_up * np.cos(bearing), atol=1e-6)
+    tan_descent = np.tan(theta) + 2 * h / d  # from v² = g d² / (2 cos²Θ (d tanΘ + h))
+    np.testing.assert_allclose(factor, tan_descent / (tan_descent + s), rtol=1e-9)
+    if slope_up == 0.0:
+        np.testing.assert_allclose(factor, 1.0)
+
+
+def test_ellipse_field_scales_the_major_axis_by_the_slope_factor() -> None:
+    n, half = 101, 8.4
+    polar = polar_grids(n, half)
+    height = _plane_image(n, half, -0.2)  # ground falls away toward the goal
+    cfg, paper = PlannerConfig(), PlannerConfig(landing_slope=False)
+    ef = ellipse_field(height, np.ones((n, n), bool), polar, 2 * half / n, 0.0, cfg, CTX)
+    ef0 = ellipse_field(height, np.ones((n, n), bool), polar, 2 * half / n, 0.0, paper, CTX)
+    np.testing.assert_array_equal(ef.idx, ef0.idx)
+    major0, _ = landing_sigma_axes(ef0.d_m, ef0.speed_mps, ef0.theta_rad, 1.62, ef0.h_m, CTX)
+    np.testing.assert_allclose(ef0.major_m, major0)
+    ahead = np.abs(polar.bearing_rad.ravel()[ef.idx]) < 0.3  # downhill along range: stretched
+    behind = np.abs(polar.bearing_rad.ravel()[ef.idx]) > np.pi - 0.3  # uphill: shortened
+    assert (ef.major_m[ahead] > 1.05 * ef0.major_m[ahead]).all()
+    assert (ef.major_m[behind] < 0.97 * ef0.major_m[behind]).all()
+    np.testing.assert_array_equal(ef.minor_m, ef0.minor_m)
 
 
 # ---------------------------------------------------------------- selection
@@ -334,3 +386,68 @@ def test_safety_term_saturates_at_the_configured_clearance() -> None:
     assert 0.5 < sat[100, 22] < 0.7
     paper = _safety_term(dt, polar, 0.0)  # the paper's max-normalisation
     assert paper.max() == 1.0 and paper[100, 22] == pytest.approx(dt[100, 22] / dt.max(), rel=1e-6)
+
+
+def test_kernel_memo_stays_within_its_byte_budget(monkeypatch: pytest.MonkeyPatch) -> None:
+    from hopsim.planning import ellipse
+
+    monkeypatch.setattr(ellipse, "KERNEL_MEMO_BYTES", 2 * 2**20)
+    monkeypatch.setattr(ellipse, "_KERNELS_BY_KEY", {})
+    monkeypatch.setattr(ellipse, "_kernel_memo_bytes", 0)
+    keys = [(a << 24) | (b << 12) | o for a in range(100, 140, 4) for b in range(60, 100, 8) for o in range(0, 36, 6)]
+    kernels = ellipse._kernels_for_keys(keys, 0.5, 36)
+    assert sum(k.nbytes for k in kernels) > 4 * ellipse.KERNEL_MEMO_BYTES  # the budget had to act
+    assert ellipse._kernel_memo_bytes <= ellipse.KERNEL_MEMO_BYTES
+    assert sum(k.nbytes for k in ellipse._KERNELS_BY_KEY.values()) == ellipse._kernel_memo_bytes
+    again = ellipse._kernels_for_keys(keys[-1:], 0.5, 36)[0]  # a memoised kernel is the kernel
+    np.testing.assert_array_equal(again.mask, kernel(136, 92, 30, 0.5, 36).mask)
+    np.testing.assert_array_equal(again.dy, kernel(136, 92, 30, 0.5, 36).dy)
+
+
+# ---------------------------------------------------------------- flight path clearance
+
+
+def _wall_image(n: int, half: float, at_m: float, height_m: float, width_m: float = 0.2) -> np.ndarray:
+    """Level ground with a wall across the goal direction at forward distance ``at_m``."""
+    forward = -(np.arange(n) + 0.5 - n / 2.0) * (2 * half / n)
+    row = np.where(np.abs(forward - at_m) <= width_m / 2, height_m, 0.0)
+    return np.broadcast_to(row[:, None], (n, n)).astype(np.float32)
+
+
+def test_flight_path_over_a_wall() -> None:
+    """A 1 m wall 3 m ahead: a 45° hop to 6 m passes 1.5 m over it (clear), one to 4 m only 0.75 m
+    (blocked); hops sideways never cross it. Unobserved ground counts as clear."""
+    from hopsim.planning.clearance import flight_clearance
+
+    n, half = 400, 8.4
+    polar = polar_grids(n, half)
+    px = 2 * half / n
+    height = _wall_image(n, half, 3.0, 1.0)
+    valid = np.ones((n, n), bool)
+    cfg = PlannerConfig()
+    ef = ellipse_field(height, valid, polar, px, 0.0, cfg, CTX)
+    fc = flight_clearance(height, valid, ef, px, 0.0, 1.62, cfg)
+
+    def at(forward: float, right: float) -> bool:
+        r, c = int(n / 2 - forward / px), int(n / 2 + right / px)
+        assert ef.candidate[r, c]
+        return bool(fc.clear[r, c])
+
+    assert at(6.0, 0.0) and not at(4.0, 0.0) and not at(3.6, 0.5)
+    assert at(2.4, 0.0)  # short of the wall
+    assert at(0.0, 5.0) and at(0.0, -4.0) and at(-5.0, 0.0)  # sideways and backward
+    assert fc.n_blocked > 0 and fc.n_checked == ef.idx.size
+    no_data = valid & (height == 0)  # the wall unobserved: nothing blocks
+    ef2 = ellipse_field(height, no_data, polar, px, 0.0, cfg, CTX)
+    assert flight_clearance(height, no_data, ef2, px, 0.0, 1.62, cfg).n_blocked == 0
+    low = _wall_image(n, half, 3.0, 0.3)  # a 0.3 m wall 3 m out: only landings just behind it are cut off
+    ef3 = ellipse_field(low, valid, polar, px, 0.0, cfg, CTX)
+    fc3 = flight_clearance(low, valid, ef3, px, 0.0, 1.62, cfg)
+    cos_b = polar.cos_goal
+    with np.errstate(divide="ignore", invalid="ignore"):  # distance along the path behind the wall
+        behind = np.where(cos_b > 0.05, (polar.dist_m * cos_b - 3.0) / cos_b, -np.inf)
+    blocked = ef3.candidate & ~fc3.clear
+    # over a 0.3 m wall the parabola to d = x_w + δ is x_w·δ/d high: under 0.4 m only for δ < ~0.5 m,
+    # plus the wall's and the corridor's width
+    assert blocked.any() and (behind[blocked] > -0.3).all() and (behind[blocked] < 1.2).all()
+    assert fc3.clear[ef3.candidate & (behind > 1.5)].all()
