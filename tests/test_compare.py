@@ -86,19 +86,19 @@ def test_compare_run_writes_tables(tmp_path: Path, capsys: pytest.CaptureFixture
     assert (out / "comparison_pairs.csv").is_file()
 
 
-def test_thresholds_are_floored_wilson_lower_bounds(tmp_path: Path) -> None:
+def test_reference_records_every_seed_of_a_run(tmp_path: Path) -> None:
     from hopsim.batch.compare import compare_store
-    from hopsim.batch.regression import thresholds_from
+    from hopsim.batch.regression import outcomes_from_run, reference_from
 
     out = tmp_path / "r"
     run_batch(["valley-plateau"], PLANNERS, "0-9", out=out, workers=2, mission_fn=fakes.fake_mission,
               valid_planners=PLANNERS, progress=False)
-    c = compare_store(out)
-    mins, ref = thresholds_from(c)
-    for r in c.rows:
-        t = mins[r.scenario][r.planner]
-        assert t <= r.ci_low < t + 0.05 and round(t / 0.05, 6).is_integer()
-        assert ref[r.scenario][r.planner]["successes"] == r.successes
+    now, _ = outcomes_from_run(out)
+    ref = reference_from(now, {"batch": {"scenarios": ["valley-plateau"], "planners": PLANNERS, "seeds": "0-9"}})
+    for r in compare_store(out).rows:
+        seeds = ref[r.scenario][r.planner]
+        assert sorted(seeds) == list(range(10))
+        assert sum(v == "reached_goal" for v in seeds.values()) == r.successes
 
 
 # ---- two runs as two arms ------------------------------------------------------------------------

@@ -25,6 +25,7 @@ from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, Planner, PlanResult, make_planner
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.render.camera import BodyCamera
+from hopsim.version import code_version
 
 
 @dataclass
@@ -218,6 +219,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
     final = world.cog_position()
     record = {
         "record_version": RECORD_VERSION,
+        "code_version": code_version(),  # source + data hash: the regression suite reuses results only of its own
         "status": state.status,
         "scenario": cfg.name,
         "planner": cfg.planner.name,

@@ -1,8 +1,9 @@
-"""Success rates of the fixed regression batch stay above the recorded thresholds (marker: regression).
+"""The fixed regression batch keeps each seed's reference outcome (marker: regression).
 
-Runs with the whole suite (``make test``), or alone: ``pytest tests/regression``;
-set HOPSIM_REGRESSION_RUN_DIR to reuse (resume)
-a run directory between invocations. Thresholds come from benchmarks/set_thresholds.py.
+Runs with the whole suite (``make test``), or alone: ``pytest tests/regression``. Set
+HOPSIM_REGRESSION_RUN_DIR to reuse results between invocations: they are kept under a directory
+named after the code version (hopsim.version), so results of other code are never reused.
+The reference is recorded by ``python benchmarks/set_thresholds.py`` (rules: hopsim.batch.regression).
 """
 
 from __future__ import annotations
@@ -12,51 +13,66 @@ from pathlib import Path
 
 import pytest
 
-from hopsim.batch.regression import load_definition, run_definition
+from hopsim.batch.regression import (
+    cell_failures,
+    check_cell,
+    difference_failure,
+    load_definition,
+    outcomes_from_run,
+    reference_outcomes,
+    run_definition,
+    run_dir_for,
+)
 from hopsim.batch.spec import parse_seeds
+from hopsim.version import code_version
 
 pytestmark = pytest.mark.regression
 DEF = load_definition()
+SEEDS = parse_seeds(str(DEF["batch"]["seeds"]))
 
 
 @pytest.fixture(scope="module")
-def comparison(tmp_path_factory: pytest.TempPathFactory):
-    if not DEF.get("min_success_rate"):
-        pytest.skip("thresholds not set yet: run `python benchmarks/set_thresholds.py`")
-    from hopsim.batch.compare import compare_store
-
-    out = Path(os.environ.get("HOPSIM_REGRESSION_RUN_DIR") or tmp_path_factory.mktemp("regression") / "run")
+def run(tmp_path_factory: pytest.TempPathFactory):
+    base = os.environ.get("HOPSIM_REGRESSION_RUN_DIR")
+    out = run_dir_for(Path(base), code_version()) if base else tmp_path_factory.mktemp("regression") / "run"
     run_definition(DEF, out)
-    c = compare_store(out)
-    rows = {(r.scenario, r.planner): r for r in c.rows}
-    pairs = {("pairs", pr.scenario): pr.result for pr in c.pairs
-             if (pr.planner_a, pr.planner_b) == ("normal", "protrusion")}
-    return {**rows, **pairs}
+    now, versions = outcomes_from_run(out)
+    assert versions == {code_version()}, f"{out}: records of other code versions {sorted(versions)}"
+    return now
 
 
-@pytest.mark.parametrize("scenario", DEF["batch"]["scenarios"])
-@pytest.mark.parametrize("planner", DEF["batch"]["planners"])
-def test_success_rate_above_threshold(comparison, scenario: str, planner: str) -> None:
-    threshold = (DEF["min_success_rate"] or {}).get(scenario, {}).get(planner)
-    if threshold is None:
-        pytest.skip(f"no threshold for {scenario}/{planner}")
-    row = comparison[(scenario, planner)]
-    assert row.n == len(parse_seeds(str(DEF["batch"]["seeds"])))
-    assert row.success_rate >= threshold, (
-        f"{scenario}/{planner}: success {row.successes}/{row.n} = {row.success_rate:.2f} < {threshold:.2f}; "
-        f"failures {row.failures}")
+def test_reference_is_recorded() -> None:
+    ref = reference_outcomes(DEF)
+    b = DEF["batch"]
+    missing = [f"{s}/{p}" for s in b["scenarios"] for p in b["planners"]
+               if set(ref.get(s, {}).get(p, {})) != set(SEEDS)]
+    assert not missing, f"no reference outcomes for {missing}: run `python benchmarks/set_thresholds.py`"
+
+
+def test_no_cell_and_not_the_batch_lost_successes(run) -> None:
+    ref = reference_outcomes(DEF)
+    b = DEF["batch"]
+    cells = [check_cell(s, p, SEEDS, ref, run) for s in b["scenarios"] for p in b["planners"]]
+    failures = cell_failures(cells, DEF)
+    assert not failures, "\n".join(failures)
+
+
+@pytest.mark.parametrize("scenario", DEF.get("difference_checked") or [])
+def test_normal_minus_protrusion_holds(run, scenario: str) -> None:
+    msg = difference_failure(scenario, reference_outcomes(DEF), run, SEEDS, DEF)
+    assert msg is None, msg
 
 
 @pytest.mark.parametrize("scenario", DEF["rugged"])
-def test_normal_not_worse_than_protrusion_on_rugged(comparison, scenario: str) -> None:
+def test_normal_not_worse_than_protrusion_on_rugged(run, scenario: str) -> None:
     """The paper's claim, as a paired test: fails when protrusion beats normal significantly (exact
     one-sided McNemar on the seeds where exactly one of them reached the goal, p < not_worse_alpha)."""
     from hopsim.batch.stats import one_sided_worse_p
 
-    normal, protrusion = comparison[(scenario, "normal")], comparison[(scenario, "protrusion")]
-    pair = comparison[("pairs", scenario)]
-    p = one_sided_worse_p(pair.a_only, pair.b_only)
+    normal, protrusion = run[scenario]["normal"], run[scenario]["protrusion"]
+    a_only = sum(normal[s] == "reached_goal" and protrusion[s] != "reached_goal" for s in SEEDS)
+    b_only = sum(protrusion[s] == "reached_goal" and normal[s] != "reached_goal" for s in SEEDS)
+    p = one_sided_worse_p(a_only, b_only)
     assert p >= float(DEF["not_worse_alpha"]), (
-        f"{scenario}: normal {normal.successes}/{normal.n} significantly worse than protrusion "
-        f"{protrusion.successes}/{protrusion.n} (normal only {pair.a_only}, protrusion only {pair.b_only}, "
-        f"p = {p:.3f})")
+        f"{scenario}: normal significantly worse than protrusion (normal only {a_only}, protrusion only "
+        f"{b_only}, p = {p:.3f})")
