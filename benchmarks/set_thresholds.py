@@ -1,6 +1,11 @@
 """Run the regression batch and record each seed's outcome as the reference in tests/regression/thresholds.yaml.
 
     python benchmarks/set_thresholds.py [--workers N] [--out RUN_DIR] [--dry-run]
+    python benchmarks/set_thresholds.py --from-run RUN_DIR [RUN_DIR ...]   # no new missions
+
+``--from-run`` takes the outcomes from existing run directories (e.g. a comparison that already ran the
+batch's cells on the current code) instead of running the batch; every cell of the batch must be in one
+of them, and the reference lists every code version they came from.
 
 Re-record after a deliberate change of behaviour (the suite's rules: hopsim.batch.regression). The run
 is resumable (same --out) but only for the same code version: results go to RUN_DIR/code-<version>.
@@ -35,8 +40,22 @@ def main() -> int:
     ap.add_argument("--out", default="runs/regression-reference")
     ap.add_argument("--file", default=str(DEFAULT_FILE))
     ap.add_argument("--dry-run", action="store_true", help="print the reference, do not write the file")
+    ap.add_argument("--from-run", nargs="+", default=None, help="record from these run directories instead")
     args = ap.parse_args()
     definition = load_definition(Path(args.file))
+    if args.from_run:
+        now, versions = {}, set()
+        for run in args.from_run:
+            o, v = outcomes_from_run(Path(run))
+            for scenario, planners in o.items():
+                for planner, seeds in planners.items():
+                    now.setdefault(scenario, {}).setdefault(planner, {}).update(seeds)
+            versions |= v
+        outcomes = reference_from(now, definition)
+        holes = [f"{s}/{p}" for s, ps in outcomes.items() for p, seeds in ps.items() if "missing" in seeds.values()]
+        if holes:
+            raise SystemExit(f"--from-run: no results for some seeds of {holes}")
+        return _write(args, definition, outcomes, sorted(versions), [str(r) for r in args.from_run])
     version = code_version()
     out = run_definition(definition, run_dir_for(Path(args.out), version), workers=args.workers, progress=True)
     c = compare_store(out)
@@ -50,17 +69,20 @@ def main() -> int:
     now, versions = outcomes_from_run(out)
     if versions != {version}:
         raise SystemExit(f"{out}: records of code versions {sorted(versions)}, expected only {version}")
-    outcomes = reference_from(now, definition)
+    return _write(args, definition, reference_from(now, definition), [version], [str(out)])
+
+
+def _write(args: argparse.Namespace, definition: dict, outcomes: dict, versions: list[str], runs: list[str]) -> int:
     if args.dry_run:
         print(yaml.safe_dump({"outcomes": outcomes}, sort_keys=False))
         return 0
     definition.pop("min_success_rate", None)  # the Wilson thresholds this replaced
-    definition["reference"] = {"date": dt.date.today().isoformat(), "code_version": version,
-                               "run_dir": str(out), "outcomes": outcomes}
+    definition["reference"] = {"date": dt.date.today().isoformat(), "code_versions": versions,
+                               "run_dirs": runs, "outcomes": outcomes}
     text = Path(args.file).read_text()
     header = "".join(line for line in text.splitlines(keepends=True) if line.startswith("#"))
     Path(args.file).write_text(header + yaml.safe_dump(definition, sort_keys=False))
-    print(f"wrote {args.file} (code version {version})")
+    print(f"wrote {args.file} (code versions {versions})")
     return 0
 
 
