@@ -38,13 +38,11 @@ def _scenario_overrides(args: argparse.Namespace) -> list[str]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hopsim.config import load_scenario
-    from hopsim.planning.base import PLANNERS
+    from hopsim.planning.base import planner_factory
     from hopsim.render.gl import select_gl_backend
 
     cfg = load_scenario(args.scenario, _scenario_overrides(args))
-    import hopsim.planning.planners  # noqa: F401
-
-    PLANNERS.get(cfg.planner.name)  # fail fast on an unknown planner, before any simulation
+    planner_factory(cfg.planner.name)  # fail fast on an unknown planner, before any simulation
     default_out = Path("runs") / f"{cfg.name}-{cfg.planner.name}-{cfg.perception.mode}-seed{cfg.seed}"
     out = Path(args.out) if args.out else default_out
     select_gl_backend()
@@ -77,15 +75,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def cmd_dispersion(args: argparse.Namespace) -> int:
     from hopsim.config import load_scenario
     from hopsim.evaluation.dispersion import no_noise_overrides, run_dispersion
-    from hopsim.planning.base import PLANNERS
+    from hopsim.planning.base import planner_factory
 
     if args.hops < 1:
         raise UserError(f"--hops: must be >= 1, got {args.hops}")
     sets = _scenario_overrides(args) + (no_noise_overrides() if args.no_noise else [])
     cfg = load_scenario(args.scenario, sets)
-    import hopsim.planning.planners  # noqa: F401
-
-    PLANNERS.get(cfg.planner.name)
+    planner_factory(cfg.planner.name)
     out = Path(args.out) if args.out else Path("runs") / f"dispersion-{cfg.name}-{cfg.planner.name}-seed{cfg.seed}"
     print(f"hopsim dispersion: {cfg.name} | planner {cfg.planner.name} | {args.hops} hops | seed {cfg.seed}"
           f"{' | no noise' if args.no_noise else ''}")

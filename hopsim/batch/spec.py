@@ -73,18 +73,22 @@ def parse_list(text: str | Sequence[str], what: str) -> list[str]:
 
 
 def registered_planners() -> list[str]:
-    """Names in the planner registry (importing the planners package registers them)."""
-    import hopsim.planning.planners  # noqa: F401
-    from hopsim.planning.base import PLANNERS
+    """Built-in and entry-point planner names (``module:Class`` names are checked by importing them)."""
+    from hopsim.planning.base import planner_names
 
-    return PLANNERS.names()
+    return planner_names()
 
 
 def check_planners(planners: Iterable[str], valid: Sequence[str] | None = None) -> None:
-    valid = list(valid) if valid is not None else registered_planners()
+    if valid is not None:
+        for p in planners:
+            if p not in valid:
+                raise UserError(f"unknown planner {p!r}; valid: {', '.join(sorted(valid))}")
+        return
+    from hopsim.planning.base import planner_factory
+
     for p in planners:
-        if p not in valid:
-            raise UserError(f"unknown planner {p!r}; valid: {', '.join(sorted(valid))}")
+        planner_factory(p)  # one-line UserError for an unknown or broken planner
 
 
 def scenario_label(name_or_path: str) -> str:

@@ -24,7 +24,12 @@ def ellipse_scale(confidence: float) -> float:
 class PlannerConfig(Section):
     """Landing-point selection (paper Section III)."""
 
-    name: str = param("normal", unit="name", doc="registered planner: normal, protrusion or blind")
+    name: str = param("normal", unit="name",
+                      doc="planner: normal, protrusion, blind, one an installed package declares in the "
+                          "hopsim.planners entry points, or module:Class (docs/planners.md)", min_length=1)
+    options: dict[str, float | int | bool | str] = param(
+        dict, unit="-", doc="free-form parameters of a user planner (hopsim passes them through unread; units "
+                            "are the planner's)")
     max_slope_deg: float = param(20.0, unit="deg", doc="α: steepest slope the rover may land on", gt=0, lt=90)
     d_min_m: float = param(2.0, unit="m", doc="minimum hop distance", gt=0)
     d_max_m: float = param(7.0, unit="m", doc="maximum hop distance", gt=0)
