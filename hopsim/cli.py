@@ -38,7 +38,7 @@ def _scenario_overrides(args: argparse.Namespace) -> list[str]:
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hopsim.config import load_scenario
-    from hopsim.planning.base import planner_factory
+    from hopsim.planning.factory import planner_factory
     from hopsim.render.gl import select_gl_backend
 
     cfg = load_scenario(args.scenario, _scenario_overrides(args))
@@ -75,7 +75,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def cmd_dispersion(args: argparse.Namespace) -> int:
     from hopsim.config import load_scenario
     from hopsim.evaluation.dispersion import no_noise_overrides, run_dispersion
-    from hopsim.planning.base import planner_factory
+    from hopsim.planning.factory import planner_factory
 
     if args.hops < 1:
         raise UserError(f"--hops: must be >= 1, got {args.hops}")

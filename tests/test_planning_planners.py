@@ -12,8 +12,9 @@ from hopsim.config import ScenarioConfig
 from hopsim.errors import UserError
 from hopsim.evaluation.scoring import score_plan
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PLANNERS, PlanContext, PlanResult, make_planner, plan_context
+from hopsim.planning.base import PLANNERS, PlanContext, PlanResult, plan_context
 from hopsim.planning.config import PlannerConfig
+from hopsim.planning.factory import make_planner
 from hopsim.planning.figures import FIGURES, write_comparison_figure
 from hopsim.planning.plan_cli import run_plan
 from hopsim.planning.synthetic import flat_ground, plateau, rock, terrain_cloud

@@ -15,8 +15,9 @@ import trimesh
 
 from hopsim.evaluation.scoring import score_plan, truth_on_plan_grid
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PlanContext, PlanResult, make_planner
+from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
+from hopsim.planning.factory import make_planner
 from hopsim.planning.synthetic import terrain_cloud
 from hopsim.terrain.groundtruth import hfield_height, surface_height
 from hopsim.terrain.types import Rock, Terrain

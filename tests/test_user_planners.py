@@ -12,7 +12,7 @@ import pytest
 from hopsim.batch.compare import compare_store
 from hopsim.batch.runner import run_batch
 from hopsim.errors import UserError
-from hopsim.planning import base
+from hopsim.planning import factory as base
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "hopsim-roughness-planner"
 NAME = "hopsim_roughness_planner:RoughnessPlanner"

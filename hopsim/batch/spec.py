@@ -74,7 +74,7 @@ def parse_list(text: str | Sequence[str], what: str) -> list[str]:
 
 def registered_planners() -> list[str]:
     """Built-in and entry-point planner names (``module:Class`` names are checked by importing them)."""
-    from hopsim.planning.base import planner_names
+    from hopsim.planning.factory import planner_names
 
     return planner_names()
 
@@ -85,7 +85,7 @@ def check_planners(planners: Iterable[str], valid: Sequence[str] | None = None) 
             if p not in valid:
                 raise UserError(f"unknown planner {p!r}; valid: {', '.join(sorted(valid))}")
         return
-    from hopsim.planning.base import planner_factory
+    from hopsim.planning.factory import planner_factory
 
     for p in planners:
         planner_factory(p)  # one-line UserError for an unknown or broken planner

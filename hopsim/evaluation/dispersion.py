@@ -80,7 +80,7 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
     """Fly ``n_hops`` independent planned hops; write ``dispersion.json`` and ``dispersion.png``."""
     from hopsim.mission.execute import build_mission_world, execute_plan, start_estimator
     from hopsim.mission.noise import NoiseStreams
-    from hopsim.planning.base import make_planner
+    from hopsim.planning.factory import make_planner
     from hopsim.sim.aim import sensed_launch_attitude
     from hopsim.sim.readouts import heading_rad, tilt_deg
     from hopsim.sim.stance import place_rover

@@ -22,7 +22,8 @@ from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import perceive_hop
 from hopsim.mission.records import RECORD_VERSION, write_record
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PlanContext, Planner, PlanResult, make_planner
+from hopsim.planning.base import PlanContext, Planner, PlanResult
+from hopsim.planning.factory import make_planner
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.render.camera import BodyCamera
 from hopsim.version import code_version

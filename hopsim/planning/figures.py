@@ -12,8 +12,9 @@ import cv2
 import numpy as np
 
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PlanContext, PlanResult, make_planner
+from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
+from hopsim.planning.factory import make_planner
 from hopsim.planning.pyramid import COLOR_CHANNELS, build_pyramid
 
 FIGURES = {

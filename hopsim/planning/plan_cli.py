@@ -13,7 +13,8 @@ import numpy as np
 
 from hopsim.config import ScenarioConfig
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.base import PlanResult, make_planner, plan_context
+from hopsim.planning.base import PlanResult, plan_context
+from hopsim.planning.factory import make_planner
 from hopsim.planning.figures import write_plan_figures
 
 

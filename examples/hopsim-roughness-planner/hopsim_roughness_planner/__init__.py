@@ -29,10 +29,11 @@ class RoughnessPlanner(ImagePlanner):
         slope_ok = normal_flat_mask(pyr, self.cfg).flat
         opts = self.cfg.options
         max_step, window = float(opts.get("max_step_m", 0.08)), float(opts.get("window_m", 0.25))
-        size = max(int(round(window / geom.px_m)) | 1, 3)  # odd window, px
+        size = max(round(window / geom.px_m) | 1, 3)  # odd window, px
         h = np.where(pyr.valid, pyr.height, np.nan).astype(np.float64)
         hi = ndimage.maximum_filter(np.nan_to_num(h, nan=-np.inf), size=size)
         lo = ndimage.minimum_filter(np.nan_to_num(h, nan=np.inf), size=size)
         smooth = np.isfinite(hi - lo) & (hi - lo <= max_step)
         flat = slope_ok & smooth
-        return FlatMask(flat, {"flat_fraction": float(flat.mean()), "rough_fraction": float((slope_ok & ~smooth).mean())})
+        rough = float((slope_ok & ~smooth).mean())
+        return FlatMask(flat, {"flat_fraction": float(flat.mean()), "rough_fraction": rough})
