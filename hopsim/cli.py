@@ -1,18 +1,44 @@
 """Command-line entry point: thin wrappers around the stage and pipeline functions.
 
-User mistakes (UserError) are printed as one line on stderr with exit code 2; nothing here
-imports MuJoCo before the off-screen GL backend has been chosen.
+User mistakes (UserError, argparse usage errors of every subcommand) are printed as one line on
+stderr, ``hopsim: error: <where>: <what>``, with exit code 2; an unexpected exception exits 1 with one
+line pointing at a log file that holds the traceback. Nothing here imports MuJoCo before the
+off-screen GL backend has been chosen.
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
+import tempfile
+import traceback
 from pathlib import Path
+from typing import NoReturn
 
 import numpy as np
 
-from hopsim.errors import UserError
+from hopsim.errors import UserError, check_out_dir
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose usage errors are UserErrors (one line, exit 2) instead of a usage block.
+
+    ``add_subparsers`` builds subparsers with the parent's class, so every subcommand inherits it.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        where = self.prog.removeprefix("hopsim").strip() or "hopsim"
+        if message.startswith("argument "):  # "argument --seed: invalid int value: 'abc'"
+            message = message.removeprefix("argument ")
+        raise UserError(f"{where}: {message}")
+
+
+def _check_planner(name: str) -> None:
+    import hopsim.planning.planners  # noqa: F401
+    from hopsim.planning.base import PLANNERS
+
+    PLANNERS.get(name)  # fail fast on an unknown planner, before any simulation
 
 
 def _floats(text: str, n: int, what: str) -> np.ndarray:
@@ -27,26 +53,23 @@ def _floats(text: str, n: int, what: str) -> np.ndarray:
 
 def _scenario_overrides(args: argparse.Namespace) -> list[str]:
     sets = list(args.set or [])
-    if getattr(args, "planner", None):
-        sets.append(f"planner.name={args.planner}")
+    if getattr(args, "planner", None) is not None:  # '' is an unknown planner, not "the default"
+        sets.append(f"planner.name={json.dumps(args.planner)}")  # JSON is YAML: an empty name stays empty
     if getattr(args, "seed", None) is not None:
         sets.append(f"seed={args.seed}")
-    if getattr(args, "perception", None):
-        sets.append(f"perception.mode={args.perception}")
+    if getattr(args, "perception", None) is not None:
+        sets.append(f"perception.mode={json.dumps(args.perception)}")
     return sets
 
 
 def cmd_run(args: argparse.Namespace) -> int:
     from hopsim.config import load_scenario
-    from hopsim.planning.base import PLANNERS
     from hopsim.render.gl import select_gl_backend
 
     cfg = load_scenario(args.scenario, _scenario_overrides(args))
-    import hopsim.planning.planners  # noqa: F401
-
-    PLANNERS.get(cfg.planner.name)  # fail fast on an unknown planner, before any simulation
+    _check_planner(cfg.planner.name)
     default_out = Path("runs") / f"{cfg.name}-{cfg.planner.name}-{cfg.perception.mode}-seed{cfg.seed}"
-    out = Path(args.out) if args.out else default_out
+    out = check_out_dir(args.out if args.out else default_out)
     select_gl_backend()
     from hopsim.mission.loop import run_mission
 
@@ -65,7 +88,13 @@ def cmd_plan(args: argparse.Namespace) -> int:
     cfg = load_scenario(args.scenario, _scenario_overrides(args))
     position = _floats(args.position, 3, "--position")
     goal = _floats(args.goal, 2, "--goal")
-    result = run_plan(Path(args.cloud), position, goal, cfg, Path(args.out))
+    if not (np.isfinite(position).all() and np.isfinite(goal).all()):
+        raise UserError("plan: --position and --goal must be finite numbers")
+    _check_planner(cfg.planner.name)
+    if not Path(args.cloud).is_file():
+        raise UserError(f"{args.cloud}: no such file")
+    out = check_out_dir(args.out)
+    result = run_plan(Path(args.cloud), position, goal, cfg, out)
     print(f"status: {result['status']}", end="")
     if result["status"] == "ok":
         print(f" | target {np.round(result['target'], 2).tolist()} | {result['distance_m']:.2f} m, "
@@ -77,16 +106,14 @@ def cmd_plan(args: argparse.Namespace) -> int:
 def cmd_dispersion(args: argparse.Namespace) -> int:
     from hopsim.config import load_scenario
     from hopsim.evaluation.dispersion import no_noise_overrides, run_dispersion
-    from hopsim.planning.base import PLANNERS
 
     if args.hops < 1:
         raise UserError(f"--hops: must be >= 1, got {args.hops}")
     sets = _scenario_overrides(args) + (no_noise_overrides() if args.no_noise else [])
     cfg = load_scenario(args.scenario, sets)
-    import hopsim.planning.planners  # noqa: F401
-
-    PLANNERS.get(cfg.planner.name)
-    out = Path(args.out) if args.out else Path("runs") / f"dispersion-{cfg.name}-{cfg.planner.name}-seed{cfg.seed}"
+    _check_planner(cfg.planner.name)
+    out = check_out_dir(args.out if args.out else
+                        Path("runs") / f"dispersion-{cfg.name}-{cfg.planner.name}-seed{cfg.seed}")
     print(f"hopsim dispersion: {cfg.name} | planner {cfg.planner.name} | {args.hops} hops | seed {cfg.seed}"
           f"{' | no noise' if args.no_noise else ''}")
     s = run_dispersion(cfg, args.hops, out, progress=print)["summary"]
@@ -136,8 +163,6 @@ def cmd_terrain_import(args: argparse.Namespace) -> int:
 
 
 def cmd_terrain_info(args: argparse.Namespace) -> int:
-    import json
-
     from hopsim.terrain.dem import grid_info, load_grid, resolve_grid_path
 
     path = resolve_grid_path(args.grid, what=args.grid)
@@ -170,7 +195,7 @@ def _add_terrain_parsers(sub: argparse._SubParsersAction) -> None:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="hopsim", description="Closed-loop hopping-rover simulator")
+    parser = OneLineParser(prog="hopsim", description="Closed-loop hopping-rover simulator")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser) -> None:
@@ -217,20 +242,34 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _internal_error(exc: BaseException) -> int:
+    """A bug, not a user mistake: the traceback goes to a log file, stderr gets one line, exit 1."""
+    try:
+        with tempfile.NamedTemporaryFile("w", prefix="hopsim-crash-", suffix=".log", delete=False) as f:
+            traceback.print_exception(exc, file=f)
+            where = f.name
+    except OSError:
+        where = "(no log file could be written)"
+    what = " ".join(str(exc).split())[:200]
+    print(f"hopsim: internal error: {type(exc).__name__}: {what}; traceback in {where}", file=sys.stderr)
+    return 1
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
     try:
+        parser = build_parser()
         args = parser.parse_args(argv)
-    except SystemExit as exc:  # argparse already printed a one-line usage error
-        return int(exc.code or 0)
-    try:
         return int(args.func(args) or 0)
     except UserError as exc:
-        print(f"hopsim: error: {exc}", file=sys.stderr)
+        print(f"hopsim: error: {' '.join(str(exc).splitlines())}", file=sys.stderr)
         return 2
+    except SystemExit as exc:  # --help / --version
+        return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
     except KeyboardInterrupt:
         print("hopsim: interrupted", file=sys.stderr)
         return 130
+    except Exception as exc:  # the last line of defence: never a traceback dump, never exit 0
+        return _internal_error(exc)
 
 
 if __name__ == "__main__":

@@ -1,5 +1,44 @@
-"""User-facing errors: the CLI prints their message on one line and exits with code 2."""
+"""User-facing errors: the CLI prints their message on one line and exits with code 2.
+
+The output checks live here so every subcommand refuses a bad ``--out`` the same way, before
+any expensive work (a mission that runs for minutes and then cannot write its record).
+"""
+
+from __future__ import annotations
+
+import tempfile
+from pathlib import Path
 
 
 class UserError(Exception):
     """A mistake in the user's input (scenario, option, file). Shown as one line, no traceback."""
+
+
+def _probe_dir(d: Path, what: str, shown: Path) -> None:
+    """Make ``d`` (and parents) and write a temp file into it: the only test that also holds for root."""
+    try:
+        d.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=d):
+            pass
+    except FileExistsError:
+        raise UserError(f"{what}: {shown}: a part of the path is a file, not a directory") from None
+    except OSError as exc:
+        raise UserError(f"{what}: {shown}: not writable ({exc.strerror or exc})") from None
+
+
+def check_out_dir(path: str | Path, what: str = "--out") -> Path:
+    """An output directory: an existing directory or one that can be made (not an existing file)."""
+    p = Path(path)
+    if p.exists() and not p.is_dir():
+        raise UserError(f"{what}: {p} exists and is not a directory")
+    _probe_dir(p, what, p)
+    return p
+
+
+def check_out_file(path: str | Path, what: str = "--out") -> Path:
+    """An output file: not a directory, and its folder exists or can be made, writable."""
+    p = Path(path)
+    if p.is_dir():
+        raise UserError(f"{what}: {p} is a directory, not a file")
+    _probe_dir(p.parent, what, p)
+    return p

@@ -11,6 +11,7 @@ import argparse
 from typing import Any
 
 from hopsim.batch.spec import DEFAULT_TIMEOUT_S
+from hopsim.errors import UserError, check_out_dir, check_out_file
 
 
 def _batch(args: argparse.Namespace) -> int:
@@ -27,6 +28,8 @@ def _batch(args: argparse.Namespace) -> int:
 def _export(args: argparse.Namespace) -> int:
     from hopsim.batch.export import export_run
 
+    if args.out:
+        check_out_dir(args.out)
     for path in export_run(args.run_dir, args.format, args.out):
         print(path)
     return 0
@@ -35,6 +38,8 @@ def _export(args: argparse.Namespace) -> int:
 def _compare(args: argparse.Namespace) -> int:
     from hopsim.batch.compare import compare_command
 
+    if args.out:
+        check_out_dir(args.out)
     compare_command(args.run_dirs, labels=args.labels, out=args.out)
     return 0
 
@@ -42,6 +47,10 @@ def _compare(args: argparse.Namespace) -> int:
 def _report(args: argparse.Namespace) -> int:
     from hopsim.report.html import write_report
 
+    if args.sample_seeds < 0:
+        raise UserError(f"report: --sample-seeds: must be >= 0, got {args.sample_seeds}")
+    if args.out:
+        check_out_file(args.out)
     print(write_report(args.run_dir, args.out, n_sample_seeds=args.sample_seeds))
     return 0
 
@@ -49,6 +58,8 @@ def _report(args: argparse.Namespace) -> int:
 def _video(args: argparse.Namespace) -> int:
     from hopsim.report.video import make_video
 
+    if args.out:
+        check_out_file(args.out)
     print(make_video(args.mission_dir, args.out, fps=args.fps, width=args.width, height=args.height,
                      speed=args.speed))
     return 0

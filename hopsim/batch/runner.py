@@ -17,6 +17,7 @@ from pathlib import Path
 from hopsim.batch.spec import DEFAULT_TIMEOUT_S, BatchSpec, MissionKey, make_spec, mission_overrides
 from hopsim.batch.store import SUCCESS, Store
 from hopsim.batch.worker import MissionFn, MissionOutcome, MissionTask
+from hopsim.errors import check_out_dir
 
 DEFAULT_PRELOAD = ("hopsim.mission.loop",)  # imported once in the forkserver, not once per mission
 
@@ -101,6 +102,7 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
         from hopsim.batch.ray_executor import require_ray
 
         require_ray()  # fail with the install hint before touching the run directory
+    check_out_dir(spec.run_dir)  # before any scenario is resolved or mission started
     if mission_fn is None:
         from hopsim.render.gl import select_gl_backend
 
