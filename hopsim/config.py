@@ -12,7 +12,7 @@ from typing import Any
 import yaml
 from pydantic import ValidationError
 
-from hopsim.configbase import Section, param
+from hopsim.configbase import MAX_SEED, Section, param
 from hopsim.errors import UserError
 from hopsim.paths import data_dir
 from hopsim.perception.config import PerceptionConfig
@@ -23,6 +23,7 @@ from hopsim.sim.config import NoiseConfig, PhysicsConfig
 from hopsim.terrain.config import TerrainConfig
 
 SCENARIO_DIR = data_dir("scenarios")
+EDGE_CLEARANCE_M = 1.0  # start, and the goal's whole disk, this far inside the terrain square
 DEFAULT_SCENARIO = "valley-plateau"
 
 
@@ -47,8 +48,12 @@ class ScenarioConfig(Section):
 
     name: str = param("unnamed", unit="name", doc="scenario name (file stem)")
     description: str = param("", unit="text", doc="one-line description")
-    seed: int = param(0, unit="-", doc="master seed: terrain and every noise stream derive from it", ge=0)
-    gravity_mps2: float = param(1.62, unit="m/s^2", doc="gravity magnitude (lunar by default)", gt=0)
+    seed: int = param(0, unit="-", doc="master seed: terrain and every noise stream derive from it",
+                      ge=0, le=MAX_SEED)
+    gravity_mps2: float = param(
+        1.62, unit="m/s^2", ge=0.1, le=30.0,
+        doc="gravity magnitude (lunar by default); the launch calibration is physical over 0.1..30 "
+            "(below 0.1 the rover never settles before the push)")
     max_hops: int = param(12, unit="hops", doc="hop limit of the mission", ge=1)
     bootstrap_distance_m: float = param(
         4.0, unit="m", doc="length of the first, blind hop toward the goal that yields the first map", gt=0)
@@ -70,7 +75,7 @@ def _format_error(source: str, err: ValidationError) -> str:
     kind = e["type"]
     def num(key: str) -> str:
         v = ctx.get(key)
-        return f"{v:g}" if isinstance(v, int | float) else str(v)
+        return f"{v:g}" if isinstance(v, float) else str(v)
 
     messages = {
         "greater_than_equal": f"must be >= {num('ge')}",
@@ -79,8 +84,9 @@ def _format_error(source: str, err: ValidationError) -> str:
         "less_than": f"must be < {num('lt')}",
         "extra_forbidden": "unknown key",
         "missing": "required field is missing",
+        "finite_number": "must be a finite number",
     }
-    msg = messages.get(kind, e["msg"].lower())
+    msg = messages.get(kind, e["msg"].removeprefix("Value error, ") if kind == "value_error" else e["msg"].lower())
     if kind not in messages and "input" in e and not isinstance(e["input"], dict):
         msg += f" (got {e['input']!r})"
     return f"{source}: {loc}: {msg}"
@@ -146,7 +152,13 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
     except ValueError:
         source = str(path)
     try:
-        data = yaml.safe_load(path.read_text()) or {}
+        text = path.read_bytes().decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise UserError(f"{source}: not UTF-8 text (byte {exc.start})") from None
+    except OSError as exc:
+        raise UserError(f"{source}: cannot read ({exc.strerror or exc})") from None
+    try:
+        data = yaml.safe_load(text) or {}
     except yaml.YAMLError as exc:
         line = getattr(getattr(exc, "problem_mark", None), "line", None)
         where = f" (line {line + 1})" if line is not None else ""
@@ -160,10 +172,34 @@ def load_scenario(name_or_path: str, overrides: list[str] | None = None) -> Scen
 
 
 def scenario_from_dict(data: dict[str, Any], source: str = "config") -> ScenarioConfig:
+    """Validate fields, then the checks that span fields, then the world's resource budget."""
     try:
-        return ScenarioConfig.model_validate(data)
+        cfg = ScenarioConfig.model_validate(data)
     except ValidationError as err:
         raise UserError(_format_error(source, err)) from None
+    check_scenario(cfg, source)
+    return cfg
+
+
+def check_scenario(cfg: ScenarioConfig, source: str = "config") -> None:
+    """Cross-field rules: a goal away from the start, both on the terrain (EDGE_CLEARANCE_M inside
+    its edge, the goal with its whole disk), and a world that fits the memory budget."""
+    from hopsim.terrain.budget import check_budget
+
+    half = cfg.terrain.size_m / 2
+    sx, sy, gx, gy, r = cfg.start.x_m, cfg.start.y_m, cfg.goal.x_m, cfg.goal.y_m, cfg.goal.radius_m
+    if ((gx - sx) ** 2 + (gy - sy) ** 2) ** 0.5 <= r:
+        raise UserError(f"{source}: goal.x_m/goal.y_m: the goal ({gx:g}, {gy:g}) is within goal.radius_m "
+                        f"({r:g} m) of start.x_m/start.y_m ({sx:g}, {sy:g}); nothing to do")
+    if max(abs(sx), abs(sy)) > half - EDGE_CLEARANCE_M:
+        raise UserError(f"{source}: start.x_m/start.y_m: ({sx:g}, {sy:g}) must lie {EDGE_CLEARANCE_M:g} m inside "
+                        f"the terrain square of terrain.size_m {cfg.terrain.size_m:g} (|x|, |y| <= "
+                        f"{half - EDGE_CLEARANCE_M:g})")
+    if max(abs(gx), abs(gy)) > half - EDGE_CLEARANCE_M - r:
+        raise UserError(f"{source}: goal.x_m/goal.y_m: the goal disk ({gx:g}, {gy:g}) radius goal.radius_m "
+                        f"{r:g} must lie {EDGE_CLEARANCE_M:g} m inside the terrain square of terrain.size_m "
+                        f"{cfg.terrain.size_m:g} (|x|, |y| <= {half - EDGE_CLEARANCE_M - r:g})")
+    check_budget(cfg.terrain, source)
 
 
 def dump_scenario(cfg: ScenarioConfig) -> str:

@@ -2,7 +2,9 @@
 
 Every field is declared with :func:`param`, which records a human description and a unit
 (``"-"`` for dimensionless, ``"bool"``, ``"name"`` ...). ``tests/test_config.py`` checks that no
-field is missing either, so the scenario reference stays complete.
+field is missing either, so the scenario reference stays complete. No float field accepts NaN or
+±inf (``allow_inf_nan=False`` here, once for all sections; ``tests/test_errors_matrix.py`` walks
+every float field to prove it).
 """
 
 from __future__ import annotations
@@ -11,11 +13,13 @@ from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
+MAX_SEED = 2**63 - 1  # seeds are non-negative int64 (numpy seeding, SQLite INTEGER)
+
 
 class Section(BaseModel):
     """A config section: unknown keys are rejected, values are validated and immutable."""
 
-    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, validate_default=True, allow_inf_nan=False)
 
 
 def param(default: Any = ..., *, unit: str, doc: str, **constraints: Any) -> Any:

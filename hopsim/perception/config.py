@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from hopsim.configbase import Section, param
+from hopsim.configbase import MAX_SEED, Section, param
 
 
 class VisionConfig(Section):
@@ -14,7 +14,7 @@ class VisionConfig(Section):
     deterministic: bool = param(
         True, unit="bool", doc="one thread and a fixed seed (multi-threaded SfM differs slightly)"
     )
-    seed: int = param(0, unit="-", doc="random seed for SfM and RANSAC in deterministic mode", ge=0)
+    seed: int = param(0, unit="-", doc="random seed for SfM and RANSAC in deterministic mode", ge=0, le=MAX_SEED)
     num_threads: int = param(-1, unit="-", doc="SfM threads when not deterministic (-1 = all cores)")
     sift_first_octave: int = param(
         0, unit="-", doc="SIFT first octave: 0 = native resolution (4x faster than -1, scale error 0.17% vs 0.07%)"

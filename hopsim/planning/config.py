@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import model_validator
 
-from hopsim.configbase import Section, param
+from hopsim.configbase import MAX_SEED, Section, param
 
 
 class SelectionWeights(Section):
@@ -78,7 +78,7 @@ class PlannerConfig(Section):
     ransac_iterations: int = param(256, unit="-", doc="RANSAC hypotheses", ge=1)
     ransac_sample_points: int = param(5000, unit="points", doc="hypotheses are scored on this many "
                                       "points drawn at random", ge=3)
-    ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0)
+    ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0, le=MAX_SEED)
 
     @property
     def ellipse_scale(self) -> float:
