@@ -146,6 +146,10 @@ def render_flight(
     os.environ.setdefault("MUJOCO_GL", "egl")
     import mujoco
 
+    from hopsim.sim import mjlog
+
+    mjlog.install()
+
     x0, y0 = spec.start_xy
     p0 = np.array([x0, y0, float(terrain.height(np.array(x0), np.array(y0))) + spec.cog_height_m])
     th = np.deg2rad(spec.launch_angle_deg)

@@ -22,11 +22,28 @@ SMOOTHING_TAU_S = 0.15  # time constant of the look-at/azimuth filter (sim time)
 HOLD_S = 0.5  # still frames between hops (the rover turns and perceives in reality)
 
 
+def read_record(path: Path) -> dict[str, Any]:
+    """A mission's record.json, or a one-line UserError when it is unreadable or not a record."""
+    try:
+        record = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise UserError(f"{path}: unreadable or corrupt record ({type(exc).__name__})") from None
+    if not isinstance(record, dict) or "status" not in record:
+        raise UserError(f"{path}: not a mission record (no status)")
+    return record
+
+
 def _frames_of(record: dict[str, Any], fps: float, speed: float) -> list[tuple[np.ndarray, float]]:
     """(qpos7, heading_deg) per video frame, resampled from every hop's [t, x, y, z, qw, qx, qy, qz]."""
     out: list[tuple[np.ndarray, float]] = []
-    for hop in record.get("hops", []):
-        traj = np.asarray(hop.get("trajectory") or [], dtype=float)
+    hops = record.get("hops")
+    for hop in hops if isinstance(hops, list) else []:
+        if not isinstance(hop, dict):
+            continue
+        try:
+            traj = np.asarray(hop.get("trajectory") or [], dtype=float)
+        except (TypeError, ValueError):  # a hand-edited or truncated record: nothing to replay here
+            continue
         if traj.ndim != 2 or traj.shape[1] < 8 or len(traj) == 0:
             continue
         heading = float(hop.get("heading_actual_deg", hop.get("heading_deg")) or 0.0)  # where it really went
@@ -51,7 +68,7 @@ def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: f
         raise UserError(f"{mdir}: not a mission directory (needs record.json and config.yaml)")
     if fps <= 0 or speed <= 0 or width < 16 or height < 16:
         raise UserError("video: --fps and --speed must be > 0, --width/--height >= 16")
-    record = json.loads(rec_path.read_text())
+    record = read_record(rec_path)
     frames = _frames_of(record, fps, speed)
     if not frames:
         raise UserError(f"{mdir}: the record has no hop trajectories to replay")
@@ -68,7 +85,13 @@ def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: f
     from hopsim.robot.world import build_world
     from hopsim.terrain.generators import generate_terrain
 
-    cfg = scenario_from_dict(yaml.safe_load(cfg_path.read_text()), str(cfg_path))
+    try:
+        raw = yaml.safe_load(cfg_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, yaml.YAMLError):
+        raise UserError(f"{cfg_path}: unreadable or not valid YAML") from None
+    if not isinstance(raw, dict):
+        raise UserError(f"{cfg_path}: expected a mapping of sections at the top level")
+    cfg = scenario_from_dict(raw, str(cfg_path))
     terrain = generate_terrain(cfg.terrain, cfg.seed)
     world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
     model, data = world.model, world.data

@@ -17,9 +17,12 @@ from hopsim.render.config import CameraConfig
 from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.geometry import FixedGeometry, LaunchLayout, launch_layout, shell_inertia
+from hopsim.sim import mjlog
 from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.mjcf import add_terrain_to_spec
 from hopsim.terrain.types import Terrain
+
+mjlog.install()  # MuJoCo warnings to logging, not stdout and ./MUJOCO_LOG.TXT
 
 HOPPER_XML = data_dir("models") / "hopper" / "hopper.xml"
 NEAR_CLIP_M = 0.01  # absolute near clipping distance of the renderer

@@ -23,6 +23,12 @@ from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.types import Terrain
 
 CALIBRATION_VERSION = 7  # bump when the launch procedure changes
+# A spring hopper of this size tops out near 5.5 m/s at any gravity in 0.1..30 m/s² (measured); a
+# table beyond these bounds means the launch went wrong (the rover never settled, the push slipped)
+# and it must fail the mission's config, not be cached and flown.
+MAX_PHYSICAL_SPEED_MPS = 50.0
+MIN_TOP_SPEED_MPS = 0.5
+MAX_ELEVATION_ERROR_DEG = 20.0  # top-compression launch elevation vs the nominal 45°
 N_POINTS = 17
 _FIELDS = ("compressions", "speeds", "elevations_deg", "trims_m", "liftoff_x_m", "liftoff_z_m")
 
@@ -168,12 +174,32 @@ def _save(path: Path, cal: Calibration) -> None:
     os.replace(tmp, path)  # atomic: concurrent readers see the old file or the new one
 
 
+def check_physical(cal: Calibration, gravity_mps2: float) -> str | None:
+    """Why the table is not physical, or None."""
+    top = float(np.max(cal.speeds)) if len(cal.speeds) else float("nan")
+    fields = (cal.compressions, cal.speeds, cal.elevations_deg, cal.trims_m, cal.liftoff_x_m, cal.liftoff_z_m)
+    if not all(np.isfinite(a).all() for a in fields):
+        return "non-finite values"
+    if not MIN_TOP_SPEED_MPS <= top <= MAX_PHYSICAL_SPEED_MPS:
+        return f"top speed {top:.4g} m/s outside {MIN_TOP_SPEED_MPS:g}..{MAX_PHYSICAL_SPEED_MPS:g}"
+    if abs(float(cal.elevations_deg[-1]) - 45.0) > MAX_ELEVATION_ERROR_DEG:
+        return f"full-compression launch elevation {float(cal.elevations_deg[-1]):.1f} deg, not ~45"
+    return None
+
+
 def get_calibration(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2: float) -> Calibration:
-    """Cached calibration for this rover/physics/gravity (measured once, ~0.2 s)."""
+    """Cached calibration for this rover/physics/gravity (measured once, ~0.2 s); a non-physical
+    table is a one-line UserError naming gravity_mps2 and is never cached."""
+    from hopsim.errors import UserError
+
     path = cache_dir() / f"launch_calibration_{calibration_key(rover, physics, gravity_mps2)}.json"
     cal = _load(path)
-    if cal is None:
+    if cal is None or check_physical(cal, gravity_mps2) is not None:
         cal = measure_calibration(rover, physics, gravity_mps2)
+        why = check_physical(cal, gravity_mps2)
+        if why is not None:
+            raise UserError(f"gravity_mps2 {gravity_mps2:g} (with rover.*, physics.*): the launch calibration "
+                            f"is not physical ({why})")
         _save(path, cal)
     return cal
 

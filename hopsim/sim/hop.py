@@ -26,7 +26,7 @@ TRAJECTORY_HZ = 20.0
 MIN_BOUNCE_AIRTIME_S = 0.03  # shorter contact gaps are chatter, not bounces
 GROUND_CHECK_S = 0.01  # after touchdown, outcome / settle checks run at this interval
 FLIGHT_CHUNK = 10  # steps per call while high above the ground
-CHECK_EVERY = 10  # steps between NaN / bounds / time checks in flight
+CHECK_EVERY = 10  # steps between bounds / time checks in flight (NaN and MuJoCo warnings: every step)
 # The rover notices a failed launch from its IMU: the velocity change it integrates from the
 # accelerometer over the push is under this fraction of the commanded speed. (Simplification standing
 # in for that integration: the CoG speed at lift-off, which is what it measures.) A failed launch
@@ -213,10 +213,12 @@ def execute_hop(
         step += n
         if step % traj_every < n:
             record()
+        # every step (~5 µs): MuJoCo resets mjData after a non-finite qacc/qvel and counts a warning,
+        # so a finite state alone does not prove a healthy one; stop at the first of either
+        if not ro.state_is_finite(world) or ro.warning_count(world) > warnings0:
+            physics_error = True
+            break
         if step % CHECK_EVERY < n:
-            if not ro.state_is_finite(world):
-                physics_error = True
-                break
             if not ro.in_bounds(world, qpos[q0 : q0 + 3]):
                 out_of_bounds = True
                 break
@@ -236,7 +238,7 @@ def execute_hop(
             step += 1
             if step % traj_every == 0:
                 record()
-        if not ro.state_is_finite(world):
+        if not ro.state_is_finite(world) or ro.warning_count(world) > warnings0:
             physics_error = True
         elif not ro.in_bounds(world, qpos[q0 : q0 + 3]):
             out_of_bounds = True

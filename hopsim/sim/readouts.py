@@ -140,6 +140,8 @@ def clear_of_ground(world: World, xyz: np.ndarray, horizon_m: float) -> bool:
     A conservative bound from the height grid and the rock tops near (x, y); used to skip collision
     detection in mid-flight (no contact can occur there, so the dynamics are unchanged).
     """
+    if not (np.isfinite(xyz).all() and np.isfinite(horizon_m)):
+        return False  # a blown-up state: single-step, so the hop loop sees it at once
     t = world.terrain
     reach = ROVER_REACH_M + horizon_m
     z_low = float(xyz[2]) - reach

@@ -6,9 +6,12 @@ import mujoco
 import numpy as np
 
 from hopsim.robot import constants
+from hopsim.sim import mjlog
 from hopsim.terrain.noise import STREAM_ROCK_TEXTURE, stream
 from hopsim.terrain.texture import rock_texture
 from hopsim.terrain.types import Terrain
+
+mjlog.install()  # MuJoCo warnings to logging, not stdout and ./MUJOCO_LOG.TXT
 
 HFIELD_BASE_M = 1.0  # depth of the hfield's solid base below its lowest point (collision prisms)
 ROCK_TEXTURE_PX = 256
