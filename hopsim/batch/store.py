@@ -3,6 +3,12 @@
 Only the batch's parent process writes, one transaction per finished mission (the mission row, its
 hop rows and the compressed full record together), so a SIGKILL loses at most the missions that were
 still running. WAL mode lets ``compare``/``report`` read while a batch is writing.
+
+The store is an index; each mission's ``record.json`` (written atomically by the mission) is the
+source of truth, and the run's fixed settings are mirrored in ``RUN_DIR/batch.json``. Opening a
+store re-indexes every record on disk that it lacks (or holds only as crashed/timeout), so a
+missing, empty or corrupt ``results.sqlite`` (moved aside as ``results.sqlite.corrupt``) is rebuilt,
+with one line on stderr; a resumed batch then skips those missions instead of re-running them.
 """
 
 from __future__ import annotations
@@ -10,6 +16,7 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
+import sys
 import zlib
 from collections.abc import Iterator, Sequence
 from datetime import UTC, datetime
@@ -21,6 +28,8 @@ from hopsim.batch.worker import INFRA_STATUSES, MissionOutcome
 from hopsim.errors import UserError
 
 DB_NAME = "results.sqlite"
+META_NAME = "batch.json"  # the meta table's copy, so a rebuilt store keeps the run's settings
+RECORD_NAME = "record.json"
 SCHEMA_VERSION = "1"
 SUCCESS = "reached_goal"
 
@@ -103,24 +112,101 @@ def _hop_row(mission_id: int, key: MissionKey, hop: dict[str, Any], idx: int) ->
     )
 
 
+def mission_records(run_dir: Path) -> dict[MissionKey, Path]:
+    """Every ``missions/<scenario>/<planner>/seed_<n>/record.json`` under a run directory."""
+    out: dict[MissionKey, Path] = {}
+    for p in sorted((run_dir / "missions").glob(f"*/*/seed_*/{RECORD_NAME}")):
+        scen, plan, seed_dir = p.parts[-4], p.parts[-3], p.parts[-2]
+        try:
+            out[MissionKey(scen, plan, int(seed_dir.removeprefix("seed_")))] = p
+        except ValueError:
+            continue  # not a mission directory of ours
+    return out
+
+
+def read_mission_record(path: Path) -> dict[str, Any]:
+    """A record.json as a dict, or a one-line UserError naming the file."""
+    try:
+        rec = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError) as exc:
+        raise UserError(f"{path}: unreadable or corrupt mission record ({type(exc).__name__}); "
+                        "move the mission directory aside to re-run it") from None
+    if not isinstance(rec, dict) or "status" not in rec:
+        raise UserError(f"{path}: not a mission record (no status)")
+    return rec
+
+
 class Store:
-    """Open (creating if needed) the store of a run directory."""
+    """Open (creating if needed) the store of a run directory, re-indexing records it lacks."""
 
     def __init__(self, run_dir: str | Path, *, create: bool = True) -> None:
         self.run_dir = Path(run_dir)
         self.path = self.run_dir / DB_NAME
-        if not create and not self.path.is_file():
+        on_disk = mission_records(self.run_dir) if self.run_dir.is_dir() else {}
+        existed = self.path.is_file()
+        if not create and not existed and not on_disk:
             raise UserError(f"{self.run_dir}: not a batch run directory (no {DB_NAME})")
         self.run_dir.mkdir(parents=True, exist_ok=True)
+        why = "missing" if not existed else ("empty" if self.path.stat().st_size == 0 else "incomplete")
+        try:
+            self._connect()
+        except sqlite3.DatabaseError as exc:
+            self._quarantine()
+            self._connect()
+            why = f"corrupt ({exc}; kept as {DB_NAME}.corrupt)"
+        self._reindex(on_disk, why)
+
+    def _connect(self) -> None:
         # timeout: a reader (compare/report) may hold a lock briefly while the batch writes
         self.conn = sqlite3.connect(self.path, timeout=30.0)
-        self.conn.row_factory = sqlite3.Row
-        self.conn.execute("PRAGMA journal_mode=WAL")
-        self.conn.execute("PRAGMA synchronous=NORMAL")  # WAL + NORMAL: durable against process kills
-        self.conn.execute("PRAGMA foreign_keys=ON")
-        with self.conn:
-            self.conn.executescript(_DDL)
-            self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (SCHEMA_VERSION,))
+        try:
+            self.conn.row_factory = sqlite3.Row
+            self.conn.execute("PRAGMA journal_mode=WAL")
+            self.conn.execute("PRAGMA synchronous=NORMAL")  # WAL + NORMAL: durable against process kills
+            self.conn.execute("PRAGMA foreign_keys=ON")
+            check = self.conn.execute("PRAGMA quick_check").fetchone()[0]
+            if check != "ok":
+                raise sqlite3.DatabaseError(f"integrity check: {check}")
+            with self.conn:
+                self.conn.executescript(_DDL)
+                self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (SCHEMA_VERSION,))
+            self.conn.execute("SELECT id, record FROM missions LIMIT 1").fetchall()
+        except sqlite3.DatabaseError:
+            self.conn.close()
+            raise
+
+    def _quarantine(self) -> None:
+        """Move the corrupt file (and its WAL/SHM) aside: evidence, never deleted."""
+        for suffix in ("", "-wal", "-shm"):
+            src = self.run_dir / f"{DB_NAME}{suffix}"
+            if src.exists():
+                src.replace(self.run_dir / f"{DB_NAME}.corrupt{suffix}")
+
+    def _reindex(self, on_disk: dict[MissionKey, Path], why: str) -> None:
+        """Index every record on disk the store lacks or holds only as a crash/timeout."""
+        if not self.meta().keys() - {"schema_version"} and (self.run_dir / META_NAME).is_file():
+            try:
+                saved = json.loads((self.run_dir / META_NAME).read_text(encoding="utf-8"))
+            except (OSError, UnicodeDecodeError, ValueError):
+                saved = {}
+            with self.conn:
+                for k, v in (saved if isinstance(saved, dict) else {}).items():
+                    self.conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (k, json.dumps(v)))
+        stored = {MissionKey(r[0], r[1], int(r[2])): r[3] for r in self.conn.execute(
+            "SELECT scenario, planner, seed, status FROM missions")}
+        todo = [k for k in on_disk if k not in stored or stored[k] in INFRA_STATUSES]
+        added = 0
+        for key in todo:
+            rec = read_mission_record(on_disk[key])
+            if key in stored and str(rec.get("status")) in INFRA_STATUSES:
+                continue
+            out = MissionOutcome(key, rec, error=rec.get("error"), wall_time_s=_num(rec.get("wall_time_s")) or 0.0)
+            self.put(out, str(rec.get("perception") or self.meta().get("perception") or ""),
+                     str(key.rel_dir()))
+            added += 1
+        if added:
+            print(f"hopsim: {self.path}: {why}; re-indexed {added} mission record(s) from "
+                  f"{self.run_dir / 'missions'}", file=sys.stderr)
 
     def close(self) -> None:
         self.conn.close()
@@ -156,6 +242,10 @@ class Store:
                 self.conn.execute("INSERT OR REPLACE INTO meta VALUES (?, ?)", (k, json.dumps(v)))
             self.conn.execute("INSERT OR IGNORE INTO meta VALUES ('created', ?)",
                               (json.dumps(datetime.now(UTC).isoformat(timespec="seconds")),))
+        saved = {k: v for k, v in self.meta().items() if k != "schema_version"}
+        tmp = self.run_dir / f"{META_NAME}.tmp"
+        tmp.write_text(json.dumps(saved, indent=1, sort_keys=True), encoding="utf-8")
+        tmp.replace(self.run_dir / META_NAME)  # atomic, like the records
 
     # ---- writes -----------------------------------------------------------------------------
     def put(self, outcome: MissionOutcome, perception: str, mission_dir: str) -> None:
