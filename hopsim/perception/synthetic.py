@@ -182,25 +182,27 @@ def render_flight(
     data = mujoco.MjData(model)
     renderer = mujoco.Renderer(model, spec.height, spec.width)
     frames: list[Frame] = []
-    for i, t in enumerate(times):
-        world_from_cog = np.eye(4)
-        world_from_cog[:3, :3] = (R0 * Rotation.from_rotvec(omega * t)).as_matrix()
-        world_from_cog[:3, 3] = p0 + v0 * t + 0.5 * g * t**2
-        world_from_cam = world_from_cog @ cog_from_cam
-        model.cam_pos[0] = world_from_cam[:3, 3]
-        quat = np.zeros(4)
-        mujoco.mju_mat2Quat(quat, (world_from_cam[:3, :3] @ _MJ_FROM_CV).ravel())
-        model.cam_quat[0] = quat
-        mujoco.mj_forward(model, data)
-        renderer.disable_depth_rendering()
-        renderer.update_scene(data, camera=0)
-        rgb = renderer.render().copy()
-        depth = None
-        if with_depth:
-            renderer.enable_depth_rendering()
+    try:  # closed explicitly: a GL context left to __del__ at exit prints "Exception ignored"
+        for i, t in enumerate(times):
+            world_from_cog = np.eye(4)
+            world_from_cog[:3, :3] = (R0 * Rotation.from_rotvec(omega * t)).as_matrix()
+            world_from_cog[:3, 3] = p0 + v0 * t + 0.5 * g * t**2
+            world_from_cam = world_from_cog @ cog_from_cam
+            model.cam_pos[0] = world_from_cam[:3, 3]
+            quat = np.zeros(4)
+            mujoco.mju_mat2Quat(quat, (world_from_cam[:3, :3] @ _MJ_FROM_CV).ravel())
+            model.cam_quat[0] = quat
+            mujoco.mj_forward(model, data)
+            renderer.disable_depth_rendering()
             renderer.update_scene(data, camera=0)
-            depth = renderer.render().astype(np.float32).copy()
-            depth[depth > 150] = 0.0  # sky
-        frames.append(Frame(i, float(t), rgb, world_from_cam, depth))
-    renderer.close()
+            rgb = renderer.render().copy()
+            depth = None
+            if with_depth:
+                renderer.enable_depth_rendering()
+                renderer.update_scene(data, camera=0)
+                depth = renderer.render().astype(np.float32).copy()
+                depth[depth > 150] = 0.0  # sky
+            frames.append(Frame(i, float(t), rgb, world_from_cam, depth))
+    finally:
+        renderer.close()
     return FrameSet(intr, frames, cog_from_cam), p0, t_end

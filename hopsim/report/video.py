@@ -110,7 +110,11 @@ def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: f
     azimuth = frames[0][1]
     alpha = 1.0 - math.exp(-speed / fps / SMOOTHING_TAU_S)  # per-frame filter gain
     renderer = mujoco.Renderer(model, height, width)
-    writer = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16)
+    try:
+        writer = imageio.get_writer(path, fps=fps, codec="libx264", quality=7, macro_block_size=16)
+    except BaseException:
+        renderer.close()  # explicitly, not in __del__ at exit
+        raise
     try:
         for qpos7, heading in frames:
             data.qpos[adr:adr + 7] = qpos7
