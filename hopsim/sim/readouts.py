@@ -95,9 +95,15 @@ def state_is_finite(world: World) -> bool:
     return bool(np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all())
 
 
+# Warnings that mean the integration blew up (MuJoCo then resets mjData). Contact/constraint buffer
+# overflows and the like are not counted: they drop contacts but do not end the hop.
+_INSTABILITY_WARNINGS = tuple(int(w) for w in (mujoco.mjtWarning.mjWARN_BADQACC, mujoco.mjtWarning.mjWARN_BADQVEL,
+                                               mujoco.mjtWarning.mjWARN_BADQPOS))
+
+
 def warning_count(world: World) -> int:
-    """Total MuJoCo warnings raised so far on this data (instability, contact overflow...)."""
-    return int(sum(w.number for w in world.data.warning))
+    """MuJoCo's instability warnings (bad qacc / qvel / qpos) raised so far on this data."""
+    return int(sum(world.data.warning[i].number for i in _INSTABILITY_WARNINGS))
 
 
 def in_bounds(world: World, xyz: np.ndarray, margin_m: float = 0.3) -> bool:
@@ -140,6 +146,8 @@ def clear_of_ground(world: World, xyz: np.ndarray, horizon_m: float) -> bool:
     A conservative bound from the height grid and the rock tops near (x, y); used to skip collision
     detection in mid-flight (no contact can occur there, so the dynamics are unchanged).
     """
+    if not (np.isfinite(xyz).all() and np.isfinite(horizon_m)):
+        return False  # a blown-up state: single-step, so the hop loop sees it at once
     t = world.terrain
     reach = ROVER_REACH_M + horizon_m
     z_low = float(xyz[2]) - reach
