@@ -98,6 +98,58 @@ class DemConfig(Section):
     )
 
 
+class MesaConfig(Section):
+    """A flat-topped mesa on a level plain (mesa generator): the goal sits on top, flanks are steeper than α.
+
+    The top is a disc of top_radius_m (its outline wobbles by up to outline_wobble_m) at height_m above the
+    plain z = 0; the flanks fall at flank_slope_deg to the plain.
+    """
+
+    height_m: float = param(1.0, unit="m", doc="top above the plain", gt=0)
+    center_x_m: float = param(20.0, unit="m", doc="x of the top's centre")
+    center_y_m: float = param(0.0, unit="m", doc="y of the top's centre")
+    top_radius_m: float = param(5.0, unit="m", doc="mean radius of the flat top (to the top of the flank)", gt=0)
+    flank_slope_deg: float = param(35.0, unit="deg", doc="slope of the flanks", gt=0, lt=80)
+    outline_wobble_m: float = param(0.5, unit="m", doc="largest radial deviation of the top's outline from a "
+                                    "circle (seeded low harmonics)", ge=0)
+
+
+class TerracedCraterConfig(Section):
+    """A crater whose floor holds the start, its wall slumped into benches (terraced_crater generator).
+
+    The floor (radius floor_radius_m) is at z = 0, the plain outside at depth_m, the rim crest at depth_m +
+    rim_height_m. The climb floor -> crest is split into bench_count + 1 equal risers, evenly spaced over
+    the wall; a riser's slope is gentle_slope_deg within gentle_half_width_deg of gentle_azimuth_deg and
+    steep_slope_deg elsewhere (smooth in between); outside, the rim decays as (R/r)^3 to the plain.
+    """
+
+    floor_radius_m: float = param(5.5, unit="m", doc="radius of the level floor", gt=0)
+    rim_radius_m: float = param(14.0, unit="m", doc="radius of the rim crest", gt=0)
+    depth_m: float = param(1.5, unit="m", doc="floor below the surrounding plain", gt=0)
+    rim_height_m: float = param(0.3, unit="m", doc="rim crest above the surrounding plain", ge=0)
+    bench_count: int = param(1, unit="-", doc="benches between the floor and the rim crest", ge=0, le=10)
+    gentle_slope_deg: float = param(17.0, unit="deg", doc="riser slope in the gentle sector", gt=0, lt=80)
+    steep_slope_deg: float = param(30.0, unit="deg", doc="riser slope elsewhere", gt=0, lt=80)
+    gentle_azimuth_deg: float = param(0.0, unit="deg", doc="centre of the gentle sector, counter-clockwise "
+                                      "from +x")
+    gentle_half_width_deg: float = param(70.0, unit="deg", doc="half-width of the gentle sector (the slope "
+                                         "changes over the next 20 deg)", ge=0, le=180)
+
+
+class TerraceConfig(Section):
+    """A hillside of level benches rising toward +x (terraces generator), straight along y.
+
+    The plain z = 0 holds the start up to first_riser_x_m; then riser_count risers of riser_height_m at
+    riser_slope_deg, each followed by a level bench of bench_width_m (the last bench runs on to the edge).
+    """
+
+    first_riser_x_m: float = param(5.5, unit="m", doc="x where the first riser starts", gt=0)
+    riser_count: int = param(4, unit="-", doc="number of risers", ge=1, le=20)
+    riser_height_m: float = param(0.5, unit="m", doc="height of each riser", gt=0)
+    riser_slope_deg: float = param(35.0, unit="deg", doc="slope of the risers", gt=0, lt=80)
+    bench_width_m: float = param(4.3, unit="m", doc="level width of each bench between risers", gt=0)
+
+
 class TerrainConfig(Section):
     """Procedural height field: hills, valleys, plateaus, craters and fractal roughness, plus rocks."""
 
@@ -121,3 +173,7 @@ class TerrainConfig(Section):
     plateau: PlateauConfig = param(PlateauConfig, unit="-", doc="valley and plateau (valley_plateau generator)")
     incline: InclineConfig = param(InclineConfig, unit="-", doc="uniform slope through the start (incline generator)")
     dem: DemConfig = param(DemConfig, unit="-", doc="real elevation grid (dem generator)")
+    mesa: MesaConfig = param(MesaConfig, unit="-", doc="flat-topped mesa (mesa generator)")
+    terraced_crater: TerracedCraterConfig = param(
+        TerracedCraterConfig, unit="-", doc="crater with a benched wall (terraced_crater generator)")
+    terraces: TerraceConfig = param(TerraceConfig, unit="-", doc="benched hillside (terraces generator)")

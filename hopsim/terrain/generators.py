@@ -4,7 +4,8 @@ A generator maps (config, height stream, X, Y) to the height grid; rocks and the
 added the same way for every generator, each from its own random stream. Every shipped scene keeps
 the start (0, 0) on level ground and its interesting relief inside ±25 m, tapering toward the edges;
 the exceptions are ``incline``, an untapered plane whose slope passes through the start at z = 0,
-and ``dem``, a real elevation grid re-referenced to z = 0 at the start.
+and ``dem``, a real elevation grid re-referenced to z = 0 at the start. The climbing scenes
+(``mesa``, ``terraced_crater``, ``terraces``) are in ``hopsim.terrain.climbing``.
 """
 
 from __future__ import annotations
@@ -247,3 +248,7 @@ def generate_terrain(cfg: TerrainConfig, seed: int, *, use_cache: bool = True) -
     if use_cache:
         cache.store(terrain)
     return terrain
+
+
+# The climbing generators live in their own module (size); importing it registers them here.
+from hopsim.terrain import climbing  # noqa: E402, F401
