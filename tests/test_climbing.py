@@ -85,11 +85,17 @@ def test_crater_exit(seed: int) -> None:
     assert 20.0 <= 2 * p.rim_radius_m <= 30.0
     step, centres = crater_risers(cfg.terrain)
     assert cfg.planner.protrusion_threshold_m * 3 < step <= 1.0
-    # level floor around the start, wide enough for the blind bootstrap hop to land on it
-    x, y = disc(0.0, 0.0, p.floor_radius_m - 1.0)
+    steep_run = step / np.tan(np.radians(p.steep_slope_deg))
+    gentle_run = step / np.tan(np.radians(p.gentle_slope_deg))
+    # level floor around the start, wide enough for the blind bootstrap hop (and its bounce) to land on it
+    floor = centres[0] - gentle_run / 2 - 0.4
+    x, y = disc(0.0, 0.0, floor)
     assert np.all(np.abs(height(t, x, y)) < H_TOL_M)
     assert np.percentile(slope_deg(t, x, y), 95) < LEVEL_DEG
-    assert cfg.bootstrap_distance_m + 1.0 <= p.floor_radius_m - 0.5
+    assert cfg.bootstrap_distance_m + 1.0 <= floor
+    # the benches between steep risers are wide enough for the ellipse and the bounce
+    pitch = centres[1] - centres[0] if len(centres) > 1 else p.rim_radius_m - p.floor_radius_m
+    assert pitch - steep_run >= 3.5
     phis = np.radians(np.arange(0, 360, 10))
     for phi in phis:
         c, s = np.cos(phi), np.sin(phi)
@@ -97,22 +103,29 @@ def test_crater_exit(seed: int) -> None:
         assert height(t, p.rim_radius_m * c, p.rim_radius_m * s) == pytest.approx(p.depth_m + p.rim_height_m,
                                                                                    abs=H_TOL_M + 0.05)
         # a bench between each pair of risers, at its step
+        off = abs(np.degrees(np.angle(np.exp(1j * (phi - np.radians(p.gentle_azimuth_deg))))))
+        steep = off >= p.gentle_half_width_deg + 20
         for k in range(1, len(centres)):
             r = 0.5 * (centres[k - 1] + centres[k])
             assert height(t, r * c, r * s) == pytest.approx(k * step, abs=H_TOL_M)
+            if steep:  # level across the bench's promised width
+                r = np.linspace(centres[k - 1] + steep_run / 2 + 0.4, centres[k] - steep_run / 2 - 0.4, 12)
+                assert np.all(np.abs(height(t, r * c, r * s) - k * step) < H_TOL_M)
         r = np.linspace(p.floor_radius_m, p.rim_radius_m, 120)
         wall = slope_deg(t, r * c, r * s)
-        off = abs(np.degrees(np.angle(np.exp(1j * (phi - np.radians(p.gentle_azimuth_deg))))))
         if off <= p.gentle_half_width_deg:  # the gentle sector: safe all the way up (a little under α)
             assert np.percentile(wall, 95) < alpha
-        elif off >= p.gentle_half_width_deg + 20:  # elsewhere the risers are steeper than α
+        elif steep:  # elsewhere the risers are steeper than α
             assert np.max(wall) > alpha + 5
-    r = np.linspace(p.rim_radius_m + 3.0, 24.0, 20)
-    assert np.all(np.abs(height(t, r, 0 * r) - p.depth_m) < 0.2)
-    # the goal lies outside the rim, on the plain
+    # outside, the rim's ejecta apron decays as (R/r)^3 to the plain at depth
+    r = np.linspace(p.rim_radius_m + 2.0, 24.0, 20)
+    apron = p.depth_m + p.rim_height_m * (p.rim_radius_m / r) ** 3
+    assert np.all(np.abs(height(t, r, 0 * r) - apron) < H_TOL_M)
+    assert np.max(slope_deg(t, r, 0 * r)) < LEVEL_DEG
+    # the goal lies outside the rim, on that plain
     goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
     assert np.hypot(*goal) >= p.rim_radius_m + cfg.goal.radius_m + 2.0
-    assert height(t, *goal) == pytest.approx(p.depth_m, abs=0.2)
+    assert height(t, *goal) == pytest.approx(p.depth_m, abs=0.15)
 
 
 @pytest.mark.parametrize("seed", SEEDS)
