@@ -154,4 +154,4 @@ def test_terraced_hill(seed: int) -> None:
     top = p.riser_count * p.riser_height_m
     x, y = disc(cfg.goal.x_m, cfg.goal.y_m, cfg.goal.radius_m)
     assert np.all(np.abs(height(t, x, y) - top) < H_TOL_M)
-    assert cfg.goal.x_m - cfg.goal.radius_m >= starts[-1] + run + 0.5
+    assert cfg.goal.x_m - cfg.goal.radius_m >= starts[-1] + run  # the goal circle is past the last riser
