@@ -11,8 +11,11 @@ from __future__ import annotations
 import numpy as np
 
 from hopsim.terrain.config import TerrainConfig
-from hopsim.terrain.generators import TERRAIN_GENERATORS, _edge_weight, _roughness, _smooth
 from hopsim.terrain.noise import smoothstep
+from hopsim.terrain.relief import TERRAIN_GENERATORS
+from hopsim.terrain.relief import edge_weight as _edge_weight
+from hopsim.terrain.relief import roughness as _roughness
+from hopsim.terrain.relief import smooth as _smooth
 
 
 def mesa_outline(cfg: TerrainConfig, rng: np.random.Generator, phi: np.ndarray) -> np.ndarray:

@@ -11,12 +11,9 @@ and ``dem``, a real elevation grid re-referenced to z = 0 at the start. The clim
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable
 
 import numpy as np
-from scipy import ndimage
 
-from hopsim.registry import Registry
 from hopsim.terrain import cache
 from hopsim.terrain import dem as demgrid
 from hopsim.terrain.config import TerrainConfig
@@ -26,32 +23,15 @@ from hopsim.terrain.noise import (
     STREAM_ROCKS,
     STREAM_TEXTURE,
     ValueNoise,
-    fbm,
-    smoothstep,
     stream,
 )
+from hopsim.terrain.relief import TERRAIN_GENERATORS
+from hopsim.terrain.relief import edge_weight as _edge_weight
+from hopsim.terrain.relief import roughness as _roughness
+from hopsim.terrain.relief import smooth as _smooth
 from hopsim.terrain.rocks import make_rocks
 from hopsim.terrain.texture import ground_texture
 from hopsim.terrain.types import Terrain
-
-HeightGenerator = Callable[[TerrainConfig, np.random.Generator, np.ndarray, np.ndarray], np.ndarray]
-
-TERRAIN_GENERATORS: Registry[HeightGenerator] = Registry("terrain generator")
-
-
-def _edge_weight(cfg: TerrainConfig, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """1 inside, fading to 0 over the last ``edge_taper_m`` before the border (Chebyshev distance)."""
-    half = cfg.size_m / 2
-    if cfg.edge_taper_m <= 0:
-        return np.ones_like(X)
-    return 1.0 - smoothstep(half - cfg.edge_taper_m, half, np.maximum(np.abs(X), np.abs(Y)))
-
-
-def _roughness(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
-    """Fractal small-scale relief with RMS ``roughness_m``, octaves down to ~2 grid cells."""
-    cell = cfg.size_m / (cfg.resolution - 1)
-    octaves = max(1, int(np.floor(np.log2(cfg.roughness_wavelength_m / (2 * cell)))) + 1)
-    return cfg.roughness_m * fbm(rng, X, Y, cfg.size_m, cfg.roughness_wavelength_m / 2, octaves, gain=0.55)
 
 
 def _hills(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.ndarray) -> np.ndarray:
@@ -74,12 +54,6 @@ def _hills(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.nd
     h = h * _edge_weight(cfg, X, Y)
     peak = float(np.max(np.abs(h)))
     return cfg.hill_height_m * h / peak if peak > 0 else h
-
-
-def _smooth(cfg: TerrainConfig, h: np.ndarray, sigma_m: float) -> np.ndarray:
-    """Round creases (crater rims, plateau edges) with a Gaussian of ``sigma_m``."""
-    cell = cfg.size_m / (cfg.resolution - 1)
-    return ndimage.gaussian_filter(h, sigma_m / cell, mode="nearest")
 
 
 @TERRAIN_GENERATORS.register("flat")
