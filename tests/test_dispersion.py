@@ -13,7 +13,8 @@ from hopsim.planning.config import ellipse_scale
 
 pytestmark = pytest.mark.usefixtures("isolated_cache")
 
-SMALL = ["--set", "terrain.size_m=24", "--set", "terrain.resolution=101", "--set", "terrain.texture_px=256"]
+SMALL = ["--set", "terrain.size_m=24", "--set", "goal.x_m=6", "--set", "terrain.resolution=101",
+         "--set", "terrain.texture_px=256"]
 
 
 def _hop(r_td: float, r_rest: float, along: float = 0.0, across: float = 0.0, bounce: float = 0.1) -> dict:
