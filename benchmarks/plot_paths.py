@@ -15,11 +15,11 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from hopsim.config import load_scenario  # noqa: E402
-from hopsim.terrain.generators import generate_terrain  # noqa: E402
+from hopsim.config import load_scenario
+from hopsim.terrain.generators import generate_terrain
 
 COLOURS = {"normal": "tab:blue", "protrusion": "tab:red"}
 
