@@ -11,6 +11,9 @@ batch:
   - rolling-hills
   - valley-plateau
   - crater-field
+  - terraced-hill
+  - mars-hirise
+  - apollo15
   planners:
   - normal
   - protrusion
@@ -21,10 +24,178 @@ batch:
 max_cell_loss: 2
 max_total_loss: 3
 max_difference_drop: 2
-difference_checked: []
+difference_checked:
+- terraced-hill
 rugged:
 - rolling-hills
 - valley-plateau
 - crater-field
 not_worse_alpha: 0.05
-reference: null
+reference:
+  date: '2026-12-16'
+  code_versions:
+  - 0f8a078f7277a2c4
+  run_dirs:
+  - runs/final-v1
+  outcomes:
+    flat-rocky:
+      normal:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
+        3: reached_goal
+        4: reached_goal
+        5: reached_goal
+        6: collision
+        7: reached_goal
+        8: collision
+        9: reached_goal
+      protrusion:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
+        3: reached_goal
+        4: no_safe_target
+        5: reached_goal
+        6: collision
+        7: reached_goal
+        8: collision
+        9: no_safe_target
+    rolling-hills:
+      normal:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
+        3: no_safe_target
+        4: reached_goal
+        5: unsafe_landing
+        6: no_safe_target
+        7: reached_goal
+        8: reached_goal
+        9: reached_goal
+      protrusion:
+        0: reached_goal
+        1: tipped
+        2: reached_goal
+        3: no_safe_target
+        4: reached_goal
+        5: unsafe_landing
+        6: no_safe_target
+        7: tipped
+        8: collision
+        9: tipped
+    valley-plateau:
+      normal:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
+        3: reached_goal
+        4: reached_goal
+        5: reached_goal
+        6: reached_goal
+        7: reached_goal
+        8: reached_goal
+        9: reached_goal
+      protrusion:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
+        3: reached_goal
+        4: reached_goal
+        5: reached_goal
+        6: reached_goal
+        7: reached_goal
+        8: reached_goal
+        9: reached_goal
+    crater-field:
+      normal:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
+        3: reached_goal
+        4: no_safe_target
+        5: reached_goal
+        6: reached_goal
+        7: reached_goal
+        8: reached_goal
+        9: no_safe_target
+      protrusion:
+        0: reached_goal
+        1: no_safe_target
+        2: no_safe_target
+        3: no_safe_target
+        4: reached_goal
+        5: reached_goal
+        6: no_safe_target
+        7: reached_goal
+        8: reached_goal
+        9: reached_goal
+    terraced-hill:
+      normal:
+        0: reached_goal
+        1: reached_goal
+        2: max_hops
+        3: reached_goal
+        4: no_safe_target
+        5: max_hops
+        6: max_hops
+        7: reached_goal
+        8: max_hops
+        9: reached_goal
+      protrusion:
+        0: max_hops
+        1: max_hops
+        2: no_safe_target
+        3: no_safe_target
+        4: max_hops
+        5: no_safe_target
+        6: no_safe_target
+        7: unsafe_landing
+        8: no_safe_target
+        9: no_safe_target
+    mars-hirise:
+      normal:
+        0: no_safe_target
+        1: reached_goal
+        2: no_safe_target
+        3: tipped
+        4: reached_goal
+        5: no_safe_target
+        6: reached_goal
+        7: tipped
+        8: reached_goal
+        9: reached_goal
+      protrusion:
+        0: tipped
+        1: tipped
+        2: unsafe_landing
+        3: reached_goal
+        4: unsafe_landing
+        5: unsafe_landing
+        6: unsafe_landing
+        7: unsafe_landing
+        8: tipped
+        9: reached_goal
+    apollo15:
+      normal:
+        0: unsafe_landing
+        1: reached_goal
+        2: unsafe_landing
+        3: no_safe_target
+        4: reached_goal
+        5: reached_goal
+        6: tipped
+        7: no_safe_target
+        8: tipped
+        9: tipped
+      protrusion:
+        0: unsafe_landing
+        1: no_safe_target
+        2: no_safe_target
+        3: reached_goal
+        4: tipped
+        5: no_safe_target
+        6: no_safe_target
+        7: out_of_bounds
+        8: no_safe_target
+        9: reached_goal
