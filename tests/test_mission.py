@@ -83,3 +83,19 @@ def test_no_safe_target_is_an_outcome_with_its_record(tmp_path: Path) -> None:
     assert record["hops"][-1]["outcome"] == "no_safe_target"
     assert json.loads((tmp_path / "record.json").read_text())["status"] == "no_safe_target"
     assert (tmp_path / "trajectory.png").is_file()
+
+
+def test_vision_mission_runs_the_real_loop(tmp_path: Path) -> None:
+    """The vision path through the mission loop (perceive -> plan on the reconstruction), reduced: a
+    perception or planning failure is an outcome, never a crash (a bug in the loop's vision branch
+    once crashed every vision mission while all stage tests passed)."""
+    cfg = load_scenario("flat-rocky", [*REDUCED, "perception.mode=vision", "max_hops=2",
+                                       "perception.vision.dense_width=160"])
+    record = run_mission(cfg, tmp_path, save_artifacts=False)
+    assert record["status"] in {"reached_goal", "max_hops", "perception_failed", "no_safe_target", "collision",
+                                "tipped", "unsafe_landing"}
+    assert record["n_hops"] >= 1
+    first = record["hops"][0]
+    assert first["perception"].get("status") in {"ok", "failed"}
+    if record["status"] != "perception_failed":
+        assert record["n_hops"] == 2 and record["hops"][1]["planner_used"] == "normal"

@@ -58,8 +58,7 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
         # perceive_oracle anchors the exact cloud on the launch estimate it was handed.
         offset = np.asarray(state.estimate, float) - np.asarray(hop.start_true, float)
         metrics["cloud_frame_offset"] = offset.tolist()
-        yaw_fix = float(np.radians(res.metrics.get("icp_yaw_deg", 0.0))) if res.metrics.get("icp_applied") else 0.0
-    return PerceivedHop(res, estimate, metrics, offset, yaw_fix)
+        return PerceivedHop(res, estimate, metrics, offset)
     return _perceive_vision(cfg, frames, hop, state, heading_rad, terrain, hop_dir)
 
 
