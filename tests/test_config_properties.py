@@ -10,9 +10,9 @@ from pathlib import Path
 from typing import Any
 
 import yaml
+from configwalk import config_leaves
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from pydantic import BaseModel
 
 from hopsim.config import ScenarioConfig, apply_overrides, load_scenario, scenario_from_dict
 from hopsim.errors import UserError
@@ -24,18 +24,7 @@ CROSS_FIELD = ("goal.x_m/goal.y_m", "start.x_m/start.y_m", "terrain.rocks.densit
                "terrain.resolution", "planner: ")
 
 
-def _leaves(model: type[BaseModel], prefix: str = "") -> list[str]:
-    out = []
-    for name, f in model.model_fields.items():
-        ann = f.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            out += _leaves(ann, f"{prefix}{name}.")
-        else:
-            out.append(prefix + name)
-    return out
-
-
-LEAVES = _leaves(ScenarioConfig)
+LEAVES = [path for path, _ in config_leaves(ScenarioConfig)]
 scalars = st.one_of(
     st.none(), st.booleans(), st.integers(-(2**70), 2**70),
     st.floats(allow_nan=True, allow_infinity=True), st.floats(-100, 100),

@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any, get_args
 
 import pytest
-from pydantic import BaseModel
+from configwalk import config_leaves
 
 from hopsim import cli
 from hopsim.config import ScenarioConfig, load_scenario
@@ -119,18 +119,8 @@ def test_internal_error_exits_1_with_a_log(monkeypatch: pytest.MonkeyPatch, caps
     log.unlink()
 
 
-def _float_fields(model: type[BaseModel], prefix: str = "") -> list[str]:
-    out = []
-    for name, f in model.model_fields.items():
-        ann = f.annotation
-        if isinstance(ann, type) and issubclass(ann, BaseModel):
-            out += _float_fields(ann, f"{prefix}{name}.")
-        elif ann is float or (isinstance(ann, types.UnionType) and float in get_args(ann)):
-            out.append(prefix + name)
-    return out
-
-
-FLOAT_FIELDS = _float_fields(ScenarioConfig)
+FLOAT_FIELDS = [path for path, ann in config_leaves(ScenarioConfig)
+                if ann is float or (isinstance(ann, types.UnionType) and float in get_args(ann))]
 
 
 def test_the_walk_finds_every_float_field() -> None:
