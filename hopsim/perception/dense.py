@@ -66,8 +66,11 @@ def sweep_depth(
     ones = np.ones_like(ref)
     scores = np.empty((len(inv_d), h, w), np.float32)
     for p, q in enumerate(inv_d):
-        per_view = np.full((max(len(srcs), 2), h, w), -1.0, np.float32)
-        for v, (src, T) in enumerate(zip(srcs, rel, strict=True)):
+        # The best two views' scores, kept as a running top-2 (a sort over the views cost half the
+        # sweep); -1 stands for a missing view, as before.
+        best1 = np.full((h, w), -1.0, np.float32)
+        best2 = np.full((h, w), -1.0, np.float32)
+        for src, T in zip(srcs, rel, strict=True):
             H = K @ (T[:3, :3] + np.outer(T[:3, 3], n) * q) @ Kinv
             # warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would
             # poison boxFilter's running sums along the whole row).
@@ -77,10 +80,11 @@ def sweep_depth(
             var_s = _box(warped * warped, k) - mu_s**2
             cov = _box(ref * warped, k) - mu_r * mu_s
             z = cov / np.sqrt(np.maximum(var_r * var_s, 1e-6))
-            per_view[v] = np.where(_box(inside, k) > 0.999, z, -1.0)
+            z = np.where(_box(inside, k) > 0.999, z, -1.0).astype(np.float32)
+            np.maximum(best2, np.minimum(best1, z), out=best2)
+            np.maximum(best1, z, out=best1)
         # Best two views averaged: robust to one occluded / out-of-view neighbour.
-        per_view.sort(axis=0)
-        scores[p] = 0.5 * (per_view[-1] + per_view[-2])
+        scores[p] = 0.5 * (best1 + best2)
     best = scores.argmax(0)
     rows, cols = np.indices((h, w))
     s0 = scores[best, rows, cols]
