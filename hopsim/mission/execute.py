@@ -14,7 +14,7 @@ from hopsim.planning.base import PlanContext, PlanResult, plan_context
 from hopsim.planning.bounce import BounceModel
 from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.render.camera import BodyCamera
-from hopsim.render.frames import FrameSet, PinholeIntrinsics
+from hopsim.render.frames import FlightInertial, FrameSet, PinholeIntrinsics
 from hopsim.robot.world import World
 from hopsim.sim import outcomes
 from hopsim.sim.aim import Aim, aim_and_turn
@@ -107,6 +107,7 @@ def execute_plan(world: World, camera: BodyCamera | None, plan: PlanResult, posi
             frames.frames.append(camera.capture(world.data, index, t, rng))
 
         yaw_est, yaw_err = estimator.update(world), estimator.yaw_error_rad(world)
+        body_at_rest = world.data.xmat[world.ids.rover_body].reshape(3, 3).copy()  # gyro stand-in (below)
         errors = launch_errors(world, hop_noise.speed_error_mps, hop_noise.elevation_error_rad,
                                hop_noise.azimuth_error_rad)
         hop = execute_hop(world, aim.speed_mps, errors, frame_interval_s=cfg.camera.frame_interval_s,
@@ -116,4 +117,21 @@ def execute_plan(world: World, camera: BodyCamera | None, plan: PlanResult, posi
         frames.cog_from_cam = hop.cog_from_cam  # with this hop's trim and tilt applied (they move the CoG)
         if hop.outcome != outcomes.STUCK:
             break
+    frames.inertial = flight_inertial(frames, hop, aim, body_at_rest, streams.draw_imu_speed_error())
     return Execution(aim, hop, frames, hop_noise, attempt + 1, yaw_est, yaw_err, position_est)
+
+
+def flight_inertial(frames: FrameSet, hop: HopResult, aim: Aim, body_at_rest: np.ndarray,
+                    speed_error_frac: float) -> FlightInertial:
+    """The IMU's account of the flight that vision checks its reconstruction against.
+
+    Simplifications standing in for sensors: the gyro's integrated rotation from rest to each frame
+    (under 3 s; the bias drifts < 0.01 deg in that time) is the true relative rotation, so the IMU's
+    up in a camera is the true one turned by the accelerometer's tilt error at rest (the sensed minus
+    the true attitude). The lift-off speed from integrating the accelerometer through the push is the
+    true one times (1 + a scale-factor error, ``noise.imu_speed_frac``).
+    """
+    sensed = aim.world_from_body_sensed if aim.world_from_body_sensed is not None else body_at_rest
+    up_world_as_sensed = body_at_rest @ sensed.T @ np.array([0.0, 0.0, 1.0])
+    up = {fr.name: fr.world_from_cam[:3, :3].T @ up_world_as_sensed for fr in frames.frames}
+    return FlightInertial(up, float(hop.liftoff_time_s), float(hop.speed_actual) * (1.0 + speed_error_frac))

@@ -12,7 +12,7 @@ import numpy as np
 
 from hopsim.sim.config import NoiseConfig
 
-_STREAMS = {"launch_speed": 1, "launch_angle": 2, "position": 3, "camera": 4, "retry": 5, "imu": 6}
+_STREAMS = {"launch_speed": 1, "launch_angle": 2, "position": 3, "camera": 4, "retry": 5, "imu": 6, "imu_speed": 7}
 
 
 @dataclass(frozen=True)
@@ -37,6 +37,10 @@ class NoiseStreams:
 
     def imu_rng(self) -> np.random.Generator:
         return self.rngs["imu"]
+
+    def draw_imu_speed_error(self) -> float:
+        """The relative error of one hop's IMU lift-off speed (one draw per executed hop)."""
+        return float(self.rngs["imu_speed"].normal()) * self.cfg.imu_speed_frac
 
     def draw(self) -> HopNoise:
         """One hop's errors; always consumes the same amount from each stream."""

@@ -82,6 +82,20 @@ class VisionConfig(Section):
         4.0, unit="m", doc="corrections larger than this are rejected, and the colour search range (bounces: <= 3.6 m)",
         gt=0,
     )
+    # --- bad-map checks (hopsim/perception/checks.py)
+    check_maps: bool = param(
+        True, unit="bool", doc="reject a reconstruction that fails a check (false: only record the checks)"
+    )
+    max_reprojection_px: float = param(
+        0.7, unit="px", doc="mean reprojection error above which a model is warped (good 0.25-0.35 px)", gt=0
+    )
+    max_gravity_vs_imu_deg: float = param(
+        1.5, unit="deg", doc="median angle between the fit's and the IMU's gravity in the cameras", gt=0
+    )
+    max_liftoff_speed_error: float = param(
+        0.015, unit="-", doc="relative disagreement of the fitted and the IMU's lift-off speed (bounds the "
+        "scale error)", gt=0,
+    )
     # --- retry
     retry_relaxed: bool = param(True, unit="bool", doc="retry a failed reconstruction once with relaxed settings")
 

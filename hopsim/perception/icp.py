@@ -25,7 +25,7 @@ the commanded yaw fails, the yaw is searched (:func:`_yaw_search`) and applied a
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -46,6 +46,8 @@ class IcpResult:
     num_points: int  # new-cloud points used in the last round
     coarse_ncc: float = float("nan")  # peak NCC of the colour (orthophoto) alignment; NaN = not run
     yaw_rad: float = 0.0  # turn about the caller's pivot, applied before the translation
+    # How well the data support the correction against dead reckoning (no correction): see _support
+    support: dict[str, float] = field(default_factory=dict)
 
 
 def overlap_center(
@@ -289,6 +291,7 @@ def correct_position(
         if r < rounds - 1:
             dist = max(dist * 0.5, cfg.icp_min_dist_m)
             half *= cfg.icp_section_growth
+    support = _support(tree, Q, N, P, t, dist, n_iter)
     reason = ""
     if fitness < cfg.icp_min_fitness:
         reason = f"fitness {fitness:.2f} < {cfg.icp_min_fitness}"
@@ -297,5 +300,40 @@ def correct_position(
     elif np.linalg.norm(t) > cfg.icp_max_correction_m:
         reason = f"correction {np.linalg.norm(t):.2f} m > {cfg.icp_max_correction_m}"
     if reason:
-        return IcpResult(False, reason, zero, fitness, rmse, n_iter, n_used)
-    return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak, yaw)
+        return IcpResult(False, reason, zero, fitness, rmse, n_iter, n_used, support=support)
+    return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak, yaw, support)
+
+
+def _support(tree, Q: np.ndarray, N: np.ndarray, P: np.ndarray, t: np.ndarray, dist: float,
+             n_iter: int) -> dict[str, float]:
+    """The alignment's support against dead reckoning, on the last round's section.
+
+    ``cost`` is the truncated point-to-plane cost (residuals capped at the correspondence distance,
+    unmatched points count the cap): the evidence each hypothesis leaves unexplained. ``cost_ratio`` =
+    cost(ICP) / cost(no correction); ``sigma_m`` = the per-axis standard errors of the translation from
+    the normal equations (large where the overlap's geometry does not fix an axis).
+    """
+    def cost(shift: np.ndarray) -> tuple[float, float]:
+        d, idx = tree.query(P + shift, distance_upper_bound=dist)
+        ok = np.isfinite(d)
+        r = np.zeros(len(P))
+        r[ok] = np.einsum("ij,ij->i", N[idx[ok]], Q[idx[ok]] - P[ok] - shift)
+        capped = np.where(ok, np.minimum(r**2, dist**2), dist**2)
+        return float(capped.mean()), float(ok.mean())
+
+    c_icp, _ = cost(t)
+    c_dr, fit_dr = cost(np.zeros(3))
+    d, idx = tree.query(P + t, distance_upper_bound=dist)
+    ok = np.isfinite(d)
+    n = N[idx[ok]]
+    res = np.einsum("ij,ij->i", n, Q[idx[ok]] - P[ok] - t)
+    sigma = np.full(3, np.inf)
+    if ok.sum() > 3:
+        try:
+            cov = np.linalg.inv(n.T @ n) * float(res @ res) / max(int(ok.sum()) - 3, 1)
+            sigma = np.sqrt(np.clip(np.diag(cov), 0, None))
+        except np.linalg.LinAlgError:
+            pass
+    return {"cost_ratio": c_icp / c_dr if c_dr > 0 else 1.0, "dr_fitness": fit_dr,
+            "sigma_x_m": float(sigma[0]), "sigma_y_m": float(sigma[1]), "sigma_z_m": float(sigma[2]),
+            "correction_m": float(np.linalg.norm(t))}

@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hopsim.perception.checks import failed_checks_reason, reconstruction_checks
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig
 from hopsim.perception.dense import reconstruct_dense
@@ -60,9 +62,11 @@ def _sfm_and_fit(
     gravity: float,
     work_dir: Path,
     relaxed: bool,
+    check_values: dict[str, float],
     remap_only: bool = False,
 ) -> tuple[SfmResult, ScaleResult | None, str, float]:
-    """SfM then the parabola fit; returns (sfm, fit or None, failure reason or "", fit seconds).
+    """SfM, the parabola fit and the bad-map checks; returns (sfm, fit or None, failure reason or "",
+    fit seconds). The checks' values of this try are put into ``check_values``.
 
     ``remap_only``: keep the features and matches already in ``work_dir/database.db`` and only rerun
     the (relaxed) incremental mapping.
@@ -90,7 +94,95 @@ def _sfm_and_fit(
     fit = fit_trajectory(
         times, poses, frames.cog_from_cam, gravity, heading_rad, launch, vc, sfm.world_from_cam[first.name]
     )
-    return sfm, fit, "" if fit.ok else fit.reason, time.perf_counter() - t0
+    if not fit.ok:
+        return sfm, fit, fit.reason, time.perf_counter() - t0
+    checks = reconstruction_checks(fit, sfm.world_from_cam, sfm.mean_reproj_error_px, frames.inertial, gravity, vc)
+    check_values.clear()
+    check_values.update({f"check_{c.name}": c.value for c in checks})
+    reason = failed_checks_reason(checks) if vc.check_maps else ""
+    return sfm, fit, reason, time.perf_counter() - t0
+
+
+@dataclass
+class _Hop:
+    """What one hop's perception steps hand each other."""
+
+    frames: FrameSet
+    launch: np.ndarray  # (3,) launch estimate (t = 0 CoG), world
+    heading_rad: float
+    cfg: PerceptionConfig
+    gravity_mps2: float
+    work_dir: Path
+    metrics: dict = field(default_factory=dict)
+    timing: dict[str, float] = field(default_factory=dict)
+
+
+_REASON_KEYS = {"first": "first_try_reason", "remap": "remap_reason", "full": "full_reason"}
+
+
+def _reconstruct(hop: _Hop, names: list[str]) -> tuple[SfmResult, ScaleResult | None, str]:
+    """SfM + fit + checks, with the retry ladder: the same matches remapped with relaxed thresholds
+    (a few seconds), then fully relaxed SfM (upsampled SIFT, 2x features and overlap: ~4x SfM)."""
+    vc = hop.cfg.vision
+    checks: dict[str, float] = {}
+    tries = [("first", False, False)] + ([("remap", True, True), ("full", True, False)] if vc.retry_relaxed else [])
+    hop.timing["sfm"] = hop.timing["scale"] = 0.0
+    hop.metrics["retried"] = False
+    for k, (label, relaxed, remap_only) in enumerate(tries):
+        sfm, fit, reason, t_fit = _sfm_and_fit(hop.frames, names, hop.launch, hop.heading_rad, hop.cfg,
+                                               hop.gravity_mps2, hop.work_dir, relaxed, checks, remap_only)
+        hop.timing["sfm"] += sfm.seconds
+        hop.timing["scale"] += t_fit
+        hop.metrics.update(checks)
+        if k:
+            hop.metrics["retried"], hop.metrics["retry"] = True, label
+        if not reason:
+            break
+        hop.metrics[_REASON_KEYS[label]] = reason
+    hop.metrics.update(num_registered=sfm.num_registered, mean_reproj_error_px=sfm.mean_reproj_error_px,
+                       num_sparse_points=len(sfm.points))
+    return sfm, fit, reason
+
+
+def _align_to_previous(hop: _Hop, prev_cloud: PointCloud, cloud: PointCloud, landing: np.ndarray,
+                       poses_w: list[np.ndarray]) -> tuple[PointCloud, np.ndarray, list[np.ndarray], np.ndarray]:
+    """ICP against the previous hop's cloud; returns the cloud, landing, poses and the correction."""
+    vc = hop.cfg.vision
+    t0 = time.perf_counter()
+    # Both hops see the ground around the new launch point (the old one on its descent): align there.
+    center = overlap_center(prev_cloud, cloud, hop.launch, hop.heading_rad, vc)
+    icp = correct_position(prev_cloud, cloud, center, vc, pivot=hop.launch)
+    hop.timing["icp"] = time.perf_counter() - t0
+    hop.metrics.update(
+        icp_applied=icp.applied, icp_reason=icp.reason, icp_fitness=icp.fitness, icp_rmse_m=icp.rmse_m,
+        icp_translation=icp.translation.tolist(), icp_coarse_ncc=icp.coarse_ncc,
+        icp_yaw_deg=float(np.degrees(icp.yaw_rad)), **{f"icp_{k}": v for k, v in icp.support.items()},
+    )
+    if not icp.applied:
+        return cloud, landing, poses_w, np.zeros(3)
+    # x -> R (x - launch) + launch + t: the yaw (usually 0) turns about the launch point.
+    R, t, launch = yaw_matrix(icp.yaw_rad), icp.translation, hop.launch
+    moved = []
+    for T in poses_w:
+        M = np.eye(4)
+        M[:3, :3] = R @ T[:3, :3]
+        M[:3, 3] = R @ (T[:3, 3] - launch) + launch + t
+        moved.append(M)
+    cloud = rotated_about(cloud, icp.yaw_rad, launch).translated(t)
+    return cloud, R @ (landing - launch) + launch + t, moved, t
+
+
+def _write_outputs(hop: _Hop, cloud: PointCloud, reg: list, poses_w: list[np.ndarray], fit: ScaleResult,
+                   correction: np.ndarray) -> None:
+    cloud.save_ply(hop.work_dir / "cloud.ply")
+    poses = {
+        "world_from_cam": {fr.name: T.tolist() for fr, T in zip(reg, poses_w, strict=True)},
+        "time_s": {fr.name: fr.time_s for fr in reg},
+        "scale_m_per_unit": fit.scale_m_per_unit,
+        "gravity_dir_sfm": fit.gravity_dir_sfm.tolist() if fit.gravity_dir_sfm is not None else None,
+        "icp_correction": correction.tolist(),
+    }
+    (hop.work_dir / POSES_FILE).write_text(json.dumps(poses, indent=1))
 
 
 def perceive_vision(
@@ -109,126 +201,50 @@ def perceive_vision(
     frame's heading is fixed by ``heading_rad`` (the rover's gyro-integrated body-yaw estimate at release:
     the body axis in the first frame is put on it). With ``prev_cloud``
     (the previous hop's cloud) the position is corrected by ICP; the correction is in metrics.
+    A reconstruction that fails a check (hopsim/perception/checks.py) after its retries is "failed".
     """
     t_start = time.perf_counter()
-    work_dir = Path(work_dir)
-    work_dir.mkdir(parents=True, exist_ok=True)
-    launch = np.asarray(launch_estimate, float)
+    hop = _Hop(frames, np.asarray(launch_estimate, float), heading_rad, cfg, gravity_mps2, Path(work_dir))
+    hop.work_dir.mkdir(parents=True, exist_ok=True)
     vc = cfg.vision
-    timing: dict[str, float] = {}
-    names = _write_images(frames, work_dir / "images")
-    metrics: dict = {"num_images": len(names)}
-    if len(names) < vc.min_registered:
-        return PerceptionResult("failed", PointCloud.empty(), None, f"only {len(names)} frames", metrics, timing)
 
-    sfm, fit, reason, t_fit = _sfm_and_fit(frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, False)
-    timing["sfm"], timing["scale"] = sfm.seconds, t_fit
-    metrics["retried"] = False
-    if reason and vc.retry_relaxed:
-        metrics["first_try_reason"] = reason
-        metrics["retried"] = True
-        # Cheap retry first: the features and matches stand, only the mapper's thresholds are relaxed
-        # (a few seconds); the full relaxed run (upsampled SIFT, 2x features and overlap) costs ~4x SfM.
-        sfm, fit, reason, t_fit = _sfm_and_fit(
-            frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, True, remap_only=True
-        )
-        timing["sfm"] += sfm.seconds
-        timing["scale"] += t_fit
-        metrics["retry"] = "remap"
-        if reason:
-            metrics["remap_reason"] = reason
-            metrics["retry"] = "full"
-            sfm, fit, reason, t_fit = _sfm_and_fit(
-                frames, names, launch, heading_rad, cfg, gravity_mps2, work_dir, True
-            )
-            timing["sfm"] += sfm.seconds
-            timing["scale"] += t_fit
-    metrics.update(
-        num_registered=sfm.num_registered,
-        mean_reproj_error_px=sfm.mean_reproj_error_px,
-        num_sparse_points=len(sfm.points),
-    )
+    def failed(reason: str) -> PerceptionResult:
+        hop.timing["total"] = time.perf_counter() - t_start
+        return PerceptionResult("failed", PointCloud.empty(), None, reason, hop.metrics, hop.timing)
+
+    names = _write_images(frames, hop.work_dir / "images")
+    hop.metrics["num_images"] = len(names)
+    if len(names) < vc.min_registered:
+        return failed(f"only {len(names)} frames")
+    sfm, fit, reason = _reconstruct(hop, names)
     if reason or fit is None:
-        timing["total"] = time.perf_counter() - t_start
-        return PerceptionResult("failed", PointCloud.empty(), None, reason, metrics, timing)
+        return failed(reason or "no fit")
 
     reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam]
     poses_w = [fit.pose_to_world(sfm.world_from_cam[fr.name]) for fr in reg]
-    sparse_w = fit.points_to_world(sfm.points)
-    metrics.update(
-        scale_m_per_unit=fit.scale_m_per_unit,
-        fit_rms_m=fit.rms_residual_m,
-        curvature_snr=fit.curvature_snr,
-        v0_estimate=fit.v0_world.tolist(),
-    )
-
-    dense = reconstruct_dense(
-        [fr.image for fr in reg], [fr.name for fr in reg], frames.intrinsics, poses_w, sparse_w, cfg
-    )
-    timing.update({f"dense_{k}": v for k, v in dense.timing_s.items()})
+    hop.metrics.update(scale_m_per_unit=fit.scale_m_per_unit, fit_rms_m=fit.rms_residual_m,
+                       curvature_snr=fit.curvature_snr, v0_estimate=fit.v0_world.tolist())
+    dense = reconstruct_dense([fr.image for fr in reg], [fr.name for fr in reg], frames.intrinsics, poses_w,
+                              fit.points_to_world(sfm.points), cfg)
+    hop.timing.update({f"dense_{k}": v for k, v in dense.timing_s.items()})
     if not dense.ok:
-        timing["total"] = time.perf_counter() - t_start
-        return PerceptionResult("failed", PointCloud.empty(), None, dense.reason, metrics, timing)
+        return failed(dense.reason)
     cloud = dense.cloud
 
     t0 = time.perf_counter()
     interval = float(np.median(np.diff([f.time_s for f in frames.frames]))) if len(frames.frames) > 1 else 0.1
     landing, t_land, method = predict_landing(fit, _cloud_ground(cloud), reg[-1].time_s, gravity_mps2, interval)
-    timing["landing"] = time.perf_counter() - t0
-    metrics.update(
-        landing_method=method,
-        flight_time_estimate_s=t_land,
-        landing_before_icp=landing.tolist(),
-        launch_before_icp=launch.tolist(),
-    )
-
+    hop.timing["landing"] = time.perf_counter() - t0
+    hop.metrics.update(landing_method=method, flight_time_estimate_s=t_land, landing_before_icp=landing.tolist(),
+                       launch_before_icp=hop.launch.tolist())
     correction = np.zeros(3)
     if prev_cloud is not None and vc.icp_enabled and len(prev_cloud):
-        t0 = time.perf_counter()
-        # Both hops see the ground around the new launch point (the old one on its descent): align there.
-        center = overlap_center(prev_cloud, cloud, launch, heading_rad, vc)
-        icp = correct_position(prev_cloud, cloud, center, vc, pivot=launch)
-        timing["icp"] = time.perf_counter() - t0
-        metrics.update(
-            icp_applied=icp.applied,
-            icp_reason=icp.reason,
-            icp_fitness=icp.fitness,
-            icp_rmse_m=icp.rmse_m,
-            icp_translation=icp.translation.tolist(),
-            icp_coarse_ncc=icp.coarse_ncc,
-        )
-        metrics["icp_yaw_deg"] = float(np.degrees(icp.yaw_rad))
-        if icp.applied:
-            # x -> R (x - launch) + launch + t: the yaw (usually 0) turns about the launch point.
-            R = yaw_matrix(icp.yaw_rad)
-            correction = icp.translation
-            cloud = rotated_about(cloud, icp.yaw_rad, launch).translated(correction)
-            landing = R @ (landing - launch) + launch + correction
-            moved = []
-            for T in poses_w:
-                M = np.eye(4)
-                M[:3, :3] = R @ T[:3, :3]
-                M[:3, 3] = R @ (T[:3, 3] - launch) + launch + correction
-                moved.append(M)
-            poses_w = moved
-    metrics["launch_corrected"] = (launch + correction).tolist()
-
-    cloud.save_ply(work_dir / "cloud.ply")
-    (work_dir / POSES_FILE).write_text(
-        json.dumps(
-            {
-                "world_from_cam": {fr.name: T.tolist() for fr, T in zip(reg, poses_w, strict=True)},
-                "time_s": {fr.name: fr.time_s for fr in reg},
-                "scale_m_per_unit": fit.scale_m_per_unit,
-                "gravity_dir_sfm": fit.gravity_dir_sfm.tolist(),
-                "icp_correction": correction.tolist(),
-            },
-            indent=1,
-        )
-    )
-    metrics["num_points"] = len(cloud)
-    timing["total"] = time.perf_counter() - t_start
-    return PerceptionResult("ok", cloud, landing, "", metrics, timing)
+        cloud, landing, poses_w, correction = _align_to_previous(hop, prev_cloud, cloud, landing, poses_w)
+    hop.metrics["launch_corrected"] = (hop.launch + correction).tolist()
+    _write_outputs(hop, cloud, reg, poses_w, fit, correction)
+    hop.metrics["num_points"] = len(cloud)
+    hop.timing["total"] = time.perf_counter() - t_start
+    return PerceptionResult("ok", cloud, landing, "", hop.metrics, hop.timing)
 
 
 def load_estimated_poses(work_dir: Path) -> dict[str, np.ndarray]:

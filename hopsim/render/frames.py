@@ -54,12 +54,28 @@ class Frame:
 
 
 @dataclass
+class FlightInertial:
+    """What the rover's IMU tells of one flight, for checking a reconstruction against (never the truth).
+
+    ``up_in_camera``: per frame name, world "up" in that camera's frame as the IMU knows it: the
+    accelerometer's tilt at rest before the push (with its error) carried to the frame by the gyro.
+    ``liftoff_speed_mps``: |CoG velocity| when the push ended, from integrating the accelerometer;
+    ``liftoff_time_s``: when the specific force fell to zero (s after release).
+    """
+
+    up_in_camera: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) unit
+    liftoff_time_s: float = float("nan")
+    liftoff_speed_mps: float = float("nan")
+
+
+@dataclass
 class FrameSet:
     """All frames of one flight plus what is needed to reconstruct from them."""
 
     intrinsics: PinholeIntrinsics
     frames: list[Frame] = field(default_factory=list)
     cog_from_cam: np.ndarray = field(default_factory=lambda: np.eye(4))  # camera pose in the body (CoG) frame
+    inertial: FlightInertial | None = None  # the IMU's view of the flight (None: not sensed)
 
     def save(self, directory: Path, *, save_depth: bool = False) -> None:
         """Write PNGs and ``frames.json`` (intrinsics, times, true poses) to ``directory``."""

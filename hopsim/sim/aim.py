@@ -35,6 +35,7 @@ class Aim:
     reachable: bool  # False: the target needs more than the spring's top speed (speed is clipped)
     turn: TurnResult
     position_est: np.ndarray  # (3,) CoG estimate after the turn (it pivots about the foot)
+    world_from_body_sensed: np.ndarray | None = None  # (3, 3) the last sensed attitude at rest (IMU)
 
 
 def sensed_launch_attitude(world: World, estimator: AttitudeEstimator) -> LaunchAttitude:
@@ -99,4 +100,5 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
     reachable = bool(np.isfinite(v) and v <= max_speed_mps)
     if not np.isfinite(v):  # below the ascending branch's reach: hop as far as the flat range allows
         v = float(launch_speed(distance, el, world.gravity_mps2, 0.0))
-    return Aim(float(turn.heading_final_rad), az, el, float(min(v, max_speed_mps)), reachable, turn, position_est)
+    return Aim(float(turn.heading_final_rad), az, el, float(min(v, max_speed_mps)), reachable, turn, position_est,
+               np.asarray(R, float).copy())

@@ -40,6 +40,10 @@ class NoiseConfig(Section):
     imu_tilt_deg: float = param(
         0.2, unit="deg", ge=0, le=10,
         doc="error per axis of the attitude the accelerometer senses at rest (MEMS bias of ~3 mg)")
+    imu_speed_frac: float = param(
+        0.003, unit="-", ge=0, le=0.2,
+        doc="relative error of the lift-off speed from integrating the accelerometer through the push "
+            "(MEMS scale-factor error); vision checks the parabola's scale against it")
     gyro_bias_deg_per_h: float = param(
         10.0, unit="deg/h", ge=0, doc="1-σ of the gyro's constant yaw-rate bias, drawn once per mission (MEMS grade)")
     gyro_arw_deg_per_sqrt_h: float = param(

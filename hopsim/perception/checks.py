@@ -1,0 +1,91 @@
+"""Is this reconstruction good enough to plan on? Checks from the rover's own data, never the truth.
+
+A warped, mis-scaled or mis-levelled SfM model still yields a parabola and a cloud; planned on, it
+sends the rover onto slopes it believes flat. Each check compares the reconstruction with something
+it was not fitted to:
+
+- ``gravity_vs_imu_deg``: the gravity direction the parabola fit puts in each camera against the
+  IMU's (the accelerometer's tilt at rest, carried to the frame by the gyro). Median over frames.
+- ``liftoff_speed_error``: the fitted parabola's speed at lift-off against the accelerometer's
+  integration of the push (relative). The speed scales with the map, so this bounds the scale error.
+- ``reprojection_px``: COLMAP's mean reprojection error; good hop models have 0.25-0.35 px, warped
+  ones 1.1-1.3 px (hopsim/perception/sfm.py).
+
+The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_liftoff_speed_error``,
+``max_reprojection_px``); a failed check makes the pipeline retry with other SfM settings, then end
+the hop as ``perception_failed``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from hopsim.perception.config import VisionConfig
+from hopsim.perception.scale import ScaleResult
+from hopsim.render.frames import FlightInertial
+
+
+@dataclass(frozen=True)
+class MapCheck:
+    """One check of a reconstruction: its value against its limit (NaN value: could not be checked)."""
+
+    name: str
+    value: float
+    limit: float
+
+    @property
+    def passed(self) -> bool:
+        return not (self.value > self.limit)  # NaN (no data for the check) passes: nothing contradicts
+
+    def describe(self) -> str:
+        return f"{self.name} {self.value:.3g} > {self.limit:.3g}"
+
+
+def gravity_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.ndarray], inertial: FlightInertial) -> float:
+    """Median angle between the fit's and the IMU's up direction in the registered cameras, deg."""
+    assert fit.R_world_from_sfm is not None
+    z = np.array([0.0, 0.0, 1.0])
+    angles = []
+    for name, T in world_from_cam_sfm.items():
+        imu_up = inertial.up_in_camera.get(name)
+        if imu_up is None:
+            continue
+        fit_up = (fit.R_world_from_sfm @ T[:3, :3]).T @ z
+        angles.append(np.degrees(np.arccos(np.clip(float(fit_up @ imu_up), -1.0, 1.0))))
+    return float(np.median(angles)) if angles else float("nan")
+
+
+def liftoff_speed_error(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> float:
+    """|fitted speed at lift-off / IMU lift-off speed - 1|; NaN when the IMU gave no speed."""
+    assert fit.v0_world is not None
+    if not (np.isfinite(inertial.liftoff_speed_mps) and inertial.liftoff_speed_mps > 0):
+        return float("nan")
+    t = inertial.liftoff_time_s if np.isfinite(inertial.liftoff_time_s) else 0.0
+    v = fit.v0_world + np.array([0.0, 0.0, -gravity_mps2]) * t
+    return float(abs(np.linalg.norm(v) / inertial.liftoff_speed_mps - 1.0))
+
+
+def reconstruction_checks(
+    fit: ScaleResult,
+    world_from_cam_sfm: dict[str, np.ndarray],
+    mean_reprojection_px: float,
+    inertial: FlightInertial | None,
+    gravity_mps2: float,
+    cfg: VisionConfig,
+) -> list[MapCheck]:
+    """All checks of one fitted reconstruction (the IMU checks only when the flight was sensed)."""
+    checks = [MapCheck("reprojection_px", float(mean_reprojection_px), cfg.max_reprojection_px)]
+    if inertial is not None:
+        checks.append(MapCheck("gravity_vs_imu_deg", gravity_vs_imu_deg(fit, world_from_cam_sfm, inertial),
+                               cfg.max_gravity_vs_imu_deg))
+        checks.append(MapCheck("liftoff_speed_error", liftoff_speed_error(fit, inertial, gravity_mps2),
+                               cfg.max_liftoff_speed_error))
+    return checks
+
+
+def failed_checks_reason(checks: list[MapCheck]) -> str:
+    """'' when all pass, else a one-line reason naming every failed check."""
+    bad = [c.describe() for c in checks if not c.passed]
+    return "bad map: " + "; ".join(bad) if bad else ""
