@@ -135,7 +135,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
     mw = build_mission_world(cfg)
     terrain, world, ctx, max_speed, judge_slope = mw.terrain, mw.world, mw.ctx, mw.max_speed_mps, mw.judge_slope
     place_rover(world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
-    camera = BodyCamera(world.model, cfg.camera, with_depth=cfg.perception.mode == "oracle")
+    camera = BodyCamera(world.model, cfg.camera, with_depth=True)  # vision: depth for the oracle coverage (evaluation)
     noise_streams = NoiseStreams(cfg.seed, cfg.noise)
     estimator = start_estimator(world, cfg, noise_streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
     planners = GoalAwarePlanners(cfg, ctx)

@@ -105,5 +105,22 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
     # The cloud is anchored on the ICP-corrected launch point (ICP's small yaw is not modelled).
     offset = launch_corrected - np.asarray(hop.start_true, float)
     metrics["cloud_frame_offset"] = offset.tolist()
+    metrics.update(_coverage_metrics(cfg, frames, res.cloud.points - offset, hop.rest_true))
     yaw_fix = float(np.radians(res.metrics.get("icp_yaw_deg", 0.0))) if res.metrics.get("icp_applied") else 0.0
     return PerceivedHop(res, estimate, metrics, offset, yaw_fix)
+
+
+def _coverage_metrics(cfg: ScenarioConfig, frames: FrameSet, points_true_frame: np.ndarray,
+                      rest_true: np.ndarray) -> dict[str, float]:
+    """Evaluation: how much of the next hop's annulus the vision map covers, and the oracle's cover
+    from the same frames (the upper bound the camera allows)."""
+    from hopsim.perception.metrics import annulus_coverage, oracle_points
+
+    d_min, d_max = cfg.planner.d_min_m, cfg.planner.d_max_m
+    m = {"annulus_coverage": annulus_coverage(points_true_frame, rest_true, d_min, d_max)}
+    truth = oracle_points(frames, cfg.perception.max_range_m)
+    if len(truth):
+        m["annulus_coverage_oracle"] = annulus_coverage(truth, rest_true, d_min, d_max)
+        m["annulus_coverage_ratio"] = (m["annulus_coverage"] / m["annulus_coverage_oracle"]
+                                       if m["annulus_coverage_oracle"] > 0 else float("nan"))
+    return m

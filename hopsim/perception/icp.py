@@ -304,14 +304,18 @@ def correct_position(
     return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak, yaw, support)
 
 
+SUPPORT_NOISE_M = 0.01  # m: the dense cloud's surface noise (median distance to the truth 1.3-2.2 cm)
+
+
 def _support(tree, Q: np.ndarray, N: np.ndarray, P: np.ndarray, t: np.ndarray, dist: float,
              n_iter: int) -> dict[str, float]:
     """The alignment's support against dead reckoning, on the last round's section.
 
     ``cost`` is the truncated point-to-plane cost (residuals capped at the correspondence distance,
     unmatched points count the cap): the evidence each hypothesis leaves unexplained. ``cost_ratio`` =
-    cost(ICP) / cost(no correction); ``sigma_m`` = the per-axis standard errors of the translation from
-    the normal equations (large where the overlap's geometry does not fix an axis).
+    cost(ICP) / cost(no correction), each plus the square of ``SUPPORT_NOISE_M``; ``sigma_*_m`` = the
+    per-axis standard errors of the translation from the normal equations (large where the overlap's
+    geometry does not fix an axis).
     """
     def cost(shift: np.ndarray) -> tuple[float, float]:
         d, idx = tree.query(P + shift, distance_upper_bound=dist)
@@ -334,6 +338,7 @@ def _support(tree, Q: np.ndarray, N: np.ndarray, P: np.ndarray, t: np.ndarray, d
             sigma = np.sqrt(np.clip(np.diag(cov), 0, None))
         except np.linalg.LinAlgError:
             pass
-    return {"cost_ratio": c_icp / c_dr if c_dr > 0 else 1.0, "dr_fitness": fit_dr,
+    floor = SUPPORT_NOISE_M**2  # below the cloud's noise two hypotheses explain the data equally well
+    return {"cost_ratio": (c_icp + floor) / (c_dr + floor), "dr_fitness": fit_dr,
             "sigma_x_m": float(sigma[0]), "sigma_y_m": float(sigma[1]), "sigma_z_m": float(sigma[2]),
             "correction_m": float(np.linalg.norm(t))}

@@ -140,3 +140,33 @@ def vision_metrics(
             m["landing_error_after_icp_m"] = float(np.linalg.norm(result.landing_estimate - tl))
     m["timing_s"] = dict(result.timing_s)
     return m
+
+
+def annulus_coverage(points_xy: np.ndarray, center_xy: np.ndarray, d_min_m: float, d_max_m: float,
+                     reach_m: float = 0.25, cell_m: float = 0.1) -> float:
+    """Fraction of the annulus d_min..d_max around ``center_xy`` within ``reach_m`` of a point.
+
+    The area the next hop can target that the map has actually observed (the pyramid's coarse fill
+    reaches further, but an unobserved pixel is unsafe). Sampled on a ``cell_m`` grid.
+    """
+    from scipy.spatial import cKDTree
+
+    c = np.asarray(center_xy, float)[:2]
+    ax = np.arange(-d_max_m, d_max_m + cell_m / 2, cell_m)
+    gx, gy = np.meshgrid(ax, ax)
+    r = np.hypot(gx, gy).ravel()
+    cells = np.stack([gx.ravel(), gy.ravel()], 1)[(r >= d_min_m) & (r <= d_max_m)] + c
+    if len(points_xy) == 0 or len(cells) == 0:
+        return 0.0
+    hit = cKDTree(np.asarray(points_xy, float)[:, :2]).query(cells, distance_upper_bound=reach_m)[0] < np.inf
+    return float(hit.mean())
+
+
+def oracle_points(frames: FrameSet, max_range_m: float, stride: int = 2) -> np.ndarray:
+    """The true world points the camera saw in this flight (rendered depth, true poses), (N, 3)."""
+    from hopsim.perception.oracle import backproject
+
+    K = frames.intrinsics.matrix
+    pts = [backproject(f.depth, f.image, K, f.world_from_cam, stride, max_range_m)[0]
+           for f in frames.frames if f.depth is not None]
+    return np.concatenate(pts) if pts else np.zeros((0, 3))
