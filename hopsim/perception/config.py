@@ -51,6 +51,9 @@ class VisionConfig(Section):
     dense_stride: int = param(1, unit="frames", doc="compute a depth map for every Nth registered frame", ge=1)
     tsdf_voxel_m: float = param(0.04, unit="m", doc="TSDF voxel size", gt=0)
     tsdf_trunc_voxels: float = param(4.0, unit="voxels", doc="TSDF truncation distance in voxels", gt=0)
+    normal_max_nn: int = param(
+        200, unit="points", doc="neighbours a dense point's PCA normal uses at most (within normal_radius_m)", ge=3
+    )
     tsdf_min_weight: float = param(2.0, unit="-", doc="TSDF weight needed to extract a surface point", ge=0)
     # --- ICP (hopsim/perception/icp.py)
     icp_enabled: bool = param(True, unit="bool", doc="correct the launch estimate by aligning to the previous hop")

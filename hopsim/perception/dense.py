@@ -172,7 +172,8 @@ def fuse_tsdf(
     return pts, np.clip(cols, 0, 1)
 
 
-def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float) -> PointCloud:
+def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float,
+                       max_nn: int = 200) -> PointCloud:
     """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z)."""
     import open3d as o3d
 
@@ -182,8 +183,8 @@ def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, r
     pcd = pcd.voxel_down_sample(voxel_m)
     if len(pcd.points) < 3:
         return PointCloud.empty()
-    # max_nn bounds the cost; at 5 cm spacing 0.5 m holds ~300 points, 200 of them span most of it.
-    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=200))
+    # max_nn bounds the cost: a 0.15 m ball on ground sampled every 5 cm holds ~30 points.
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=max_nn))
     nrm = np.asarray(pcd.normals).copy()
     nrm[nrm[:, 2] < 0] *= -1  # the world frame is gravity-aligned: up = +z
     return PointCloud(np.asarray(pcd.points).copy(), nrm, np.asarray(pcd.colors).copy())
@@ -233,7 +234,7 @@ def reconstruct_dense(
     depths = consistency_filter(depths, K, cfw, vc.consistency_rel)
     pts, cols = fuse_tsdf(depths, rgb, K, cfw, vc, cfg.max_range_m)
     t2 = time.perf_counter()
-    cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m)
+    cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m, vc.normal_max_nn)
     t3 = time.perf_counter()
     timing = {"depth_maps": t1 - t0, "fusion": t2 - t1, "normals": t3 - t2}
     if len(cloud) == 0:
