@@ -50,10 +50,22 @@ def _gray(a: np.ndarray, colormap: int | None = None) -> np.ndarray:
 
 
 def _label(img: np.ndarray, text: str, row: int = 0) -> np.ndarray:
+    """White text with a black halo. The halo is the text's own mask dilated, not a thicker putText:
+    OpenCV advances each Hershey glyph by the stroke thickness, so a thick outline drifts right of
+    the thin text and shows as a stray last letter ("flat areaa", "m/ss")."""
     scale = max(img.shape[0] / 800.0, 0.4)
     y = int((24 + 26 * row) * scale)
-    cv2.putText(img, text, (8, y), cv2.FONT_HERSHEY_SIMPLEX, 0.6 * scale, (0, 0, 0), 4, cv2.LINE_AA)
-    cv2.putText(img, text, (8, y), cv2.FONT_HERSHEY_SIMPLEX, 0.6 * scale, (255, 255, 255), 1, cv2.LINE_AA)
+    (_, th), base = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, 0.6 * scale, 1)
+    top, bottom = max(y - th - 4, 0), min(y + base + 4, img.shape[0])  # only the label's band is touched
+    if bottom <= top:
+        return img
+    band = img[top:bottom]
+    mask = np.zeros(band.shape[:2], np.uint8)
+    cv2.putText(mask, text, (8, y - top), cv2.FONT_HERSHEY_SIMPLEX, 0.6 * scale, 255, 1, cv2.LINE_AA)
+    halo = cv2.dilate(mask, np.ones((3, 3), np.uint8))
+    for m, value in ((halo, 0.0), (mask, 255.0)):  # anti-aliased: blend by the mask's coverage
+        a = (m.astype(np.float32) / 255.0)[:, :, None]
+        band[:] = (band * (1.0 - a) + value * a).astype(np.uint8)
     return img
 
 
