@@ -77,6 +77,9 @@ def cmd_run(args: argparse.Namespace) -> int:
     print(f"status: {record['status']} after {record['n_hops']} hops, "
           f"{record['final_distance_to_goal']:.2f} m from the goal, {record['wall_time_s']:.1f} s")
     print(f"outputs: {out}/record.json, {out}/trajectory.png, {out}/hop_XX/")
+    from hopsim.report.mission_page import write_mission_page
+
+    print(f"mission page: {write_mission_page(out)}")
     return 0
 
 

@@ -88,7 +88,7 @@ def add_batch_parsers(subparsers: Any) -> None:
     p.set_defaults(func=_batch)
 
     p = subparsers.add_parser("export", help="export a run's missions and hops tables")
-    p.add_argument("run_dir", metavar="RUN_DIR")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a batch run directory or one mission's (hopsim run --out)")
     p.add_argument("--format", default="csv", help="csv | parquet")
     p.add_argument("--out", default=None, help="output directory (default RUN_DIR/export)")
     p.set_defaults(func=_export)
@@ -106,8 +106,8 @@ def add_batch_parsers(subparsers: Any) -> None:
                    help="directory for the comparison files (default: RUN_DIR, or RUN_B for two runs)")
     p.set_defaults(func=_compare)
 
-    p = subparsers.add_parser("report", help="self-contained HTML report of a run")
-    p.add_argument("run_dir", metavar="RUN_DIR")
+    p = subparsers.add_parser("report", help="self-contained HTML page of a batch run or of one mission")
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a batch run directory or one mission's (hopsim run --out)")
     p.add_argument("--out", default=None, help="HTML path (default RUN_DIR/report.html)")
     p.add_argument("--sample-seeds", type=int, default=3, help="seeds per scenario with trajectory plots")
     p.set_defaults(func=_report)

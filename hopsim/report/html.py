@@ -6,7 +6,6 @@ nothing is loaded from outside the file, so the report can be mailed or archived
 
 from __future__ import annotations
 
-import base64
 import html
 from pathlib import Path
 from typing import Any
@@ -15,25 +14,10 @@ from hopsim.batch.compare import Comparison, compare_store, pair_rows, table_row
 from hopsim.batch.spec import MissionKey
 from hopsim.batch.store import open_run
 from hopsim.report import plots
-
-CSS = """
-body{font-family:system-ui,sans-serif;margin:2em;max-width:1200px;color:#222}
-table{border-collapse:collapse;margin:1em 0;font-size:90%}
-th,td{border:1px solid #ccc;padding:3px 8px;text-align:left}
-th{background:#f0f0f0} img{max-width:100%} .fig{margin:1em 0}
-details{margin:0.5em 0} code{background:#f5f5f5;padding:0 3px}
-"""
-
-
-def _img(png: bytes, alt: str) -> str:
-    data = base64.b64encode(png).decode("ascii")
-    return f'<div class="fig"><img alt="{html.escape(alt)}" src="data:image/png;base64,{data}"></div>'
-
-
-def _table(head: list[str], body: list[list[str]]) -> str:
-    h = "".join(f"<th>{html.escape(x)}</th>" for x in head)
-    rows = "".join("<tr>" + "".join(f"<td>{html.escape(x)}</td>" for x in row) + "</tr>" for row in body)
-    return f"<table><thead><tr>{h}</tr></thead><tbody>{rows}</tbody></table>"
+from hopsim.report.htmlparts import document
+from hopsim.report.htmlparts import figure as _img
+from hopsim.report.htmlparts import table as _table
+from hopsim.report.mission_page import is_mission_dir, write_mission_page
 
 
 def sample_seeds(c: Comparison, missions: list[dict[str, Any]], scenario: str, n: int) -> list[int]:
@@ -65,8 +49,13 @@ def _mission_links(run_dir: Path, rel: str) -> str:
 
 
 def write_report(run_dir: str | Path, out: str | Path | None = None, *, n_sample_seeds: int = 3) -> Path:
-    """The ``hopsim report`` command; returns the path of the written HTML file (default RUN_DIR/report.html)."""
+    """The ``hopsim report`` command; returns the path of the written HTML file (default RUN_DIR/report.html).
+
+    A single mission's directory gets the mission page (:mod:`hopsim.report.mission_page`) instead.
+    """
     run = Path(run_dir)
+    if is_mission_dir(run):  # one mission (``hopsim run``'s output): its own page
+        return write_mission_page(run, out)
     c = compare_store(run)  # raises the one-line UserError for a missing run directory
     with open_run(run) as store:
         meta = store.meta()
@@ -107,9 +96,7 @@ def write_report(run_dir: str | Path, out: str | Path | None = None, *, n_sample
                 parts.append(f"<details><summary>{html.escape(scen)} / {html.escape(p)} ({len(sel)})</summary>"
                              "<table><thead><tr><th>seed</th><th>status</th><th>hops</th><th>files</th></tr>"
                              f"</thead><tbody>{body}</tbody></table></details>")
-    doc = ("<!DOCTYPE html><html><head><meta charset=\"utf-8\">"
-           f"<title>hopsim report {html.escape(run.name)}</title><style>{CSS}</style></head><body>"
-           + "\n".join(parts) + "</body></html>\n")
+    doc = document(f"hopsim report {run.name}", parts)
     path = Path(out) if out else run / "report.html"
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_text(doc, encoding="utf-8")
