@@ -1,8 +1,10 @@
-# `make run`: one mission on the default scenario; `make test`: the test suite. Both set up first.
+# `make run`: one vision mission on the default scenario, ending with its HTML page; `make test`: the test
+# suite. Both set up first.
 VENV ?= .venv
 STAMP := $(VENV)/.hopsim-installed
 SCENARIO ?= valley-plateau
 OUT ?= runs/default
+PERCEPTION ?= vision
 
 .PHONY: run test test-fast lint setup bench clean
 
@@ -13,7 +15,7 @@ $(STAMP): pyproject.toml scripts/setup.sh
 setup: $(STAMP)
 
 run: $(STAMP)
-	$(VENV)/bin/hopsim run $(SCENARIO) --out $(OUT)
+	$(VENV)/bin/hopsim run $(SCENARIO) --perception $(PERCEPTION) --out $(OUT)
 
 test: $(STAMP)
 	$(VENV)/bin/python -m pytest -q -p no:cacheprovider

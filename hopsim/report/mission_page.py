@@ -38,7 +38,8 @@ FIGURE_GROUPS = [
 CAPTIONS = {**FIGURES, "fig15_comparison.png": "flat masks and targets of both planners"}
 CSS = (".row{display:flex;flex-wrap:wrap;gap:12px}.row figure{margin:0;flex:1 1 340px;max-width:720px}"
        "figcaption{font-size:85%;color:#555} section{border-top:2px solid #ddd;margin-top:2em}"
-       ".row figure img{width:100%;image-rendering:pixelated}")
+       ".row figure img{width:100%;image-rendering:pixelated}.row figure.wide{max-width:1440px;flex-basis:100%}"
+       ".scroll{overflow-x:auto}")
 
 
 def is_mission_dir(path: str | Path) -> bool:
@@ -79,11 +80,14 @@ def _embedded_image(path: Path, page: Path, alt: str, caption: str, max_px: int 
     img = cv2.imread(str(path), cv2.IMREAD_COLOR)
     if img is None:
         return f"<figure><figcaption>{html.escape(path.name)}: unreadable</figcaption></figure>"
+    wide = img.shape[1] > 1.5 * img.shape[0]  # Fig. 15: two panels side by side get twice the width
+    max_px = 2 * max_px if wide else max_px
     if img.shape[1] > max_px:
         img = cv2.resize(img, (max_px, round(img.shape[0] * max_px / img.shape[1])), interpolation=cv2.INTER_AREA)
     ok, jpg = cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 88])
     src = data_uri(jpg.tobytes(), "image/jpeg") if ok else ""
-    return (f'<figure><a href="{html.escape(_rel(path, page))}"><img alt="{html.escape(alt)}" src="{src}"></a>'
+    cls = ' class="wide"' if wide else ""
+    return (f'<figure{cls}><a href="{html.escape(_rel(path, page))}"><img alt="{html.escape(alt)}" src="{src}"></a>'
             f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
 
@@ -130,7 +134,8 @@ def _timings(hops: list[dict[str, Any]]) -> list[str]:
         body.append([str(h.get("index"))] + [_fmt(t[k]) if k in t else "" for k in keys] + [_fmt(total)])
     return ["<h2 id=\"timings\">Timings (s)</h2>",
             "<p>Wall time of each stage of each hop; <code>perceive.*</code> are parts of <code>perceive</code>; "
-            "total = sum of the top-level stages.</p>", table(["hop", *keys, "total"], body)]
+            "total = sum of the top-level stages.</p>",
+            f'<div class="scroll">{table(["hop", *keys, "total"], body)}</div>']
 
 
 def _frames_strip(hop_dir: Path, page: Path) -> str:
