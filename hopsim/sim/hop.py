@@ -17,7 +17,7 @@ from hopsim.robot.world import World, cog_from_cam
 from hopsim.sim import outcomes
 from hopsim.sim import readouts as ro
 from hopsim.sim.calibration import world_calibration
-from hopsim.sim.launch import NO_ERRORS, LaunchErrors, arm, push
+from hopsim.sim.launch import NO_ERRORS, LaunchErrors, Liftoff, arm, push
 from hopsim.sim.stance import TurnResult, place_rover, turn_to
 
 __all__ = ["HopResult", "LaunchErrors", "TurnResult", "execute_hop", "launch_errors", "place_rover", "turn_to"]
@@ -131,6 +131,209 @@ def _support(world: World) -> tuple[bool, float]:
     return on_rock, float(np.degrees(np.arccos(np.clip(m[2] / np.linalg.norm(m), -1.0, 1.0))))
 
 
+@dataclass(frozen=True)
+class _Launch:
+    """The hop up to lift-off."""
+
+    start: np.ndarray  # (3,) CoG at rest before the hop
+    compression_m: float  # spring compression used (errors included)
+    cam_in_cog: np.ndarray  # camera pose (OpenCV) in the CoG frame, with the foot latched
+    t_rel: float  # absolute sim time of the release
+    liftoff: Liftoff
+
+
+@dataclass
+class _Run:
+    """What the flight and the ground phase share, from release on."""
+
+    world: World
+    t_rel: float  # absolute sim time of the release (trajectory and contact times count from here)
+    warnings0: int  # MuJoCo instability warnings before the hop
+    rocks: _RockContacts
+    traj_every: int  # steps between trajectory samples
+    n_limit: int  # steps allowed from release (physics.hop_time_limit_s)
+    traj: list[np.ndarray] = field(default_factory=list)
+    step: int = 0
+    physics_error: bool = False
+    out_of_bounds: bool = False
+    time_limit: bool = False
+    touchdown: np.ndarray | None = None  # (3,) CoG at the first contact after lift-off
+    t_touch: float = float("nan")  # s after release
+    bounces: int = 0
+
+    @property
+    def failed(self) -> bool:
+        return self.physics_error or self.out_of_bounds or self.time_limit
+
+    def record(self) -> None:
+        d, q0 = self.world.data, self.world.ids.free_qpos
+        self.traj.append(np.concatenate([[d.time - self.t_rel], d.qpos[q0 : q0 + 7]]))
+
+    def contact_step(self) -> None:
+        """One physics step with the rock-face scan around it."""
+        m, d = self.world.model, self.world.data
+        self.rocks.before_step()
+        mujoco.mj_step(m, d)
+        self.rocks.after_step(d.time - m.opt.timestep - self.t_rel)
+
+    def check(self, bounds_due: bool) -> bool:
+        """Flag the first failure, most severe first; True if the hop has failed.
+
+        Every step (~5 µs): MuJoCo resets mjData after a non-finite qacc/qvel and counts a warning, so
+        a finite state alone does not prove a healthy one. Bounds and time only when ``bounds_due``.
+        """
+        world = self.world
+        if not ro.state_is_finite(world) or ro.warning_count(world) > self.warnings0:
+            self.physics_error = True
+        elif bounds_due and not ro.in_bounds(world, world.data.qpos[world.ids.free_qpos : world.ids.free_qpos + 3]):
+            self.out_of_bounds = True
+        elif bounds_due and self.step > self.n_limit:
+            self.time_limit = True
+        return self.failed
+
+
+@dataclass(frozen=True)
+class _Rest:
+    """The rover at rest after the hop (NaN tilt and slopes for a non-finite state)."""
+
+    position: np.ndarray  # (3,) CoG
+    tilt_deg: float
+    on_rock: bool
+    support_slope_deg: float  # from the contact normals
+    slope_deg: float  # what the outcome is judged on
+
+
+def _launch(world: World, speed_mps: float, errors: LaunchErrors, on_frame: Callable[[int, float], None] | None,
+            ) -> _Launch:
+    """Arm the spring, take frame 0 at release, push until lift-off."""
+    m, d = world.model, world.data
+    cal = world_calibration(world)
+    mujoco.mj_forward(m, d)
+    start = ro.cog_position(world)
+    compression = max(0.0, cal.compression_for_speed(speed_mps) + errors.compression_m)
+    reach = arm(world, compression, errors, cal.trim_for_compression(compression))
+    mujoco.mj_forward(m, d)
+    cam_in_cog = cog_from_cam(world)
+    t_rel = d.time
+    if on_frame is not None:
+        on_frame(0, 0.0)
+    return _Launch(start, compression, cam_in_cog, t_rel, push(world, compression, reach))
+
+
+def _fly(run: _Run, frame_interval_s: float, on_frame: Callable[[int, float], None] | None) -> None:
+    """From lift-off to the first contact, or a failure; frames 1, 2 ... on the way.
+
+    Single steps near the ground (touchdown precision = one step); high above it, chunks with
+    collision detection off (nothing can touch there, so the trajectory is the same).
+    """
+    world = run.world
+    m, d, ids = world.model, world.data, world.ids
+    dt = m.opt.timestep
+    q0, q0v = ids.free_qpos, ids.free_dof
+    qpos, qvel = d.qpos, d.qvel  # views: cheap per-step access
+    no_contact = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
+    flags = m.opt.disableflags
+    n_frames = 1
+    while d.ncon == 0 or run.step == 0:
+        t = d.time - run.t_rel
+        if on_frame is not None and t >= n_frames * frame_interval_s - 0.5 * dt:
+            mujoco.mj_forward(m, d)
+            on_frame(n_frames, float(t))
+            n_frames += 1
+        n = FLIGHT_CHUNK
+        if on_frame is not None:
+            n = min(n, max(1, round((n_frames * frame_interval_s - t) / dt)))
+        speed = float(np.linalg.norm(qvel[q0v : q0v + 3]))
+        if n > 1 and ro.clear_of_ground(world, qpos[q0 : q0 + 3], speed * n * dt):
+            m.opt.disableflags = flags | no_contact
+            mujoco.mj_step(m, d, nstep=n)
+            m.opt.disableflags = flags
+        else:
+            n = 1
+            run.contact_step()
+        run.step += n
+        if run.step % run.traj_every < n:
+            run.record()
+        if run.check(bounds_due=run.step % CHECK_EVERY < n):
+            return
+        if n == 1 and d.ncon > 0:  # contacts and subtree_com both describe the pre-step state
+            run.touchdown = d.subtree_com[ids.rover_body].copy()
+            run.t_touch = d.time - dt - run.t_rel
+            return
+
+
+def _settle(run: _Run) -> None:
+    """Bounces and settling after touchdown, checked every GROUND_CHECK_S; rock contacts every step."""
+    world = run.world
+    d, p, dt = world.data, world.physics, world.model.opt.timestep
+    chunk = max(1, round(GROUND_CHECK_S / dt))
+    need_still = int(np.ceil(p.settle_time_s / (chunk * dt)))
+    still, airborne_s = 0, 0.0
+    while run.touchdown is not None and not run.failed:
+        for _ in range(chunk):
+            run.contact_step()
+            run.step += 1
+            if run.step % run.traj_every == 0:
+                run.record()
+        run.check(bounds_due=True)
+        if d.ncon == 0:
+            airborne_s += chunk * dt
+        else:
+            if airborne_s >= MIN_BOUNCE_AIRTIME_S:
+                run.bounces += 1
+            airborne_s = 0.0
+        still = still + 1 if ro.settle_speed(world) < p.settle_speed_mps else 0
+        if still >= need_still:
+            break
+    if ro.warning_count(world) > run.warnings0:
+        run.physics_error = True
+
+
+def _rest(world: World, out_of_bounds: bool, ground_slope_deg: Callable[[np.ndarray], float] | None) -> _Rest:
+    """Where and how the rover rests; the caller's bare-ground slope unless a rock carries it."""
+    mujoco.mj_forward(world.model, world.data)
+    rest = ro.cog_position(world)
+    finite = ro.state_is_finite(world)
+    tilt = ro.tilt_deg(world) if finite else float("nan")
+    on_rock, support = _support(world) if finite else (False, float("nan"))
+    slope = support
+    if finite and not out_of_bounds and not on_rock and ground_slope_deg is not None:
+        slope = float(ground_slope_deg(rest))
+    return _Rest(rest, tilt, on_rock, support, slope)
+
+
+def _result(launch: _Launch, run: _Run, rest: _Rest, speed_mps: float, outcome: str, launched: bool) -> HopResult:
+    lo = launch.liftoff
+    v = lo.velocity
+    speed = float(np.linalg.norm(v))
+    return HopResult(
+        start_true=launch.start,
+        heading_actual_rad=float(np.arctan2(v[1], v[0])),
+        speed_commanded=float(speed_mps),
+        speed_actual=speed,
+        launch_direction_actual=v / speed if speed > 0 else np.zeros(3),
+        launch_angle_actual_rad=float(np.arctan2(v[2], np.hypot(v[0], v[1]))),
+        release_time_s=float(launch.t_rel),
+        liftoff_time_s=float(lo.time_s),
+        flight_time_s=float(run.t_touch - lo.time_s),
+        liftoff_true=lo.cog,
+        touchdown_true=rest.position.copy() if run.touchdown is None else run.touchdown,
+        rest_true=rest.position,
+        rest_tilt_deg=rest.tilt_deg,
+        rest_slope_deg=rest.slope_deg,
+        n_bounces=run.bounces,
+        outcome=outcome,
+        compression_m=float(launch.compression_m),
+        cog_from_cam=launch.cam_in_cog,
+        trajectory=np.array(run.traj) if run.traj else np.zeros((0, 8)),
+        launched=launched,
+        rock_impact_speed_mps=run.rocks.worst_speed,
+        rock_impact_time_s=run.rocks.worst_time,
+        resting_on_rock=rest.on_rock,
+        support_slope_deg=rest.support_slope_deg,
+    )
+
+
 def execute_hop(
     world: World,
     speed_mps: float,
@@ -152,152 +355,20 @@ def execute_hop(
     the terrain's truth); without it, or when a rock carries the rover, the slope is that of the
     surface it rests on, from its contact normals.
     """
-    m, d, ids = world.model, world.data, world.ids
-    p = world.physics
-    dt = m.opt.timestep
-    cal = world_calibration(world)
+    p, dt = world.physics, world.model.opt.timestep
     warnings0 = ro.warning_count(world)
-    mujoco.mj_forward(m, d)
-    start = ro.cog_position(world)
-    compression = max(0.0, cal.compression_for_speed(speed_mps) + errors.compression_m)
-    reach = arm(world, compression, errors, cal.trim_for_compression(compression))
-    mujoco.mj_forward(m, d)
-    cam_in_cog = cog_from_cam(world)
-    t_rel = d.time
-    if on_frame is not None:
-        on_frame(0, 0.0)
-    n_frames = 1
-    lo = push(world, compression, reach)
-
-    q0 = ids.free_qpos
-    traj_every = max(1, round(1.0 / (TRAJECTORY_HZ * dt)))
-    traj: list[np.ndarray] = []
-    chunk = max(1, round(GROUND_CHECK_S / dt))
-    need_still = int(np.ceil(p.settle_time_s / (chunk * dt)))
-    n_limit = int(np.ceil(p.hop_time_limit_s / dt))
-    touchdown, t_touch = None, float("nan")
-    physics_error = out_of_bounds = time_limit = False
-    rocks = _RockContacts(world, max_slope_deg)
-    bounces = still = 0
-    airborne_s = 0.0
-    qpos, qvel = d.qpos, d.qvel  # views: cheap per-step access
-    q0v = ids.free_dof
-    step = 0
-
-    def record() -> None:
-        traj.append(np.concatenate([[d.time - t_rel], qpos[q0 : q0 + 7]]))
-
-    # flight: single steps near the ground (touchdown precision = one step); high above it, chunks
-    # with collision detection off (nothing can touch there, so the trajectory is the same)
-    no_contact = int(mujoco.mjtDisableBit.mjDSBL_CONTACT)
-    flags = m.opt.disableflags
-    while d.ncon == 0 or step == 0:
-        t = d.time - t_rel
-        if on_frame is not None and t >= n_frames * frame_interval_s - 0.5 * dt:
-            mujoco.mj_forward(m, d)
-            on_frame(n_frames, float(t))
-            n_frames += 1
-        n = FLIGHT_CHUNK
-        if on_frame is not None:
-            n = min(n, max(1, round((n_frames * frame_interval_s - t) / dt)))
-        speed = float(np.linalg.norm(qvel[q0v : q0v + 3]))
-        if n > 1 and ro.clear_of_ground(world, qpos[q0 : q0 + 3], speed * n * dt):
-            m.opt.disableflags = flags | no_contact
-            mujoco.mj_step(m, d, nstep=n)
-            m.opt.disableflags = flags
-        else:
-            n = 1
-            rocks.before_step()
-            mujoco.mj_step(m, d)
-            rocks.after_step(d.time - dt - t_rel)
-        step += n
-        if step % traj_every < n:
-            record()
-        # every step (~5 µs): MuJoCo resets mjData after a non-finite qacc/qvel and counts a warning,
-        # so a finite state alone does not prove a healthy one; stop at the first of either
-        if not ro.state_is_finite(world) or ro.warning_count(world) > warnings0:
-            physics_error = True
-            break
-        if step % CHECK_EVERY < n:
-            if not ro.in_bounds(world, qpos[q0 : q0 + 3]):
-                out_of_bounds = True
-                break
-            if step > n_limit:
-                time_limit = True
-                break
-        if n == 1 and d.ncon > 0:  # contacts and subtree_com both describe the pre-step state
-            touchdown = d.subtree_com[ids.rover_body].copy()
-            t_touch = d.time - dt - t_rel
-            break
-    # ground: bounces and settling, checked every GROUND_CHECK_S; rock contacts every step
-    while touchdown is not None and not (physics_error or out_of_bounds or time_limit):
-        for _ in range(chunk):
-            rocks.before_step()
-            mujoco.mj_step(m, d)
-            rocks.after_step(d.time - dt - t_rel)
-            step += 1
-            if step % traj_every == 0:
-                record()
-        if not ro.state_is_finite(world) or ro.warning_count(world) > warnings0:
-            physics_error = True
-        elif not ro.in_bounds(world, qpos[q0 : q0 + 3]):
-            out_of_bounds = True
-        elif step > n_limit:
-            time_limit = True
-        if d.ncon == 0:
-            airborne_s += chunk * dt
-        else:
-            if airborne_s >= MIN_BOUNCE_AIRTIME_S:
-                bounces += 1
-            airborne_s = 0.0
-        still = still + 1 if ro.settle_speed(world) < p.settle_speed_mps else 0
-        if still >= need_still:
-            break
-    if ro.warning_count(world) > warnings0:
-        physics_error = True
-
-    mujoco.mj_forward(m, d)
-    rest = ro.cog_position(world)
-    if touchdown is None:
-        touchdown = rest.copy()
-    finite = ro.state_is_finite(world)
-    tilt = ro.tilt_deg(world) if finite else float("nan")
-    on_rock, support = _support(world) if finite else (False, float("nan"))
-    slope = support
-    if finite and not out_of_bounds and not on_rock and ground_slope_deg is not None:
-        slope = float(ground_slope_deg(rest))
-    flight_time = float(t_touch - lo.time_s)
+    launch = _launch(world, speed_mps, errors, on_frame)
+    run = _Run(world, launch.t_rel, warnings0, _RockContacts(world, max_slope_deg),
+               traj_every=max(1, round(1.0 / (TRAJECTORY_HZ * dt))), n_limit=int(np.ceil(p.hop_time_limit_s / dt)))
+    _fly(run, frame_interval_s, on_frame)
+    _settle(run)
+    rest = _rest(world, run.out_of_bounds, ground_slope_deg)
+    lo = launch.liftoff
     launched = bool(lo.ok and float(np.linalg.norm(lo.velocity)) >= STUCK_SPEED_FRACTION * speed_mps)
     outcome = outcomes.classify(
-        physics_error=physics_error, out_of_bounds=out_of_bounds, time_limit=time_limit, stuck=not launched,
-        collision=rocks.worst_speed > p.rock_impact_speed_mps,
-        rest_tilt_deg=tilt, max_tip_deg=world.rover.max_tip_deg, rest_slope_deg=slope, max_slope_deg=max_slope_deg,
+        physics_error=run.physics_error, out_of_bounds=run.out_of_bounds, time_limit=run.time_limit,
+        stuck=not launched, collision=run.rocks.worst_speed > p.rock_impact_speed_mps,
+        rest_tilt_deg=rest.tilt_deg, max_tip_deg=world.rover.max_tip_deg, rest_slope_deg=rest.slope_deg,
+        max_slope_deg=max_slope_deg,
     )
-    v = lo.velocity
-    speed = float(np.linalg.norm(v))
-    return HopResult(
-        start_true=start,
-        heading_actual_rad=float(np.arctan2(v[1], v[0])),
-        speed_commanded=float(speed_mps),
-        speed_actual=speed,
-        launch_direction_actual=v / speed if speed > 0 else np.zeros(3),
-        launch_angle_actual_rad=float(np.arctan2(v[2], np.hypot(v[0], v[1]))),
-        release_time_s=float(t_rel),
-        liftoff_time_s=float(lo.time_s),
-        flight_time_s=flight_time,
-        liftoff_true=lo.cog,
-        touchdown_true=touchdown,
-        rest_true=rest,
-        rest_tilt_deg=tilt,
-        rest_slope_deg=slope,
-        n_bounces=bounces,
-        outcome=outcome,
-        compression_m=float(compression),
-        cog_from_cam=cam_in_cog,
-        trajectory=np.array(traj) if traj else np.zeros((0, 8)),
-        launched=launched,
-        rock_impact_speed_mps=rocks.worst_speed,
-        rock_impact_time_s=rocks.worst_time,
-        resting_on_rock=on_rock,
-        support_slope_deg=support,
-    )
+    return _result(launch, run, rest, speed_mps, outcome, launched)
