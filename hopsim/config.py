@@ -24,7 +24,6 @@ from hopsim.terrain.config import TerrainConfig
 
 SCENARIO_DIR = data_dir("scenarios")
 EDGE_CLEARANCE_M = 1.0  # start, and the goal's whole disk, this far inside the terrain square
-DEFAULT_SCENARIO = "valley-plateau"
 
 
 class StartConfig(Section):

@@ -29,17 +29,6 @@ NEAR_CLIP_M = 0.01  # absolute near clipping distance of the renderer
 FAR_CLIP_M = 400.0  # absolute far clipping distance (keeps depth precision reasonable)
 
 
-def damping_for_restitution(stiffness: float, restitution: float) -> float:
-    """Damping b (1/s) of the linear mass-normalised oscillator a = -k r - b v with restitution e.
-
-    e = exp(-ζπ/√(1-ζ²)), ζ = b / (2√k)  =>  ζ = -ln e / √(π² + ln² e). A starting guess only: a
-    contact separates when its force reaches zero, not at r = 0, so MuJoCo bounces higher.
-    """
-    e = min(max(restitution, 1e-4), 0.999)
-    zeta = -np.log(e) / np.sqrt(np.pi**2 + np.log(e) ** 2)
-    return float(2.0 * zeta * np.sqrt(stiffness))
-
-
 _DROP_XML = """<mujoco><option timestep="{dt}" gravity="0 0 -1"/><worldbody>
 <geom type="plane" size="1 1 0.1" solref="{k} {b}" solimp="0.9999 0.9999 0.001 0.5 2"/>
 <body pos="0 0 0.1"><freejoint/><geom type="sphere" size="0.01" mass="1" solref="{k} {b}"
@@ -301,10 +290,6 @@ def apply_layout(world: World, layout: LaunchLayout) -> None:
     m.body_ipos[ids.foot_body] = layout.foot_ipos
     m.body_ipos[ids.rover_body] = layout.shell_ipos
     world.layout = layout
-
-
-def nominal_layout(world: World) -> LaunchLayout:
-    return launch_layout(world.fixed, world.theta_rad, world.masses)
 
 
 def camera_pose_world(world: World) -> np.ndarray:

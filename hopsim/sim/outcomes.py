@@ -12,7 +12,6 @@ PHYSICS_ERROR = "physics_error"  # NaN / MuJoCo instability warnings
 TIME_LIMIT = "time_limit"  # not at rest within physics.hop_time_limit_s
 
 ALL_OUTCOMES = (LANDED, COLLISION, TIPPED, UNSAFE_LANDING, OUT_OF_BOUNDS, PHYSICS_ERROR, TIME_LIMIT, STUCK)
-FAILURES = frozenset(ALL_OUTCOMES) - {LANDED}
 
 
 def classify(

@@ -7,8 +7,6 @@ Functions here read the derived quantities, so pair them consistently (or call m
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import mujoco
 import numpy as np
 
@@ -21,12 +19,6 @@ ROVER_RADIUS_M = 0.15  # lever used to turn angular speed into a point speed for
 def cog_position(world: World) -> np.ndarray:
     """Whole-rover centre of mass (foot and wheel included), world frame, m."""
     return world.data.subtree_com[world.ids.rover_body].copy()
-
-
-def cog_velocity(world: World) -> np.ndarray:
-    """Whole-rover centre-of-mass velocity (subtreelinvel sensor), m/s."""
-    a = world.ids.cog_vel_adr
-    return world.data.sensordata[a : a + 3].copy()
 
 
 def body_rotation(world: World) -> np.ndarray:
@@ -64,30 +56,6 @@ def settle_speed(world: World) -> float:
     lin = float(np.sqrt(v[dof] ** 2 + v[dof + 1] ** 2 + v[dof + 2] ** 2))
     ang = float(np.sqrt(v[dof + 3] ** 2 + v[dof + 4] ** 2 + v[dof + 5] ** 2))
     return max(lin, ang * ROVER_RADIUS_M)
-
-
-@dataclass(frozen=True)
-class ContactState:
-    """Which kinds of world geometry touch the rover now."""
-
-    n: int
-    terrain: bool
-    rock: bool
-    foot: bool
-
-
-def contact_state(world: World) -> ContactState:
-    """Summarise ``data.contact`` (every contact involves the rover: static geoms never collide)."""
-    d, ids = world.data, world.ids
-    n = int(d.ncon)
-    if n == 0:
-        return ContactState(0, False, False, False)
-    g1, g2 = d.contact.geom1[:n], d.contact.geom2[:n]
-    pairs = list(zip(g1.tolist(), g2.tolist(), strict=True))
-    rock = any(a in ids.rock_geoms or b in ids.rock_geoms for a, b in pairs)
-    terrain = any(ids.terrain_geom in (a, b) for a, b in pairs)
-    foot = any(a in ids.foot_geoms or b in ids.foot_geoms for a, b in pairs)
-    return ContactState(n, terrain, rock, foot)
 
 
 def state_is_finite(world: World) -> bool:
