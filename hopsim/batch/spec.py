@@ -72,13 +72,6 @@ def parse_list(text: str | Sequence[str], what: str) -> list[str]:
     return names
 
 
-def registered_planners() -> list[str]:
-    """Built-in and entry-point planner names (``module:Class`` names are checked by importing them)."""
-    from hopsim.planning.factory import planner_names
-
-    return planner_names()
-
-
 def check_planners(planners: Iterable[str], valid: Sequence[str] | None = None) -> None:
     if valid is not None:
         for p in planners:
