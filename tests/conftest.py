@@ -1,4 +1,8 @@
-"""Test set-up: pick the off-screen GL backend before anything imports MuJoCo; single-threaded libs."""
+"""Test set-up: pick the off-screen GL backend before anything imports MuJoCo; single-threaded libs.
+
+The GL backend is required, not optional: when neither EGL nor OSMesa renders, select_gl_backend
+raises a UserError naming the packages to install and the session stops (tests/probes.py).
+"""
 
 import os
 

@@ -1,6 +1,4 @@
 """A real (reduced) batch through the mission loop: pairing invariance across planners, resume, compare.
-
-Skipped until hopsim.mission.loop imports (it is being written concurrently).
 """
 
 from __future__ import annotations
@@ -16,7 +14,6 @@ PLANNERS = ["normal", "protrusion"]
 
 @pytest.fixture(scope="module")
 def real_run(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    pytest.importorskip("hopsim.mission.loop", reason="mission loop not available yet")
     from hopsim.batch.runner import run_batch
 
     out = tmp_path_factory.mktemp("real") / "r"

@@ -93,8 +93,6 @@ def _cli(*args: str, cwd: Path) -> subprocess.CompletedProcess:
     (["video", "no/such/mission"], "no such mission directory"),
 ])
 def test_cli_errors_are_one_line_exit_2(args: list[str], needle: str, tmp_path: Path) -> None:
-    if not (ROOT / "hopsim" / "cli.py").is_file():
-        pytest.skip("hopsim.cli not written yet")
     res = _cli(*args, cwd=tmp_path)
     assert res.returncode == 2, res.stderr
     lines = res.stderr.strip().splitlines()

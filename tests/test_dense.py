@@ -14,10 +14,7 @@ from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
 @pytest.fixture(scope="module")
 def flight():
     terrain = make_terrain(seed=1)
-    try:
-        frames, _, _ = render_flight(terrain, FlightSpec(width=320, height=240, max_frames=9), seed=1)
-    except Exception as exc:  # no GL context on this machine
-        pytest.skip(f"offscreen rendering unavailable: {exc}")
+    frames, _, _ = render_flight(terrain, FlightSpec(width=320, height=240, max_frames=9), seed=1)  # GL: conftest
     return terrain, frames
 
 

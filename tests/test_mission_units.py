@@ -31,11 +31,17 @@ def test_noise_streams_are_reproducible_and_independent() -> None:
     assert NoiseStreams(6, cfg.noise).draw().speed_error_mps != a.speed_error_mps
 
 
-def test_every_fatal_hop_outcome_maps_to_a_mission_status() -> None:
-    for outcome in ALL_OUTCOMES:
-        status = status_for_hop_outcome(outcome)
-        assert status is None or status in MISSION_STATUSES
-    assert status_for_hop_outcome("landed") is None
+# every hop outcome and the mission status it ends the mission with (None: the mission goes on); a
+# fatal one ends it with the status of the same name
+FATAL = ("collision", "tipped", "unsafe_landing", "out_of_bounds", "physics_error", "time_limit", "stuck")
+EXPECTED_STATUS = {"landed": None} | {outcome: outcome for outcome in FATAL}
+
+
+def test_every_fatal_hop_outcome_maps_to_its_mission_status() -> None:
+    assert set(EXPECTED_STATUS) == set(ALL_OUTCOMES)  # a new hop outcome needs its expected status here
+    for outcome, expected in EXPECTED_STATUS.items():
+        assert status_for_hop_outcome(outcome) == expected, outcome
+        assert expected is None or expected in MISSION_STATUSES
 
 
 @pytest.mark.parametrize("goal_distance", [3.0, 5.0])

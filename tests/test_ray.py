@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from probes import require_module
 
 from hopsim.batch import fakes
 from hopsim.batch.runner import run_batch
@@ -30,7 +31,8 @@ def _error_head(rec: dict) -> str | None:
 
 @pytest.fixture(scope="module")
 def ray_instance():
-    ray = pytest.importorskip("ray")
+    require_module("ray", "pip install 'hopsim[ray]'")
+    import ray
     root = str(Path(__file__).resolve().parent.parent)
     ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False,
              runtime_env={"env_vars": {"PYTHONPATH": root}})
@@ -70,7 +72,6 @@ def test_missing_ray_gives_install_hint(monkeypatch: pytest.MonkeyPatch, tmp_pat
 
 @pytest.mark.skipif(not os.environ.get("HOPSIM_TEST_RAY_REAL"), reason="set HOPSIM_TEST_RAY_REAL=1 (slow)")
 def test_ray_matches_local_real_mission(ray_instance, tmp_path: Path) -> None:
-    pytest.importorskip("hopsim.mission.loop", reason="mission loop not available yet")
     kw = {"progress": False, "overrides": REDUCED, "save_artifacts": False, "workers": 1}
     run_batch(["valley-plateau"], ["normal"], "0", out=tmp_path / "local", **kw)
     run_batch(["valley-plateau"], ["normal"], "0", out=tmp_path / "ray", executor="ray", **kw)

@@ -89,8 +89,6 @@ def test_video_errors(tmp_path: Path) -> None:
 
 
 def test_video_replays_a_record(run_dir: Path, tmp_path: Path) -> None:
-    pytest.importorskip("hopsim.robot.world")
-    pytest.importorskip("hopsim.terrain.generators")
     from hopsim.report.video import make_video
 
     mdir = run_dir / "missions" / "valley-plateau" / "normal" / "seed_0"

@@ -125,10 +125,7 @@ def test_imu_reads_gravity_at_rest(world) -> None:
 
 
 def test_segmentation_render_shows_no_rover(world) -> None:
-    try:
-        renderer = mujoco.Renderer(world.model, 120, 160)
-    except Exception as exc:  # no GL context on this machine
-        pytest.skip(f"no offscreen GL: {exc}")
+    renderer = mujoco.Renderer(world.model, 120, 160)  # conftest has checked for a GL backend
     renderer.enable_segmentation_rendering()
     d = world.data
     d.qpos[world.ids.spring_qpos] = 2 * world.rover.max_compression_m

@@ -20,10 +20,7 @@ G = 1.62
 def flight():
     terrain = make_terrain(seed=0)
     spec = FlightSpec(width=320, height=240, speed_mps=2.6, heading_rad=0.2, frame_interval_s=0.18)
-    try:
-        frames, p0, _ = render_flight(terrain, spec, seed=0)
-    except Exception as exc:  # no GL context on this machine
-        pytest.skip(f"offscreen rendering unavailable: {exc}")
+    frames, p0, _ = render_flight(terrain, spec, seed=0)  # conftest has checked for a GL backend
     return terrain, spec, frames, p0
 
 
