@@ -10,8 +10,7 @@ MAX_LINES = 80  # from `def` to the last line, docstring included (the style aim
 
 # "path:qualname" of the functions still over MAX_LINES. Split one, then drop it here (a stale entry fails).
 LONG_FUNCTIONS = frozenset({
-    # being split now (issue 11): the lead splits these two, another helper run_mission
-    "hopsim/perception/vision.py:perceive_vision",
+    # being split now (issue 11): the lead splits correct_position, another helper run_mission
     "hopsim/perception/icp.py:correct_position",
     "hopsim/mission/loop.py:run_mission",
     # over the limit when this test came, not split yet
