@@ -86,10 +86,10 @@ def test_same_seed_same_terrain_and_noise_across_planners(tmp_path: Path) -> Non
     with Store(tmp_path / "r") as store:
         for seed in range(4):
             a, b = (store.record(MissionKey(SCEN, p, seed)) for p in PLANNERS)
-            assert a["terrain_hash"] == b["terrain_hash"]
+            assert a["terrain_key"] == b["terrain_key"]
             assert a["hops"][0]["noise"] == b["hops"][0]["noise"]
-        assert store.record(MissionKey(SCEN, "normal", 0))["terrain_hash"] != \
-            store.record(MissionKey(SCEN, "normal", 1))["terrain_hash"]
+        assert store.record(MissionKey(SCEN, "normal", 0))["terrain_key"] != \
+            store.record(MissionKey(SCEN, "normal", 1))["terrain_key"]
 
 
 def test_results_do_not_depend_on_worker_count(tmp_path: Path) -> None:

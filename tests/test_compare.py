@@ -16,6 +16,7 @@ from hopsim.batch.stats import mcnemar_exact, mcnemar_from_outcomes, wilson_inte
 from hopsim.batch.store import Store
 from hopsim.batch.worker import MissionOutcome
 from hopsim.cli import main
+from hopsim.records.schema import MissionRecord
 
 PLANNERS = ["normal", "protrusion"]
 
@@ -60,9 +61,11 @@ def test_mcnemar_uses_only_shared_seeds() -> None:
 
 
 def test_pairing_signature_reads_mission_record_keys() -> None:
-    rec = {"terrain_key": "abc", "hops": [{"noise": {"speed_mps": 0.1}}]}
-    assert pairing_signature(rec) == "abc|{'speed_mps': 0.1}"
-    assert pairing_signature({"hops": []}) is None
+    noise = {"speed_mps": 0.1, "elevation_deg": 0.2, "azimuth_deg": 0.3, "position_m": [0.0, 0.0, 0.0]}
+    rec = MissionRecord.new(status="collision", scenario="s", planner="normal", seed=0, terrain_key="abc",
+                            hops=[{"index": 0, "outcome": "collision", "noise": noise}])
+    assert pairing_signature(rec) == f"abc|{noise!r}"
+    assert pairing_signature(MissionRecord.new(status="crashed", scenario="s", planner="normal", seed=0)) is None
 
 
 def test_compare_run_writes_tables(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -127,7 +130,7 @@ def _write_run(run_dir: Path, cells: dict[tuple[str, str], tuple[range, set[int]
                 rec = {"status": "reached_goal" if ok else _fail_status(seed), "scenario": scen, "planner": planner,
                        "seed": seed, "n_hops": hops if ok else 9, "final_distance_to_goal": 0.0 if ok else 5.0,
                        "progress_m": 20.0 if ok else 15.0, "hops": [],
-                       "terrain_hash": terrain.get((scen, seed), f"{scen}/{seed}")}
+                       "terrain_key": terrain.get((scen, seed), f"{scen}/{seed}")}
                 store.put(MissionOutcome(MissionKey(scen, planner, seed), rec), "oracle", "m")
     return run_dir
 

@@ -25,13 +25,12 @@ from pathlib import Path
 from typing import Any
 
 from hopsim.batch.stats import McNemarResult, mcnemar_from_outcomes, wilson_interval
-from hopsim.batch.store import SUCCESS, open_run
+from hopsim.batch.store import open_run
 from hopsim.errors import UserError
+from hopsim.records.schema import MissionRecord
+from hopsim.status import STATUS_ORDER, SUCCESS
 
 ALL = "ALL"  # pooled over scenarios (pairs are then (scenario, seed))
-STATUS_ORDER = ("reached_goal", "collision", "unsafe_landing", "tipped", "no_safe_target", "max_hops",
-                "perception_failed", "out_of_bounds", "physics_error", "time_limit", "stuck",
-                "crashed", "timeout")
 RUNS_STEM = "comparison_runs"  # file stem of the two-run form (the one-run form writes comparison.*)
 
 
@@ -107,25 +106,14 @@ def _mean(values: list[float]) -> float | None:
     return sum(vals) / len(vals) if vals else None
 
 
-def pairing_signature(record: dict[str, Any]) -> str | None:
+def pairing_signature(record: MissionRecord) -> str | None:
     """What two planners must share on one seed: terrain identity and hop-0 injected noise.
 
-    Looked up under the names the mission record uses; None when the record carries neither.
+    None when the record carries neither (a crashed mission).
     """
-    parts: list[str] = []
-    for key in ("terrain_hash", "terrain_key"):
-        if record.get(key):
-            parts.append(str(record[key]))
-    terrain = record.get("terrain")
-    if isinstance(terrain, dict):
-        for key in ("hash", "cache_key"):
-            if terrain.get(key):
-                parts.append(str(terrain[key]))
-    hops = record.get("hops") or []
-    if hops:
-        for key in ("noise", "injected_noise", "errors"):
-            if hops[0].get(key) is not None:
-                parts.append(repr(hops[0][key]))
+    parts: list[str] = [record.terrain_key] if record.terrain_key else []
+    if record.hops and record.hops[0].noise is not None:
+        parts.append(repr(record.hops[0].noise.to_json()))
     return "|".join(parts) or None
 
 
@@ -155,8 +143,7 @@ def _load(run_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]], Si
         meta = store.meta()
         missions = store.missions()
         # keyed by the record's own identity: a batch may be adding rows while we read (WAL)
-        sigs = {(rec.get("scenario"), rec.get("planner"), rec.get("seed")): pairing_signature(rec)
-                for rec in store.records()}
+        sigs = {(rec.scenario, rec.planner, rec.seed): pairing_signature(rec) for rec in store.iter_records()}
     return meta, missions, sigs
 
 

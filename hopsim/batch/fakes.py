@@ -1,5 +1,8 @@
 """Stand-in mission functions with the real record schema, for tests and runner benchmarks.
 
+Their records are built through :class:`hopsim.records.schema.MissionRecord`, so they cannot drift
+from what the mission loop writes (a renamed key fails where the fake writes it).
+
 They live in the package (not in tests/) because worker processes and Ray workers must import
 them by name. Everything is a pure function of (scenario, seed, planner): the "terrain" and the
 injected noise depend on (scenario, seed) only, as in the real mission, and the outcome also on
@@ -9,7 +12,6 @@ the planner, so paired comparisons have something to find.
 from __future__ import annotations
 
 import hashlib
-import json
 import math
 import os
 import signal
@@ -20,10 +22,12 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
+from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
+from hopsim.status import COLLISION, LANDED, MAX_HOPS, NO_SAFE_TARGET, REACHED_GOAL, TIPPED, UNSAFE_LANDING
 
 # Per-planner success probability of the fake (so compare/McNemar see a real difference).
 FAKE_SKILL = {"normal": 0.8, "protrusion": 0.5, "blind": 0.3}
-FAKE_FAILURES = ("collision", "unsafe_landing", "tipped", "no_safe_target", "max_hops")
+FAKE_FAILURES = (COLLISION, UNSAFE_LANDING, TIPPED, NO_SAFE_TARGET, MAX_HOPS)  # mission statuses
 
 
 def _stable(*parts: object) -> int:
@@ -31,17 +35,18 @@ def _stable(*parts: object) -> int:
 
 
 def fake_record(cfg: ScenarioConfig) -> dict[str, Any]:
-    """A deterministic record in the mission schema."""
+    """A deterministic record in the mission schema (as JSON types)."""
     world = np.random.default_rng(_stable(cfg.name, cfg.seed, "world"))  # planner-independent
     luck = np.random.default_rng(_stable(cfg.name, cfg.seed, cfg.planner.name, "luck"))
     start = np.array([cfg.start.x_m, cfg.start.y_m, 0.0])
     goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
-    terrain_hash = hashlib.sha256(f"{cfg.name}/{cfg.terrain.model_dump_json()}/{cfg.seed}".encode()).hexdigest()
+    terrain_key = hashlib.sha256(f"{cfg.name}/{cfg.terrain.model_dump_json()}/{cfg.seed}".encode()).hexdigest()
     success = luck.random() < FAKE_SKILL.get(cfg.planner.name, 0.5)
     n_hops = int(luck.integers(3, min(cfg.max_hops, 8) + 1))
     pos, hops = start.copy(), []
     total = float(np.linalg.norm(goal - start[:2]))
     reach = 1.0 if success else float(luck.uniform(0.1, 0.8))
+    status = REACHED_GOAL
     for k in range(n_hops):
         noise = world.normal(size=4)  # one draw per hop whatever the planner: the pairing invariant
         nxt = start.copy()
@@ -49,26 +54,35 @@ def fake_record(cfg: ScenarioConfig) -> dict[str, Any]:
         nxt[2] = 0.3 * math.sin(nxt[0] / 3.0)
         traj = [[0.05 * i, *(pos + (nxt - pos) * i / 10 + np.array([0, 0, 2.0 * math.sin(math.pi * i / 10)])),
                  1.0, 0.0, 0.0, 0.0] for i in range(11)]
-        last = k == n_hops - 1
-        outcome = "ok" if success or not last else str(luck.choice(FAKE_FAILURES))
-        hops.append({
-            "index": k, "start_true": pos.tolist(), "start_estimate": (pos + 0.01 * noise[:3]).tolist(),
-            "target": nxt.tolist(), "heading_deg": float(np.degrees(np.arctan2(*(nxt - pos)[1::-1]))),
-            "launch_angle_deg": 45.0, "speed_commanded": 1.5, "speed_actual": 1.5 + 0.05 * noise[3],
-            "touchdown_true": nxt.tolist(), "rest_true": nxt.tolist(),
-            "rest_estimate": (nxt + np.array([0.1 * noise[0], 0.1 * noise[1], 0.0])).tolist(), "outcome": outcome,
-            "timing_s": {"plan": 0.01, "perception": 0.02}, "trajectory": traj,
-            "plan": {"score": float(luck.random())}, "perception": {"n_points": 1000 + k},
-            "noise": {"speed_error_mps": float(noise[3]), "tilt_rad": float(noise[0])},
-        })
+        if not success and k == n_hops - 1:
+            status = str(luck.choice(FAKE_FAILURES))
+        hops.append(_fake_hop(k, cfg.planner.name, pos, nxt, noise, traj, _last_outcome(status), float(luck.random())))
         pos = nxt
     final = float(np.linalg.norm(goal - pos[:2]))
-    status = "reached_goal" if success else hops[-1]["outcome"]
+    return MissionRecord.new(
+        status=status, scenario=cfg.name, planner=cfg.planner.name, perception=cfg.perception.mode,
+        seed=cfg.seed, terrain_key=terrain_key, goal=goal, goal_radius_m=cfg.goal.radius_m, start=start,
+        final_position=pos, final_distance_to_goal=final, progress_m=total - final, n_hops=n_hops, wall_time_s=0.0,
+        hops=hops,
+    ).to_json()
+
+
+def _last_outcome(status: str) -> str:
+    """The outcome of the hop a fake mission ends on: the failure itself, or a landing (goal, max_hops)."""
+    return status if status in (COLLISION, UNSAFE_LANDING, TIPPED, NO_SAFE_TARGET) else LANDED
+
+
+def _fake_hop(k: int, planner: str, pos: np.ndarray, nxt: np.ndarray, noise: np.ndarray, traj: list[list[float]],
+              outcome: str, score: float) -> dict[str, Any]:
     return {
-        "status": status, "scenario": cfg.name, "planner": cfg.planner.name, "perception": cfg.perception.mode,
-        "seed": cfg.seed, "goal": goal.tolist(), "start": start.tolist(), "final_distance_to_goal": final,
-        "progress_m": total - final, "n_hops": n_hops, "wall_time_s": 0.0, "terrain_hash": terrain_hash,
-        "hops": hops,
+        "index": k, "planner_used": planner, "start_true": pos, "start_estimate": pos + 0.01 * noise[:3],
+        "target": nxt, "heading_deg": float(np.degrees(np.arctan2(*(nxt - pos)[1::-1]))),
+        "launch_angle_deg": 45.0, "speed_commanded": 1.5, "speed_actual": 1.5 + 0.05 * noise[3],
+        "touchdown_true": nxt, "rest_true": nxt, "rest_estimate": nxt + np.array([0.1 * noise[0], 0.1 * noise[1], 0.0]),
+        "outcome": outcome, "timing_s": {"plan": 0.01, "perceive": 0.02}, "trajectory": traj,
+        "plan": {"score": score}, "perception": {"n_points": 1000 + k},
+        "noise": {"speed_mps": float(noise[3]), "elevation_deg": float(noise[0]), "azimuth_deg": float(noise[1]),
+                  "position_m": 0.01 * noise[:3]},
     }
 
 
@@ -85,7 +99,7 @@ def fake_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = T
     (out_dir / "config.yaml").write_text(dump_scenario(cfg))
     if save_artifacts:
         (out_dir / "hop_00").mkdir(exist_ok=True)
-    (out_dir / "record.json").write_text(json.dumps(rec))
+    save_record(MissionRecord.model_validate(rec), out_dir / RECORD_NAME)
     return rec
 
 

@@ -5,10 +5,12 @@ hop rows and the compressed full record together), so a SIGKILL loses at most th
 still running. WAL mode lets ``compare``/``report`` read while a batch is writing.
 
 The store is an index; each mission's ``record.json`` (written atomically by the mission) is the
-source of truth, and the run's fixed settings are mirrored in ``RUN_DIR/batch.json``. Opening a
-store re-indexes every record on disk that it lacks (or holds only as crashed/timeout), so a
-missing, empty or corrupt ``results.sqlite`` (moved aside as ``results.sqlite.corrupt``) is rebuilt,
-with one line on stderr; a resumed batch then skips those missions instead of re-running them.
+source of truth, read and stored through :mod:`hopsim.records.schema` (a record of another schema
+version is migrated or refused, naming its file), and the run's fixed settings are mirrored in
+``RUN_DIR/batch.json``. Opening a store re-indexes every record on disk that it lacks (or holds
+only as crashed/timeout), so a missing, empty or corrupt ``results.sqlite`` (moved aside as
+``results.sqlite.corrupt``) is rebuilt, with one line on stderr; a resumed batch then skips those
+missions instead of re-running them.
 """
 
 from __future__ import annotations
@@ -24,14 +26,14 @@ from pathlib import Path
 from typing import Any
 
 from hopsim.batch.spec import BatchSpec, MissionKey
-from hopsim.batch.worker import INFRA_STATUSES, MissionOutcome
+from hopsim.batch.worker import MissionOutcome
 from hopsim.errors import UserError
+from hopsim.records.schema import RECORD_NAME, HopRecord, MissionRecord, load_record, parse_record, to_jsonable
+from hopsim.status import INFRA_STATUSES, SUCCESS
 
 DB_NAME = "results.sqlite"
 META_NAME = "batch.json"  # the meta table's copy, so a rebuilt store keeps the run's settings
-RECORD_NAME = "record.json"
-SCHEMA_VERSION = "1"
-SUCCESS = "reached_goal"
+SCHEMA_VERSION = "1"  # of the SQLite tables (the records inside carry their own schema_version)
 
 # (column, SQL type). Kept as data so export builds its typed schema from the same list.
 MISSION_COLUMNS: tuple[tuple[str, str], ...] = (
@@ -66,19 +68,6 @@ CREATE TABLE IF NOT EXISTS hops (
 """
 
 
-def _json_default(obj: Any) -> Any:
-    """numpy scalars/arrays and paths inside records become plain JSON."""
-    if hasattr(obj, "tolist"):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
-def to_jsonable(obj: Any) -> Any:
-    return json.loads(json.dumps(obj, default=_json_default, allow_nan=True))
-
-
 def _num(v: Any) -> float | None:
     try:
         f = float(v)
@@ -93,23 +82,29 @@ def _vec(v: Any, i: int) -> float | None:
     return None
 
 
-def _hop_row(mission_id: int, key: MissionKey, hop: dict[str, Any], idx: int) -> tuple[Any, ...]:
-    st, rest, est = hop.get("start_true"), hop.get("rest_true"), hop.get("rest_estimate")
+def _hop_row(mission_id: int, key: MissionKey, hop: HopRecord) -> tuple[Any, ...]:
+    st, rest, est = hop.start_true, hop.rest_true, hop.rest_estimate
     pos_err = dist = None
     if rest is not None and est is not None and len(rest) >= 2 and len(est) >= 2:
-        pos_err = _num(math.hypot(rest[0] - est[0], rest[1] - est[1]))
+        pos_err = _planar(rest, est)
     if rest is not None and st is not None and len(rest) >= 2 and len(st) >= 2:
-        dist = _num(math.hypot(rest[0] - st[0], rest[1] - st[1]))
-    timing = hop.get("timing_s") or {}
+        dist = _planar(rest, st)
+    timing = hop.timing_s or {}
     total = _num(sum(v for v in timing.values() if isinstance(v, int | float)))
-    dump = lambda x: json.dumps(x, default=_json_default, sort_keys=True)  # noqa: E731
+    dump = lambda x: json.dumps(x, sort_keys=True)  # noqa: E731
     return (
-        mission_id, key.scenario, key.planner, key.seed, int(hop.get("index", idx)), hop.get("outcome"),
-        _num(hop.get("heading_deg")), _num(hop.get("launch_angle_deg")),
-        _num(hop.get("speed_commanded")), _num(hop.get("speed_actual")),
-        *(_vec(hop.get(name), i) for name in _XYZ for i in range(3)),
-        pos_err, dist, total, dump(timing), dump(hop.get("plan") or {}), dump(hop.get("perception") or {}),
+        mission_id, key.scenario, key.planner, key.seed, hop.index, hop.outcome,
+        _num(hop.heading_deg), _num(hop.launch_angle_deg), _num(hop.speed_commanded), _num(hop.speed_actual),
+        *(_vec(getattr(hop, name), i) for name in _XYZ for i in range(3)),
+        pos_err, dist, total, dump(timing), dump(hop.plan or {}), dump(hop.perception or {}),
     )
+
+
+def _planar(a: list[float | None], b: list[float | None]) -> float | None:
+    """Horizontal distance between two points (None if a coordinate is missing)."""
+    if None in (a[0], a[1], b[0], b[1]):
+        return None
+    return _num(math.hypot(a[0] - b[0], a[1] - b[1]))  # type: ignore[operator]
 
 
 def mission_records(run_dir: Path) -> dict[MissionKey, Path]:
@@ -122,18 +117,6 @@ def mission_records(run_dir: Path) -> dict[MissionKey, Path]:
         except ValueError:
             continue  # not a mission directory of ours
     return out
-
-
-def read_mission_record(path: Path) -> dict[str, Any]:
-    """A record.json as a dict, or a one-line UserError naming the file."""
-    try:
-        rec = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise UserError(f"{path}: unreadable or corrupt mission record ({type(exc).__name__}); "
-                        "move the mission directory aside to re-run it") from None
-    if not isinstance(rec, dict) or "status" not in rec:
-        raise UserError(f"{path}: not a mission record (no status)")
-    return rec
 
 
 class Store:
@@ -197,12 +180,11 @@ class Store:
         todo = [k for k in on_disk if k not in stored or stored[k] in INFRA_STATUSES]
         added = 0
         for key in todo:
-            rec = read_mission_record(on_disk[key])
-            if key in stored and str(rec.get("status")) in INFRA_STATUSES:
+            rec = load_record(on_disk[key])
+            if key in stored and rec.status in INFRA_STATUSES:
                 continue
-            out = MissionOutcome(key, rec, error=rec.get("error"), wall_time_s=_num(rec.get("wall_time_s")) or 0.0)
-            self.put(out, str(rec.get("perception") or self.meta().get("perception") or ""),
-                     str(key.rel_dir()))
+            out = MissionOutcome(key, rec.to_json(), error=rec.error, wall_time_s=_num(rec.wall_time_s) or 0.0)
+            self.put(out, str(rec.perception or self.meta().get("perception") or ""), str(key.rel_dir()))
             added += 1
         if added:
             print(f"hopsim: {self.path}: {why}; re-indexed {added} mission record(s) from "
@@ -250,19 +232,16 @@ class Store:
     # ---- writes -----------------------------------------------------------------------------
     def put(self, outcome: MissionOutcome, perception: str, mission_dir: str) -> None:
         """Store one finished mission (replacing an earlier row for the same key) in one transaction."""
-        rec = to_jsonable(outcome.record)
         key = outcome.key
-        status = str(rec.get("status"))
-        start = rec.get("start") or []
-        goal = rec.get("goal") or []
+        rec = parse_record(to_jsonable(outcome.record), f"mission {key.rel_dir()}")  # a mission fn may hand numpy
+        start, goal = rec.start or [], rec.goal or []
         row = (
-            key.scenario, key.planner, key.seed, perception, status, int(status == SUCCESS),
-            int(rec.get("n_hops") or len(rec.get("hops") or [])),
-            _num(rec.get("final_distance_to_goal")), _num(rec.get("progress_m")),
+            key.scenario, key.planner, key.seed, perception, rec.status, int(rec.status == SUCCESS),
+            int(rec.n_hops or len(rec.hops)), _num(rec.final_distance_to_goal), _num(rec.progress_m),
             _vec(goal, 0), _vec(goal, 1), _vec(start, 0), _vec(start, 1), _vec(start, 2),
-            _num(outcome.wall_time_s or rec.get("wall_time_s")), mission_dir,
-            outcome.error or rec.get("error"), datetime.now(UTC).isoformat(timespec="seconds"),
-            zlib.compress(json.dumps(rec, sort_keys=True).encode(), 6),
+            _num(outcome.wall_time_s or rec.wall_time_s), mission_dir,
+            outcome.error or rec.error, datetime.now(UTC).isoformat(timespec="seconds"),
+            zlib.compress(json.dumps(rec.to_json(), sort_keys=True).encode(), 6),
         )
         cols = [c for c, _ in MISSION_COLUMNS if c != "id"] + ["record"]
         with self.conn:
@@ -271,7 +250,7 @@ class Store:
             cur = self.conn.execute(
                 f"INSERT INTO missions ({', '.join(cols)}) VALUES ({', '.join('?' * len(cols))})", row)
             mid = int(cur.lastrowid)
-            hops = [_hop_row(mid, key, h, i) for i, h in enumerate(rec.get("hops") or [])]
+            hops = [_hop_row(mid, key, h) for h in rec.hops]
             self.conn.executemany(
                 f"INSERT INTO hops VALUES ({', '.join('?' * len(HOP_COLUMNS))})", hops)
 
@@ -293,14 +272,29 @@ class Store:
         return [dict(r) for r in self.conn.execute(
             f"SELECT {cols} FROM hops ORDER BY scenario, planner, seed, hop_index")]
 
-    def record(self, key: MissionKey) -> dict[str, Any] | None:
+    def load(self, key: MissionKey) -> MissionRecord | None:
+        """The stored record of one mission, through the schema (None if the store lacks it)."""
         row = self.conn.execute("SELECT record FROM missions WHERE scenario=? AND planner=? AND seed=?",
                                 (key.scenario, key.planner, key.seed)).fetchone()
-        return json.loads(zlib.decompress(row[0])) if row and row[0] is not None else None
+        if not row or row[0] is None:
+            return None
+        return parse_record(json.loads(zlib.decompress(row[0])), f"{self.path} [{key.rel_dir()}]")
+
+    def iter_records(self) -> Iterator[MissionRecord]:
+        """Every stored record, through the schema, in grid order."""
+        for row in self.conn.execute("SELECT scenario, planner, seed, record FROM missions "
+                                     "ORDER BY scenario, planner, seed"):
+            yield parse_record(json.loads(zlib.decompress(row[3])), f"{self.path} [{row[0]}/{row[1]}/seed_{row[2]}]")
+
+    def record(self, key: MissionKey) -> dict[str, Any] | None:
+        """:meth:`load` as a JSON dict (the keys record.json has)."""
+        rec = self.load(key)
+        return rec.to_json() if rec is not None else None
 
     def records(self) -> Iterator[dict[str, Any]]:
-        for row in self.conn.execute("SELECT record FROM missions ORDER BY scenario, planner, seed"):
-            yield json.loads(zlib.decompress(row[0]))
+        """:meth:`iter_records` as JSON dicts."""
+        for rec in self.iter_records():
+            yield rec.to_json()
 
     def count(self) -> int:
         return int(self.conn.execute("SELECT COUNT(*) FROM missions").fetchone()[0])

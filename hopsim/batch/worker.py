@@ -22,12 +22,12 @@ from pathlib import Path
 from typing import Any
 
 from hopsim.batch.spec import MissionKey
+from hopsim.records.schema import MissionRecord
+from hopsim.status import CRASHED, INFRA_STATUSES, TIMEOUT
 
 MissionFn = Callable[..., dict[str, Any]]  # run_mission(cfg, out_dir, *, save_artifacts) -> record
 
-CRASHED = "crashed"  # the mission raised, or its process died
-TIMEOUT = "timeout"  # the mission ran past the batch's wall-time limit and was killed
-INFRA_STATUSES: tuple[str, ...] = (CRASHED, TIMEOUT)
+__all__ = ["CRASHED", "INFRA_STATUSES", "TIMEOUT", "MissionOutcome", "MissionTask", "execute_task", "failure_record"]
 
 
 def default_mission_fn() -> MissionFn:
@@ -68,12 +68,11 @@ def failure_record(task: MissionTask, status: str, error: str, wall_time_s: floa
     cfg = task.cfg
     goal = [float(cfg.goal.x_m), float(cfg.goal.y_m)] if cfg is not None else None
     start = [float(cfg.start.x_m), float(cfg.start.y_m), None] if cfg is not None else None
-    return {
-        "status": status, "scenario": task.key.scenario, "planner": task.key.planner,
-        "perception": task.perception, "seed": task.key.seed, "goal": goal, "start": start,
-        "final_distance_to_goal": None, "progress_m": None, "n_hops": 0, "wall_time_s": wall_time_s,
-        "hops": [], "error": error,
-    }
+    return MissionRecord.new(
+        status=status, scenario=task.key.scenario, planner=task.key.planner, perception=task.perception,
+        seed=task.key.seed, goal=goal, start=start, final_distance_to_goal=None, progress_m=None, n_hops=0,
+        wall_time_s=wall_time_s, hops=[], error=error,
+    ).to_json()
 
 
 def prepare_dir(out_dir: str) -> Path:

@@ -2,22 +2,21 @@
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from hopsim.mission.records import to_jsonable
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanResult
+from hopsim.planning.plan_record import write_plan_json
 from hopsim.render.frames import FrameSet
 from hopsim.terrain.types import Terrain
 
 
 def save_hop_artifacts(hop_dir: Path, *, plan: PlanResult, cloud: PointCloud | None, frames: FrameSet | None,
-                       comparison: tuple[Any, ...] | None = None) -> None:
-    """Write what a user inspects after a hop.
+                       position: np.ndarray, goal: np.ndarray, comparison: tuple[Any, ...] | None = None) -> None:
+    """Write what a user inspects after a hop; ``position``/``goal``: where the plan was made, toward what.
 
     ``comparison`` = (scenario, plan context, the cloud planned on, position, goal): with it, the
     Fig. 15-style side-by-side of both planners' flat masks on that same cloud is written too.
@@ -27,13 +26,12 @@ def save_hop_artifacts(hop_dir: Path, *, plan: PlanResult, cloud: PointCloud | N
         frames.save(hop_dir / "frames")
     if cloud is not None and len(cloud) > 0:
         cloud.save_ply(hop_dir / "cloud.ply")
-    summary = {"status": plan.status, "reason": plan.reason, "target": plan.target,
-               "heading_deg": float(np.rad2deg(plan.heading_rad)), "launch_speed": plan.launch_speed_mps}
-    (hop_dir / "plan.json").write_text(json.dumps(to_jsonable(summary), indent=1))
+    figures: list[Path] = []
     if plan.maps:
         from hopsim.planning.figures import write_plan_figures
 
-        write_plan_figures(plan, hop_dir / "plan")
+        figures = write_plan_figures(plan, hop_dir / "plan")
+    write_plan_json(hop_dir, plan, position, goal, figures)
     if comparison is not None and plan.maps:
         from hopsim.planning.figures import write_comparison_figure
 

@@ -16,16 +16,19 @@ import numpy as np
 from hopsim.config import ScenarioConfig, dump_scenario
 from hopsim.mission.artifacts import save_hop_artifacts, write_trajectory_plot
 from hopsim.mission.evaluate import score_hop_plan
-from hopsim.mission.execute import Execution, build_mission_world, execute_plan, start_estimator
+from hopsim.mission.execute import Execution, MissionWorld, build_mission_world, execute_plan, start_estimator
 from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
-from hopsim.mission.perceive import perceive_hop
-from hopsim.mission.records import RECORD_VERSION, write_record
+from hopsim.mission.perceive import PerceivedHop, perceive_hop
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, Planner, PlanResult
 from hopsim.planning.factory import make_planner
+from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.planning.planners.blind import BlindPlanner
+from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
 from hopsim.render.camera import BodyCamera
+from hopsim.sim.sensing import AttitudeEstimator
+from hopsim.status import MAX_HOPS, NO_SAFE_TARGET, ORACLE, PERCEPTION_FAILED, REACHED_GOAL
 from hopsim.version import code_version
 
 
@@ -123,123 +126,171 @@ def _hop_line(h: dict[str, Any], goal: np.ndarray) -> str:
             f"{rest[2]:5.2f})  {np.linalg.norm(rest[:2] - goal):5.1f} m to goal  {h['outcome']}")
 
 
-def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
-                progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Run one mission to its end and write ``record.json`` and ``config.yaml`` under ``out_dir``."""
-    from hopsim.sim.aim import sensed_launch_attitude
+@dataclass
+class _Mission:
+    """What one mission flies with, set up once (the steps below share it)."""
+
+    cfg: ScenarioConfig
+    out_dir: Path
+    save_artifacts: bool
+    progress: Callable[[str], None] | None
+    mw: MissionWorld
+    camera: BodyCamera
+    streams: NoiseStreams
+    estimator: AttitudeEstimator
+    planners: GoalAwarePlanners
+    blind: BlindPlanner
+    goal: np.ndarray  # (2,) m
+
+
+def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool,
+           progress: Callable[[str], None] | None) -> _Mission:
+    """World, rover at its start, camera, noise streams, attitude estimator and planners."""
     from hopsim.sim.hop import place_rover
 
+    mw = build_mission_world(cfg)
+    place_rover(mw.world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
+    camera = BodyCamera(mw.world.model, cfg.camera, with_depth=cfg.perception.mode == ORACLE)
+    streams = NoiseStreams(cfg.seed, cfg.noise)
+    estimator = start_estimator(mw.world, cfg, streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
+    planners, blind = GoalAwarePlanners(cfg, mw.ctx), BlindPlanner(cfg.planner, mw.ctx)
+    goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
+    return _Mission(cfg, out_dir, save_artifacts, progress, mw, camera, streams, estimator, planners, blind, goal)
+
+
+def _plan(m: _Mission, state: MissionState, index: int, ground: np.ndarray, attitude: LaunchAttitude) -> PlanResult:
+    """The scenario's planner on the last map; the blind planner for the bootstrap hop (it yields the first map)."""
+    if index == 0 or not m.planners.base.needs_cloud:
+        distance = m.cfg.bootstrap_distance_m if index == 0 else None
+        plan = m.blind.plan(PointCloud.empty(), ground, m.goal, attitude=attitude, distance=distance)
+        plan.extras["planner"] = "blind"
+    else:
+        plan = m.planners.for_goal(ground, m.goal).plan(state.cloud, ground, m.goal, attitude)
+        plan.extras["planner"] = m.cfg.planner.name
+    return plan
+
+
+def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
+    """One hop: plan, score the plan (evaluation), then fly it; the status it ends the mission with, or None."""
+    from hopsim.sim.aim import sensed_launch_attitude
+
+    world = m.mw.world
+    timing: dict[str, float] = {}
+    t0 = time.perf_counter()
+    ground = state.estimate - np.array([0.0, 0.0, world.standing_cog_height])
+    attitude = sensed_launch_attitude(world, m.estimator)  # IMU at rest: the launch's elevation per azimuth
+    plan = _plan(m, state, index, ground, attitude)
+    timing["plan"] = time.perf_counter() - t0
+    t0 = time.perf_counter()
+    plan_score = score_hop_plan(plan, m.mw.terrain, m.cfg, world.footprint_radius_m, state.cloud_frame_offset)
+    timing["score"] = time.perf_counter() - t0
+    hop_dir = m.out_dir / f"hop_{index:02d}"
+    if plan.status != "ok":
+        state.hops.append({"index": index, "planner_used": plan.extras["planner"], "outcome": NO_SAFE_TARGET,
+                           "start_estimate": state.estimate, "reason": plan.reason, "plan_score": plan_score,
+                           "plan": _plan_numbers(plan), "timing_s": timing})
+        if m.save_artifacts:
+            save_hop_artifacts(hop_dir, plan=plan, cloud=state.cloud, frames=None, position=ground, goal=m.goal)
+        return NO_SAFE_TARGET
+    return _execute_hop(m, state, index, plan, attitude, ground, hop_dir, timing, plan_score)
+
+
+def _execute_hop(m: _Mission, state: MissionState, index: int, plan: PlanResult, attitude: LaunchAttitude,
+                 ground: np.ndarray, hop_dir: Path, timing: dict[str, float], plan_score: dict[str, Any]) -> str | None:
+    """Fly the plan, perceive the flight (unless the hop ended the mission), record the hop, judge it."""
+    cfg = m.cfg
+    noise = m.streams.draw()
+    t0 = time.perf_counter()
+    ex = execute_plan(m.mw.world, m.camera, plan, state.estimate, noise, m.streams, m.estimator, attitude, cfg,
+                      m.mw.max_speed_mps, m.mw.judge_slope)
+    start_est = state.estimate
+    state.estimate = ex.position_est_at_launch  # dead-reckoned through the turns
+    timing["fly"] = time.perf_counter() - t0
+    fatal = status_for_hop_outcome(ex.hop.outcome)
+    perceived = None
+    if fatal is None:
+        t0 = time.perf_counter()
+        perceived = perceive_hop(cfg, ex.frames, ex.hop, state, noise, ex.yaw_estimate_at_launch_rad, m.mw.terrain,
+                                 hop_dir, ex.yaw_error_at_launch_rad)
+        timing["perceive"] = time.perf_counter() - t0
+        timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
+    rest_est = perceived.estimate if perceived is not None else state.estimate
+    state.hops.append(_hop_record(index, start_est, plan, ex, rest_est, perceived.metrics if perceived else {},
+                                  timing))
+    state.hops[-1]["plan_score"] = plan_score
+    if m.progress is not None:
+        m.progress(_hop_line(state.hops[-1], m.goal))
+    if m.save_artifacts:
+        t0 = time.perf_counter()
+        save_hop_artifacts(hop_dir, plan=plan, cloud=perceived.result.cloud if perceived else None, frames=ex.frames,
+                           position=ground, goal=m.goal, comparison=(cfg, m.mw.ctx, state.cloud, ground, m.goal))
+        timing["save"] = time.perf_counter() - t0  # the hop's record holds this very dict
+    status = fatal or _judge(m, ex, perceived)
+    if status is None:
+        _adopt(m, state, perceived)
+    return status
+
+
+def _judge(m: _Mission, ex: Execution, perceived: PerceivedHop | None) -> str | None:
+    """After a hop that landed: the goal is judged on the truth, whatever the rover now believes."""
+    if np.linalg.norm(ex.hop.rest_true[:2] - m.goal) <= m.cfg.goal.radius_m:
+        return REACHED_GOAL
+    if perceived is None or perceived.result.status != "ok":
+        return PERCEPTION_FAILED
+    return None
+
+
+def _adopt(m: _Mission, state: MissionState, perceived: PerceivedHop | None) -> None:
+    """The rover's new belief: the perceived position, heading correction and map."""
+    assert perceived is not None
+    state.estimate = perceived.estimate
+    m.estimator.correct_yaw(perceived.yaw_correction_rad)
+    state.cloud = perceived.result.cloud
+    state.cloud_frame_offset = perceived.frame_offset
+
+
+def _fly(m: _Mission, state: MissionState) -> str:
+    """Hop until one ends the mission, or ``max_hops`` hops have flown."""
+    for index in range(m.cfg.max_hops):
+        status = _fly_hop(m, state, index)
+        if status is not None:
+            return status
+    return MAX_HOPS
+
+
+def _mission_record(m: _Mission, state: MissionState, start_true: np.ndarray, wall_time_s: float) -> MissionRecord:
+    cfg, goal, final = m.cfg, m.goal, m.mw.world.cog_position()
+    return MissionRecord.new(
+        code_version=code_version(),  # source + data hash: the regression suite reuses results only of its own
+        status=state.status, scenario=cfg.name, planner=cfg.planner.name, perception=cfg.perception.mode,
+        seed=cfg.seed, terrain_key=m.mw.terrain.cache_key, goal=goal, goal_radius_m=cfg.goal.radius_m,
+        start=start_true, final_position=final, final_distance_to_goal=float(np.linalg.norm(final[:2] - goal)),
+        progress_m=float(np.linalg.norm(start_true[:2] - goal) - np.linalg.norm(final[:2] - goal)),
+        n_hops=len(state.hops), wall_time_s=wall_time_s, hops=state.hops,
+    )
+
+
+def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
+                progress: Callable[[str], None] | None = None) -> dict[str, Any]:
+    """Run one mission to its end and write ``record.json`` and ``config.yaml`` under ``out_dir``.
+
+    Returns the record as written (a :class:`~hopsim.records.schema.MissionRecord` dumped to JSON types).
+    """
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.yaml").write_text(dump_scenario(cfg))
-    mw = build_mission_world(cfg)
-    terrain, world, ctx, max_speed, judge_slope = mw.terrain, mw.world, mw.ctx, mw.max_speed_mps, mw.judge_slope
-    place_rover(world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
-    camera = BodyCamera(world.model, cfg.camera, with_depth=cfg.perception.mode == "oracle")
-    noise_streams = NoiseStreams(cfg.seed, cfg.noise)
-    estimator = start_estimator(world, cfg, noise_streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
-    planners = GoalAwarePlanners(cfg, ctx)
-    planner = planners.base
-    blind = BlindPlanner(cfg.planner, ctx)
-    goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
-    state = MissionState(estimate=world.cog_position().copy())
+    m = _start(cfg, out_dir, save_artifacts, progress)
+    state = MissionState(estimate=m.mw.world.cog_position().copy())
     start_true = state.estimate.copy()
-
     try:
-        for index in range(cfg.max_hops):
-            timing: dict[str, float] = {}
-            t0 = time.perf_counter()
-            ground = state.estimate - np.array([0.0, 0.0, world.standing_cog_height])
-            attitude = sensed_launch_attitude(world, estimator)  # IMU at rest: the launch's elevation per azimuth
-            if index == 0 or not planner.needs_cloud:
-                # Bootstrap: a short blind hop toward the goal yields the first map.
-                distance = cfg.bootstrap_distance_m if index == 0 else None
-                plan = blind.plan(PointCloud.empty(), ground, goal, attitude=attitude, distance=distance)
-                plan.extras["planner"] = "blind"
-            else:
-                plan = planners.for_goal(ground, goal).plan(state.cloud, ground, goal, attitude)
-                plan.extras["planner"] = cfg.planner.name
-            timing["plan"] = time.perf_counter() - t0
-            t0 = time.perf_counter()
-            plan_score = score_hop_plan(plan, terrain, cfg, world.footprint_radius_m, state.cloud_frame_offset)
-            timing["score"] = time.perf_counter() - t0
-            hop_dir = out_dir / f"hop_{index:02d}"
-            if plan.status != "ok":
-                state.status = "no_safe_target"
-                state.hops.append({"index": index, "planner_used": plan.extras["planner"], "outcome": "no_safe_target",
-                                   "start_estimate": state.estimate, "reason": plan.reason, "plan_score": plan_score,
-                                   "plan": _plan_numbers(plan), "timing_s": timing})
-                if save_artifacts:
-                    save_hop_artifacts(hop_dir, plan=plan, cloud=state.cloud, frames=None)
-                break
-            noise = noise_streams.draw()
-            t0 = time.perf_counter()
-            ex = execute_plan(world, camera, plan, state.estimate, noise, noise_streams, estimator, attitude, cfg,
-                              max_speed, judge_slope)
-            hop, frames = ex.hop, ex.frames
-            start_est = state.estimate
-            state.estimate = ex.position_est_at_launch  # dead-reckoned through the turns
-            timing["fly"] = time.perf_counter() - t0
-            fatal = status_for_hop_outcome(hop.outcome)
-            perceived = None
-            if fatal is None:
-                t0 = time.perf_counter()
-                perceived = perceive_hop(cfg, frames, hop, state, noise, ex.yaw_estimate_at_launch_rad, terrain,
-                                         hop_dir, ex.yaw_error_at_launch_rad)
-                timing["perceive"] = time.perf_counter() - t0
-                timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
-            rest_est = perceived.estimate if perceived is not None else state.estimate
-            state.hops.append(_hop_record(index, start_est, plan, ex, rest_est,
-                                          perceived.metrics if perceived else {}, timing))
-            state.hops[-1]["plan_score"] = plan_score
-            if progress is not None:
-                progress(_hop_line(state.hops[-1], goal))
-            if save_artifacts:
-                t0 = time.perf_counter()
-                save_hop_artifacts(hop_dir, plan=plan, cloud=perceived.result.cloud if perceived else None,
-                                   frames=frames, comparison=(cfg, ctx, state.cloud, ground, goal))
-                timing["save"] = time.perf_counter() - t0
-            if fatal is not None:
-                state.status = fatal
-                break
-            if np.linalg.norm(hop.rest_true[:2] - goal) <= cfg.goal.radius_m:
-                state.status = "reached_goal"  # judged on the truth, whatever the rover now believes
-                break
-            if perceived is None or perceived.result.status != "ok":
-                state.status = "perception_failed"
-                break
-            state.estimate = perceived.estimate
-            estimator.correct_yaw(perceived.yaw_correction_rad)
-            state.cloud = perceived.result.cloud
-            state.cloud_frame_offset = perceived.frame_offset
-        else:
-            state.status = "max_hops"
+        state.status = _fly(m, state)
     finally:
-        camera.close()
-
-    final = world.cog_position()
-    record = {
-        "record_version": RECORD_VERSION,
-        "code_version": code_version(),  # source + data hash: the regression suite reuses results only of its own
-        "status": state.status,
-        "scenario": cfg.name,
-        "planner": cfg.planner.name,
-        "perception": cfg.perception.mode,
-        "seed": cfg.seed,
-        "terrain_key": terrain.cache_key,
-        "goal": goal,
-        "goal_radius_m": cfg.goal.radius_m,
-        "start": start_true,
-        "final_position": final,
-        "final_distance_to_goal": float(np.linalg.norm(final[:2] - goal)),
-        "progress_m": float(np.linalg.norm(start_true[:2] - goal) - np.linalg.norm(final[:2] - goal)),
-        "n_hops": len(state.hops),
-        "wall_time_s": time.perf_counter() - t_start,
-        "hops": state.hops,
-    }
-    write_record(record, out_dir / "record.json")
+        m.camera.close()
+    record = _mission_record(m, state, start_true, time.perf_counter() - t_start)
+    save_record(record, out_dir / RECORD_NAME)
+    data = record.to_json()
     try:
-        write_trajectory_plot(terrain, record, out_dir / "trajectory.png")
+        write_trajectory_plot(m.mw.terrain, data, out_dir / "trajectory.png")
     except Exception as exc:  # a figure must never turn a finished mission into a crash
         (out_dir / "trajectory_error.txt").write_text(f"{type(exc).__name__}: {exc}\n")
-    return record
+    return data

@@ -10,13 +10,28 @@ from typing import Any
 import numpy as np
 
 from hopsim.batch.compare import ALL, Comparison
+from hopsim.status import (
+    COLLISION,
+    CRASHED,
+    MAX_HOPS,
+    NO_SAFE_TARGET,
+    OUT_OF_BOUNDS,
+    PERCEPTION_FAILED,
+    PHYSICS_ERROR,
+    STUCK,
+    SUCCESS,
+    TIME_LIMIT,
+    TIMEOUT,
+    TIPPED,
+    UNSAFE_LANDING,
+)
 
 log = logging.getLogger(__name__)
 COLORS = ("tab:blue", "tab:orange", "tab:green", "tab:red", "tab:purple", "tab:brown")
-STATUS_COLORS = {"reached_goal": "tab:green", "collision": "tab:red", "unsafe_landing": "tab:orange",
-                 "tipped": "tab:purple", "no_safe_target": "tab:gray", "max_hops": "tab:olive",
-                 "perception_failed": "tab:cyan", "out_of_bounds": "tab:brown", "physics_error": "tab:pink",
-                 "time_limit": "peru", "stuck": "navy", "crashed": "black", "timeout": "dimgray"}
+STATUS_COLORS = {SUCCESS: "tab:green", COLLISION: "tab:red", UNSAFE_LANDING: "tab:orange",
+                 TIPPED: "tab:purple", NO_SAFE_TARGET: "tab:gray", MAX_HOPS: "tab:olive",
+                 PERCEPTION_FAILED: "tab:cyan", OUT_OF_BOUNDS: "tab:brown", PHYSICS_ERROR: "tab:pink",
+                 TIME_LIMIT: "peru", STUCK: "navy", CRASHED: "black", TIMEOUT: "dimgray"}
 
 
 def _plt() -> Any:
@@ -69,11 +84,11 @@ def failure_plot(c: Comparison) -> bytes:
     """Stacked fraction of every mission status per (scenario, planner)."""
     plt = _plt()
     rows = [r for r in c.rows if r.scenario != ALL and r.n]
-    statuses = ["reached_goal", *c.statuses]
+    statuses = [SUCCESS, *c.statuses]
     fig, ax = plt.subplots(figsize=(max(5, 0.7 * len(rows) + 3), 4))
     bottom = np.zeros(len(rows))
     for s in statuses:
-        vals = np.array([(r.successes if s == "reached_goal" else r.failures.get(s, 0)) / r.n for r in rows])
+        vals = np.array([(r.successes if s == SUCCESS else r.failures.get(s, 0)) / r.n for r in rows])
         ax.bar(range(len(rows)), vals, bottom=bottom, label=s, color=STATUS_COLORS.get(s))
         bottom += vals
     ax.set_xticks(range(len(rows)), [f"{r.scenario}\n{r.planner}" for r in rows], fontsize=7)

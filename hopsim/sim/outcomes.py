@@ -2,17 +2,22 @@
 
 from __future__ import annotations
 
-LANDED = "landed"
-COLLISION = "collision"  # struck a rock face faster than physics.rock_impact_speed_mps, in flight or bouncing
-TIPPED = "tipped"  # body tilt at rest > rover.max_tip_deg
-UNSAFE_LANDING = "unsafe_landing"  # resting surface slope > max_slope_deg (α): bare ground, or the rock top
-STUCK = "stuck"  # the launch failed (the IMU saw the push deliver under half the speed)
-OUT_OF_BOUNDS = "out_of_bounds"  # left the terrain square
-PHYSICS_ERROR = "physics_error"  # NaN / MuJoCo instability warnings
-TIME_LIMIT = "time_limit"  # not at rest within physics.hop_time_limit_s
+# The outcome words live in hopsim.status (one vocabulary); re-exported here for the simulator's callers.
+from hopsim.status import (
+    COLLISION,
+    HOP_OUTCOMES,
+    LANDED,
+    OUT_OF_BOUNDS,
+    PHYSICS_ERROR,
+    STUCK,
+    TIME_LIMIT,
+    TIPPED,
+    UNSAFE_LANDING,
+)
 
-ALL_OUTCOMES = (LANDED, COLLISION, TIPPED, UNSAFE_LANDING, OUT_OF_BOUNDS, PHYSICS_ERROR, TIME_LIMIT, STUCK)
-FAILURES = frozenset(ALL_OUTCOMES) - {LANDED}
+ALL_OUTCOMES = HOP_OUTCOMES
+__all__ = ["ALL_OUTCOMES", "COLLISION", "LANDED", "OUT_OF_BOUNDS", "PHYSICS_ERROR", "STUCK", "TIME_LIMIT", "TIPPED",
+           "UNSAFE_LANDING", "classify"]
 
 
 def classify(
