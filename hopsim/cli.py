@@ -19,6 +19,7 @@ from typing import NoReturn
 import numpy as np
 
 from hopsim.errors import UserError, check_out_dir
+from hopsim.status import PERCEPTION_MODES
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -205,7 +206,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("scenario", help="scenario name (see `hopsim scenarios`) or path to a YAML file")
     p.add_argument("--planner", help="planner name (normal, protrusion, blind)")
     p.add_argument("--seed", type=int, help="mission seed")
-    p.add_argument("--perception", choices=["oracle", "vision"], help="perception mode")
+    p.add_argument("--perception", choices=PERCEPTION_MODES, help="perception mode")
     p.add_argument("--out", help="output directory (default: runs/<scenario>-<planner>-<perception>-seed<N>)")
     p.add_argument("--no-artifacts", action="store_true", help="write only record.json, config.yaml and the plot")
     common(p)

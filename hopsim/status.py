@@ -23,6 +23,9 @@ HopOutcome = Literal["landed", "collision", "tipped", "unsafe_landing", "out_of_
                      "time_limit", "stuck"]
 HOP_OUTCOMES: tuple[str, ...] = HopOutcome.__args__  # type: ignore[attr-defined]
 
+# ---- plan statuses (a planner found a target, or none) -------------------------------------------
+PlanStatus = Literal["ok", "no_safe_target"]
+
 # ---- mission statuses (the record's ``status``) ---------------------------------------------------
 REACHED_GOAL = "reached_goal"
 SUCCESS = REACHED_GOAL  # the one status that counts as a success

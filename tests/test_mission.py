@@ -12,6 +12,7 @@ from hopsim.config import load_scenario
 from hopsim.mission.loop import run_mission
 from hopsim.mission.outcomes import MISSION_STATUSES
 from hopsim.mission.records import strip_timings
+from hopsim.records.schema import SCHEMA_VERSION, HopRecord, load_record, save_record
 
 REDUCED = [
     "camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3", "max_hops=3",
@@ -57,6 +58,22 @@ def test_same_seed_same_record(two_runs: tuple[dict, dict, Path]) -> None:
     assert ja == jb
 
 
+def test_record_round_trips_through_the_schema(two_runs: tuple[dict, dict, Path]) -> None:
+    a, _, out = two_runs
+    path = out / "record.json"
+    on_disk = json.loads(path.read_text())
+    rec = load_record(path)
+    assert rec.schema_version == on_disk["schema_version"] == SCHEMA_VERSION
+    assert rec.to_json() == on_disk == a  # what run_mission returns is what it wrote
+    again = path.with_name("again.json")
+    save_record(rec, again)
+    assert load_record(again) == rec and json.loads(again.read_text()) == on_disk
+    hop = rec.hops[0]
+    assert hop.noise is not None and hop.ellipse is not None and hop.trajectory and len(hop.trajectory[0]) == 8
+    for h in on_disk["hops"]:
+        assert set(h) <= set(HopRecord.model_fields)
+
+
 def test_bootstrap_hop_is_blind_at_its_distance(two_runs: tuple[dict, dict, Path]) -> None:
     a, _, _ = two_runs
     expected = load_scenario("valley-plateau").bootstrap_distance_m
@@ -82,6 +99,9 @@ def test_no_safe_target_is_an_outcome_with_its_record(tmp_path: Path) -> None:
     assert record["status"] == "no_safe_target"
     assert record["hops"][-1]["outcome"] == "no_safe_target"
     assert json.loads((tmp_path / "record.json").read_text())["status"] == "no_safe_target"
+    last = load_record(tmp_path / "record.json").to_json()["hops"][-1]  # the short layout of a hop never flown
+    assert set(last) == {"index", "planner_used", "outcome", "start_estimate", "reason", "plan_score", "plan",
+                         "timing_s"}
     assert (tmp_path / "trajectory.png").is_file()
 
 

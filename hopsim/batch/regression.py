@@ -24,7 +24,8 @@ from typing import Any
 
 import yaml
 
-SUCCESS = "reached_goal"
+from hopsim.status import SUCCESS
+
 DEFAULT_FILE = Path(__file__).resolve().parents[2] / "tests" / "regression" / "thresholds.yaml"
 
 Outcomes = dict[str, dict[str, dict[int, str]]]  # scenario -> planner -> seed -> status

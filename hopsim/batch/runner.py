@@ -18,6 +18,7 @@ from hopsim.batch.spec import DEFAULT_TIMEOUT_S, BatchSpec, MissionKey, make_spe
 from hopsim.batch.store import SUCCESS, Store
 from hopsim.batch.worker import MissionFn, MissionOutcome, MissionTask
 from hopsim.errors import check_out_dir
+from hopsim.status import ORACLE
 
 DEFAULT_PRELOAD = ("hopsim.mission.loop",)  # imported once in the forkserver, not once per mission
 
@@ -147,7 +148,7 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
 
 
 def run_batch(scenarios: Sequence[str], planners: str | Sequence[str] = "normal,protrusion",
-              seeds: str | Sequence[int] = "0-9", *, perception: str = "oracle", workers: int = 1,
+              seeds: str | Sequence[int] = "0-9", *, perception: str = ORACLE, workers: int = 1,
               executor: str = "local", timeout_s: float = DEFAULT_TIMEOUT_S, out: str | Path | None = None,
               overrides: Sequence[str] = (), address: str | None = None, retry_failed: bool = False,
               save_artifacts: bool = True, progress: bool = True, mission_fn: MissionFn | None = None,

@@ -13,8 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hopsim.errors import UserError
+from hopsim.status import ORACLE, PERCEPTION_MODES
 
-PERCEPTION_MODES: tuple[str, ...] = ("oracle", "vision")
+__all__ = ["PERCEPTION_MODES"]  # re-exported from hopsim.status, the one vocabulary
 EXECUTORS: tuple[str, ...] = ("local", "ray")
 DEFAULT_TIMEOUT_S = 1800.0  # one mission; a vision mission of 12 hops takes minutes, not half an hour
 
@@ -136,7 +137,7 @@ class BatchSpec:
     scenarios: tuple[str, ...]  # names or YAML paths, as given
     planners: tuple[str, ...]
     seeds: tuple[int, ...]
-    perception: str = "oracle"
+    perception: str = ORACLE
     overrides: tuple[str, ...] = ()  # --set k=v, applied before seed/planner/perception
     workers: int = 1
     executor: str = "local"
@@ -157,7 +158,7 @@ class BatchSpec:
 
 
 def make_spec(scenarios: Sequence[str], planners: str | Sequence[str], seeds: str | Sequence[int], *,
-              perception: str = "oracle", overrides: Sequence[str] = (), workers: int = 1,
+              perception: str = ORACLE, overrides: Sequence[str] = (), workers: int = 1,
               executor: str = "local", timeout_s: float = DEFAULT_TIMEOUT_S, address: str | None = None,
               run_dir: str | Path | None = None, save_artifacts: bool = True, retry_failed: bool = False,
               valid_planners: Sequence[str] | None = None) -> BatchSpec:

@@ -31,6 +31,7 @@ import numpy as np
 from hopsim.config import ScenarioConfig, dump_scenario
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import ellipse_scale
+from hopsim.status import NO_SAFE_TARGET
 
 COVERAGE_LEVELS = (0.3935, 0.5, 0.9, 0.95, 0.99)  # 0.3935 = the paper's 1-σ ellipse
 MAP_SPACING_M = 0.04  # grid of the perfect map (the planner's top level is ~2 cm; levels fill the rest)
@@ -96,7 +97,7 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
     if half_place <= 0:
         raise ValueError(f"terrain.size_m = {terrain.size_m} m is too small for a {2 * half_map:.1f} m map")
     hops: list[dict[str, Any]] = []
-    skipped = {"no_safe_target": 0, "placement": 0}
+    skipped = {NO_SAFE_TARGET: 0, "placement": 0}
     k = cfg.planner.ellipse_scale
     for i in range(n_hops):
         rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4242, i]))
@@ -120,7 +121,7 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
         attitude = sensed_launch_attitude(world, estimator)
         plan = planner.plan(cloud, ground, goal, attitude)
         if plan.status != "ok" or plan.target is None:
-            skipped["no_safe_target"] += 1
+            skipped[NO_SAFE_TARGET] += 1
             continue
         ex = execute_plan(world, None, plan, estimate, noise, streams, estimator, attitude, cfg, max_speed, judge)
         hop = ex.hop

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, Literal, Protocol
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numpy as np
 
@@ -12,6 +12,7 @@ from hopsim.planning.bounce import BounceModel
 from hopsim.planning.geometry import MapGeometry
 from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.registry import Registry
+from hopsim.status import PlanStatus
 
 if TYPE_CHECKING:
     from hopsim.config import ScenarioConfig
@@ -43,7 +44,7 @@ class PlanContext:
 class PlanResult:
     """A landing target, or status ``no_safe_target``."""
 
-    status: Literal["ok", "no_safe_target"]
+    status: PlanStatus
     target: np.ndarray | None = None  # (3,) world m
     heading_rad: float = 0.0  # counter-clockwise from +x
     launch_speed_mps: float = 0.0

@@ -20,6 +20,7 @@ from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.planning.masks import FlatMask
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
 from hopsim.planning.selection import TERMS, select, static_terms
+from hopsim.status import NO_SAFE_TARGET
 
 
 class ImagePlanner:
@@ -103,7 +104,7 @@ class ImagePlanner:
         }
         if fm.plane is not None:
             extras["ground_plane"] = fm.plane.tolist()
-        result = PlanResult("no_safe_target", launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras,
+        result = PlanResult(NO_SAFE_TARGET, launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras,
                             ellipse_scale=cfg.ellipse_scale,
                             geometry=geom, details={"ellipse_field": ef, "score_terms": sel.log_terms,
                                      "color_source": (cloud, geom, cfg.pyramid_levels)})

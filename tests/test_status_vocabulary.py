@@ -1,0 +1,69 @@
+"""One status vocabulary: outside hopsim/status.py no module of hopsim spells a status, outcome or
+perception-mode word as a string literal (docstrings aside), so a new copy of the list fails here."""
+
+from __future__ import annotations
+
+import ast
+from pathlib import Path
+
+from hopsim import status
+
+ROOT = Path(__file__).resolve().parents[1] / "hopsim"
+WORDS = {*status.HOP_OUTCOMES, *status.MISSION_STATUSES, *status.INFRA_STATUSES, *status.PERCEPTION_MODES}
+# Files another session is changing while this test lands; each word here is a copy still to remove.
+PENDING: dict[str, set[str]] = {
+    "perception/config.py": {status.ORACLE, status.VISION},  # PerceptionConfig.mode: Literal[...]
+    "mission/perceive.py": {status.ORACLE, status.VISION},  # the mode test; "vision" also names a folder
+}
+
+
+def _docstrings(tree: ast.AST) -> set[int]:
+    ids = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Module | ast.ClassDef | ast.FunctionDef | ast.AsyncFunctionDef) and node.body:
+            first = node.body[0]
+            if isinstance(first, ast.Expr) and isinstance(first.value, ast.Constant):
+                ids.add(id(first.value))
+    return ids
+
+
+def status_literals(source: str) -> list[tuple[int, str]]:
+    """(line, word) of every string constant that is a vocabulary word, docstrings excluded."""
+    tree = ast.parse(source)
+    skip = _docstrings(tree)
+    return sorted((n.lineno, n.value) for n in ast.walk(tree)
+            if isinstance(n, ast.Constant) and isinstance(n.value, str) and n.value in WORDS and id(n) not in skip)
+
+
+def test_no_status_word_is_spelled_outside_the_vocabulary() -> None:
+    found = []
+    for path in sorted(ROOT.rglob("*.py")):
+        rel = path.relative_to(ROOT).as_posix()
+        if rel == "status.py" or rel.startswith("_data/"):
+            continue
+        allowed = PENDING.get(rel, set())
+        found += [f"hopsim/{rel}:{line}: {word!r}" for line, word in status_literals(path.read_text())
+                  if word not in allowed]
+    assert not found, "import these from hopsim.status instead:\n" + "\n".join(found)
+
+
+def test_the_check_sees_a_copy() -> None:
+    src = '"""Docstring naming collision is fine."""\nFAILS = ("collision", "tipped")\nmode = "vision"\n'
+    assert status_literals(src) == [(2, "collision"), (2, "tipped"), (3, "vision")]
+
+
+def test_vocabulary_is_consistent() -> None:
+    assert len(set(status.STATUS_ORDER)) == len(status.STATUS_ORDER)
+    assert status.STATUS_ORDER[0] == status.SUCCESS == status.REACHED_GOAL
+    assert set(status.FATAL_HOP_OUTCOMES) <= set(status.HOP_OUTCOMES) - {status.LANDED}
+    assert set(status.FATAL_HOP_OUTCOMES.values()) <= set(status.MISSION_STATUSES)
+    assert set(status.HopRecordOutcome.__args__) == {*status.HOP_OUTCOMES, status.NO_SAFE_TARGET}
+    assert status.NO_SAFE_TARGET in status.PlanStatus.__args__
+    assert set(status.PERCEPTION_MODES) == {status.ORACLE, status.VISION}
+    assert not set(status.INFRA_STATUSES) & set(status.MISSION_STATUSES)
+
+
+def test_pending_copies_agree_with_the_vocabulary() -> None:
+    from hopsim.perception.config import PerceptionConfig
+
+    assert PerceptionConfig.model_fields["mode"].annotation.__args__ == status.PERCEPTION_MODES
