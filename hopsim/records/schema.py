@@ -210,7 +210,7 @@ def load_record(path: str | Path) -> MissionRecord:
     try:
         data = json.loads(p.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise UserError(f"{p}: unreadable or corrupt mission record ({type(exc).__name__}); "
+        raise UserError(f"{p}: unreadable or corrupt record ({type(exc).__name__}); "
                         "move the mission directory aside to re-run it") from None
     return parse_record(data, p)
 

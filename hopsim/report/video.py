@@ -7,7 +7,6 @@ video shows exactly what the record says happened.
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -15,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from hopsim.errors import UserError
+from hopsim.records.schema import load_record
 
 CHASE_DISTANCE_M = 3.5  # camera distance behind the rover (the rover is ~0.3 m: it must fill the view)
 CHASE_ELEVATION_DEG = -25.0  # looking down on the rover
@@ -23,14 +23,8 @@ HOLD_S = 0.5  # still frames between hops (the rover turns and perceives in real
 
 
 def read_record(path: Path) -> dict[str, Any]:
-    """A mission's record.json, or a one-line UserError when it is unreadable or not a record."""
-    try:
-        record = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as exc:
-        raise UserError(f"{path}: unreadable or corrupt record ({type(exc).__name__})") from None
-    if not isinstance(record, dict) or "status" not in record:
-        raise UserError(f"{path}: not a mission record (no status)")
-    return record
+    """A mission's record.json through the schema, or a one-line UserError (unreadable, not a record, refused)."""
+    return load_record(path).to_json()
 
 
 def _frames_of(record: dict[str, Any], fps: float, speed: float) -> list[tuple[np.ndarray, float]]:
