@@ -91,6 +91,7 @@ def test_icp_support_prefers_the_true_shift_over_dead_reckoning() -> None:
     assert moved.support["sigma_x_m"] < 0.01 and moved.support["sigma_z_m"] < 0.01
     still = correct_position(prev, _rough_cloud(np.zeros(3), rng), np.zeros(2), cfg)
     assert still.support["cost_ratio"] == pytest.approx(1.0, abs=0.1)  # nothing to explain: no gain
+    assert not still.applied and "dead reckoning" in still.reason  # so dead reckoning stands
 
 
 @pytest.fixture(scope="module")

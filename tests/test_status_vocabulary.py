@@ -12,8 +12,7 @@ ROOT = Path(__file__).resolve().parents[1] / "hopsim"
 WORDS = {*status.HOP_OUTCOMES, *status.MISSION_STATUSES, *status.INFRA_STATUSES, *status.PERCEPTION_MODES}
 # Files another session is changing while this test lands; each word here is a copy still to remove.
 PENDING: dict[str, set[str]] = {
-    "perception/config.py": {status.ORACLE, status.VISION},  # PerceptionConfig.mode: Literal[...]
-    "mission/perceive.py": {status.ORACLE, status.VISION},  # the mode test; "vision" also names a folder
+    "mission/perceive.py": {status.VISION},  # VISION_DIR: "vision" names the hop's folder, not the mode
 }
 
 

@@ -12,11 +12,15 @@ from hopsim.mission.noise import HopNoise
 from hopsim.perception.oracle import perceive_oracle
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
+from hopsim.status import ORACLE
 from hopsim.terrain.types import Terrain
 
 if TYPE_CHECKING:
     from hopsim.config import ScenarioConfig
     from hopsim.mission.loop import MissionState
+
+
+VISION_DIR = "vision"  # hop_XX/vision/: the COLMAP model, database, dense cloud and estimated poses
 
 
 @dataclass
@@ -47,7 +51,7 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
     Oracle: exact displacement plus the injected Δs (the paper's position uncertainty).
     Vision: the parabola's landing prediction, corrected by ICP against the previous hop's cloud.
     """
-    if cfg.perception.mode == "oracle":
+    if cfg.perception.mode == ORACLE:
         res = perceive_oracle(frames, hop.start_true, state.estimate, hop.rest_true, cfg.perception,
                               yaw_offset_rad=yaw_error_rad)
         if res.status != "ok" or res.landing_estimate is None:
@@ -73,7 +77,7 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
     from hopsim.perception.vision import perceive_vision
     from hopsim.terrain.groundtruth import ground_height, ground_normal
 
-    work_dir = hop_dir / "vision"
+    work_dir = hop_dir / VISION_DIR
     res = perceive_vision(frames, state.estimate, heading_rad, cfg.perception, cfg.gravity_mps2, work_dir,
                           prev_cloud=state.cloud)
     metrics: dict[str, Any] = {k: v for k, v in res.metrics.items() if not isinstance(v, list)}

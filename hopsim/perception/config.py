@@ -5,6 +5,7 @@ from __future__ import annotations
 from typing import Literal
 
 from hopsim.configbase import MAX_SEED, Section, param
+from hopsim.status import ORACLE, PerceptionMode
 
 
 class VisionConfig(Section):
@@ -52,7 +53,7 @@ class VisionConfig(Section):
     tsdf_voxel_m: float = param(0.04, unit="m", doc="TSDF voxel size", gt=0)
     tsdf_trunc_voxels: float = param(4.0, unit="voxels", doc="TSDF truncation distance in voxels", gt=0)
     normal_max_nn: int = param(
-        200, unit="points", doc="neighbours a dense point's PCA normal uses at most (within normal_radius_m)", ge=3
+        60, unit="points", doc="neighbours a dense point's PCA normal uses at most (within normal_radius_m)", ge=3
     )
     tsdf_min_weight: float = param(2.0, unit="-", doc="TSDF weight needed to extract a surface point", ge=0)
     # --- ICP (hopsim/perception/icp.py)
@@ -81,6 +82,11 @@ class VisionConfig(Section):
         0.033, unit="m", doc="inlier RMSE above which an alignment is rejected (good ones 0.023-0.030, warped 0.036)",
         gt=0,
     )
+    icp_max_cost_ratio: float = param(
+        0.9, unit="-", gt=0, le=1,
+        doc="a correction is applied only if it leaves at most this fraction of dead reckoning's truncated "
+            "point-to-plane cost on the overlap (19 tuning hops: 0.10-0.72)",
+    )
     icp_max_correction_m: float = param(
         4.0, unit="m", doc="corrections larger than this are rejected, and the colour search range (bounces: <= 3.6 m)",
         gt=0,
@@ -93,7 +99,9 @@ class VisionConfig(Section):
         0.7, unit="px", doc="mean reprojection error above which a model is warped (good 0.25-0.35 px)", gt=0
     )
     max_gravity_vs_imu_deg: float = param(
-        1.5, unit="deg", doc="median angle between the fit's and the IMU's gravity in the cameras", gt=0
+        2.0, unit="deg", gt=0,
+        doc="median angle between the fit's and the IMU's gravity in the cameras (good maps up to 1.24 deg on "
+            "24 tuning hops; the IMU adds ~0.3 deg, so an accepted map is < 2.6 deg off)",
     )
     max_liftoff_speed_error: float = param(
         0.015, unit="-", doc="relative disagreement of the fitted and the IMU's lift-off speed (bounds the "
@@ -106,7 +114,7 @@ class VisionConfig(Section):
 class PerceptionConfig(Section):
     """How the rover sees: ground-truth depth (oracle) or monocular vision (SfM + dense)."""
 
-    mode: Literal["oracle", "vision"] = param("oracle", unit="name", doc="perception pipeline")
+    mode: PerceptionMode = param(ORACLE, unit="name", doc="perception pipeline")
     normal_radius_m: float = param(
         0.15, unit="m", gt=0,
         doc="PCA neighbourhood for normals: the footprint scale (the shell's 0.125 m radius), so rocks of "

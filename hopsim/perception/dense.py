@@ -63,26 +63,34 @@ def sweep_depth(
     var_r = np.maximum(_box(ref * ref, k) - mu_r**2, 0)
     rel = [S @ np.linalg.inv(ref_cam_from_world) for S in src_cam_from_world]  # src_from_ref
     n = np.array([0.0, 0.0, 1.0])
-    ones = np.ones_like(ref)
+    ones = np.ones((h, w), np.uint8)
+    window = np.ones((k, k), np.uint8)
     scores = np.empty((len(inv_d), h, w), np.float32)
     for p, q in enumerate(inv_d):
         # The best two views' scores, kept as a running top-2 (a sort over the views cost half the
-        # sweep); -1 stands for a missing view, as before.
+        # sweep); -1 stands for a missing view.
         best1 = np.full((h, w), -1.0, np.float32)
         best2 = np.full((h, w), -1.0, np.float32)
         for src, T in zip(srcs, rel, strict=True):
             H = K @ (T[:3, :3] + np.outer(T[:3, 3], n) * q) @ Kinv
             # warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would
-            # poison boxFilter's running sums along the whole row).
+            # poison boxFilter's running sums along the whole row); a window counts only if all of it
+            # is inside (erosion of the mask: the same as its box mean being 1, at a fraction of the cost).
             warped = cv2.warpPerspective(src, H, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
             inside = cv2.warpPerspective(ones, H, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+            outside = cv2.erode(inside, window, borderType=cv2.BORDER_REFLECT) == 0
             mu_s = _box(warped, k)
-            var_s = _box(warped * warped, k) - mu_s**2
-            cov = _box(ref * warped, k) - mu_r * mu_s
-            z = cov / np.sqrt(np.maximum(var_r * var_s, 1e-6))
-            z = np.where(_box(inside, k) > 0.999, z, -1.0).astype(np.float32)
-            np.maximum(best2, np.minimum(best1, z), out=best2)
-            np.maximum(best1, z, out=best1)
+            var_s = _box(warped * warped, k)
+            var_s -= mu_s * mu_s
+            cov = _box(ref * warped, k)
+            cov -= mu_r * mu_s
+            var_s *= var_r
+            np.maximum(var_s, 1e-6, out=var_s)
+            np.sqrt(var_s, out=var_s)
+            cov /= var_s  # the ZNCC
+            cov[outside] = -1.0
+            np.maximum(best2, np.minimum(best1, cov), out=best2)
+            np.maximum(best1, cov, out=best1)
         # Best two views averaged: robust to one occluded / out-of-view neighbour.
         scores[p] = 0.5 * (best1 + best2)
     best = scores.argmax(0)

@@ -299,6 +299,8 @@ def correct_position(
         reason = f"rmse {rmse:.3f} m > {cfg.icp_max_rmse_m}"
     elif np.linalg.norm(t) > cfg.icp_max_correction_m:
         reason = f"correction {np.linalg.norm(t):.2f} m > {cfg.icp_max_correction_m}"
+    elif support["cost_ratio"] > cfg.icp_max_cost_ratio:
+        reason = f"no better than dead reckoning (cost ratio {support['cost_ratio']:.2f} > {cfg.icp_max_cost_ratio})"
     if reason:
         return IcpResult(False, reason, zero, fitness, rmse, n_iter, n_used, support=support)
     return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak, yaw, support)
