@@ -51,11 +51,14 @@ class VisionConfig(Section):
     consistency_rel: float = param(0.03, unit="-", doc="cross-view depth agreement needed, fraction of depth", gt=0)
     dense_stride: int = param(1, unit="frames", doc="compute a depth map for every Nth registered frame", ge=1)
     tsdf_voxel_m: float = param(0.04, unit="m", doc="TSDF voxel size", gt=0)
-    tsdf_trunc_voxels: float = param(4.0, unit="voxels", doc="TSDF truncation distance in voxels", gt=0)
+    tsdf_trunc_voxels: float = param(
+        6.0, unit="voxels", gt=0,
+        doc="TSDF truncation distance in voxels (6 with min weight 1: +9 % near-track completeness, -0.8 points "
+            "slope agreement vs 4 and 2; benchmarks/bench_vision_levers.py)")
     normal_max_nn: int = param(
         60, unit="points", doc="neighbours a dense point's PCA normal uses at most (within normal_radius_m)", ge=3
     )
-    tsdf_min_weight: float = param(2.0, unit="-", doc="TSDF weight needed to extract a surface point", ge=0)
+    tsdf_min_weight: float = param(1.0, unit="-", doc="TSDF weight needed to extract a surface point", ge=0)
     # --- ICP (hopsim/perception/icp.py)
     icp_enabled: bool = param(True, unit="bool", doc="correct the launch estimate by aligning to the previous hop")
     icp_max_dist_m: float = param(0.3, unit="m", doc="initial ICP correspondence distance", gt=0)

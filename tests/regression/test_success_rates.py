@@ -1,9 +1,11 @@
-"""The fixed regression batch keeps each seed's reference outcome (marker: regression).
+"""The fixed regression batches keep each seed's reference outcome (marker: regression).
 
-Runs with the whole suite (``make test``), or alone: ``pytest tests/regression``. Set
-HOPSIM_REGRESSION_RUN_DIR to reuse results between invocations: they are kept under a directory
-named after the code version (hopsim.version), so results of other code are never reused.
-The reference is recorded by ``python benchmarks/set_thresholds.py`` (rules: hopsim.batch.regression).
+One definition file per batch, one mechanism and one pass rule for all (hopsim.batch.regression):
+``thresholds.yaml`` (oracle: procedural, climbing and real terrain) and ``vision.yaml`` (the camera
+pipeline). Runs with the whole suite (``make test``), or alone: ``pytest tests/regression``. Set
+HOPSIM_REGRESSION_RUN_DIR to reuse results between invocations: they are kept under a directory named
+after the batch and the code version (hopsim.version), so results of other code are never reused.
+The references are recorded by ``python benchmarks/set_thresholds.py [--file F]``.
 """
 
 from __future__ import annotations
@@ -27,52 +29,71 @@ from hopsim.batch.spec import parse_seeds
 from hopsim.version import code_version
 
 pytestmark = pytest.mark.regression
-DEF = load_definition()
-SEEDS = parse_seeds(str(DEF["batch"]["seeds"]))
+FILES = sorted(Path(__file__).parent.glob("*.yaml"))
+DEFS = {f.stem: load_definition(f) for f in FILES}
 
 
-@pytest.fixture(scope="module")
-def run(tmp_path_factory: pytest.TempPathFactory):
+def _seeds(name: str) -> list[int]:
+    return parse_seeds(str(DEFS[name]["batch"]["seeds"]))
+
+
+@pytest.fixture(scope="module", params=sorted(DEFS))
+def batch(request: pytest.FixtureRequest, tmp_path_factory: pytest.TempPathFactory):
+    """(definition name, this code's outcomes of its batch)."""
+    name = request.param
     base = os.environ.get("HOPSIM_REGRESSION_RUN_DIR")
-    out = run_dir_for(Path(base), code_version()) if base else tmp_path_factory.mktemp("regression") / "run"
-    run_definition(DEF, out)
+    out = (run_dir_for(Path(base) / name, code_version()) if base
+           else tmp_path_factory.mktemp(f"regression-{name}") / "run")
+    run_definition(DEFS[name], out)
     now, versions = outcomes_from_run(out)
     assert versions == {code_version()}, f"{out}: records of other code versions {sorted(versions)}"
-    return now
+    return name, now
 
 
-def test_reference_is_recorded() -> None:
-    ref = reference_outcomes(DEF)
-    b = DEF["batch"]
+def test_both_batches_are_defined() -> None:
+    assert {"thresholds", "vision"} <= set(DEFS), f"definition files: {[f.name for f in FILES]}"
+    assert DEFS["vision"]["batch"]["perception"] == "vision"
+
+
+@pytest.mark.parametrize("name", sorted(DEFS))
+def test_reference_is_recorded(name: str) -> None:
+    ref = reference_outcomes(DEFS[name])
+    b = DEFS[name]["batch"]
     missing = [f"{s}/{p}" for s in b["scenarios"] for p in b["planners"]
-               if set(ref.get(s, {}).get(p, {})) != set(SEEDS)]
-    assert not missing, f"no reference outcomes for {missing}: run `python benchmarks/set_thresholds.py`"
+               if set(ref.get(s, {}).get(p, {})) != set(_seeds(name))]
+    assert not missing, (f"{name}: no reference outcomes for {missing}: "
+                         f"run `python benchmarks/set_thresholds.py --file tests/regression/{name}.yaml`")
 
 
-def test_no_cell_and_not_the_batch_lost_successes(run) -> None:
-    ref = reference_outcomes(DEF)
-    b = DEF["batch"]
-    cells = [check_cell(s, p, SEEDS, ref, run) for s in b["scenarios"] for p in b["planners"]]
-    failures = cell_failures(cells, DEF)
-    assert not failures, "\n".join(failures)
+def test_no_cell_and_not_the_batch_lost_successes(batch) -> None:
+    name, run = batch
+    definition = DEFS[name]
+    ref = reference_outcomes(definition)
+    b = definition["batch"]
+    cells = [check_cell(s, p, _seeds(name), ref, run) for s in b["scenarios"] for p in b["planners"]]
+    failures = cell_failures(cells, definition)
+    assert not failures, f"{name}:\n" + "\n".join(failures)
 
 
-@pytest.mark.parametrize("scenario", DEF.get("difference_checked") or [])
-def test_normal_minus_protrusion_holds(run, scenario: str) -> None:
-    msg = difference_failure(scenario, reference_outcomes(DEF), run, SEEDS, DEF)
-    assert msg is None, msg
+def test_normal_minus_protrusion_holds(batch) -> None:
+    name, run = batch
+    for scenario in DEFS[name].get("difference_checked") or []:
+        msg = difference_failure(scenario, reference_outcomes(DEFS[name]), run, _seeds(name), DEFS[name])
+        assert msg is None, f"{name}: {msg}"
 
 
-@pytest.mark.parametrize("scenario", DEF["rugged"])
-def test_normal_not_worse_than_protrusion_on_rugged(run, scenario: str) -> None:
+def test_normal_not_worse_than_protrusion_on_rugged(batch) -> None:
     """The paper's claim, as a paired test: fails when protrusion beats normal significantly (exact
     one-sided McNemar on the seeds where exactly one of them reached the goal, p < not_worse_alpha)."""
     from hopsim.batch.stats import one_sided_worse_p
 
-    normal, protrusion = run[scenario]["normal"], run[scenario]["protrusion"]
-    a_only = sum(normal[s] == "reached_goal" and protrusion[s] != "reached_goal" for s in SEEDS)
-    b_only = sum(protrusion[s] == "reached_goal" and normal[s] != "reached_goal" for s in SEEDS)
-    p = one_sided_worse_p(a_only, b_only)
-    assert p >= float(DEF["not_worse_alpha"]), (
-        f"{scenario}: normal significantly worse than protrusion (normal only {a_only}, protrusion only "
-        f"{b_only}, p = {p:.3f})")
+    name, run = batch
+    for scenario in DEFS[name].get("rugged") or []:
+        normal, protrusion = run[scenario]["normal"], run[scenario]["protrusion"]
+        seeds = _seeds(name)
+        a_only = sum(normal[s] == "reached_goal" and protrusion[s] != "reached_goal" for s in seeds)
+        b_only = sum(protrusion[s] == "reached_goal" and normal[s] != "reached_goal" for s in seeds)
+        p = one_sided_worse_p(a_only, b_only)
+        assert p >= float(DEFS[name]["not_worse_alpha"]), (
+            f"{name}/{scenario}: normal significantly worse than protrusion (normal only {a_only}, "
+            f"protrusion only {b_only}, p = {p:.3f})")
