@@ -45,14 +45,15 @@ def mission_bounce_model(cfg: ScenarioConfig) -> BounceModel | None:
                             cfg.terrain.roughness_wavelength_m)
 
 
-def build_mission_world(cfg: ScenarioConfig) -> MissionWorld:
-    """Terrain, world, calibration, planner context (footprint and top speed from the model)."""
+def build_mission_world(cfg: ScenarioConfig, *, with_texture: bool = True) -> MissionWorld:
+    """Terrain, world, calibration, planner context (footprint and top speed from the model).
+    ``with_texture`` False: a placeholder ground albedo (nothing renders colour)."""
     from hopsim.evaluation.judge import ground_slope_judge
     from hopsim.robot.world import build_world
     from hopsim.sim.calibration import world_calibration
     from hopsim.terrain.generators import generate_terrain
 
-    terrain = generate_terrain(cfg.terrain, cfg.seed)
+    terrain = generate_terrain(cfg.terrain, cfg.seed, with_texture=with_texture)
     world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
     max_speed = world_calibration(world).max_speed
     ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed,

@@ -28,7 +28,7 @@ from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
 from hopsim.render.camera import BodyCamera
 from hopsim.sim.sensing import AttitudeEstimator
-from hopsim.status import MAX_HOPS, NO_SAFE_TARGET, PERCEPTION_FAILED, REACHED_GOAL
+from hopsim.status import MAX_HOPS, NO_SAFE_TARGET, ORACLE, PERCEPTION_FAILED, REACHED_GOAL
 from hopsim.version import code_version
 
 
@@ -148,9 +148,14 @@ def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool,
     """World, rover at its start, camera, noise streams, attitude estimator and planners."""
     from hopsim.sim.hop import place_rover
 
-    mw = build_mission_world(cfg)
+    # Colour is needed by vision and by the figures; an oracle mission without artefacts renders
+    # depth only, over a placeholder albedo (its statuses and positions are unchanged: the oracle
+    # reads depth, the planner never reads colour).
+    colour = save_artifacts or cfg.perception.mode != ORACLE
+    mw = build_mission_world(cfg, with_texture=colour)
     place_rover(mw.world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
-    camera = BodyCamera(mw.world.model, cfg.camera, with_depth=True)  # vision: for the oracle coverage (evaluation)
+    # Depth in vision mode too: the oracle's coverage of the same frames (evaluation).
+    camera = BodyCamera(mw.world.model, cfg.camera, with_depth=True, with_rgb=colour)
     streams = NoiseStreams(cfg.seed, cfg.noise)
     estimator = start_estimator(mw.world, cfg, streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
     planners, blind = GoalAwarePlanners(cfg, mw.ctx), BlindPlanner(cfg.planner, mw.ctx)

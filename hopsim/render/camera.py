@@ -32,6 +32,7 @@ class BodyCamera:
     cfg: CameraConfig
     with_depth: bool = False
     camera: str = CAMERA
+    with_rgb: bool = True  # False: frames carry a black image (depth-only consumers)
 
     def __post_init__(self) -> None:
         self.renderer = mujoco.Renderer(self.model, self.cfg.height, self.cfg.width)
@@ -71,12 +72,14 @@ class BodyCamera:
 
         With motion blur or rolling shutter on, the stamp is the start of the exposure of the first row.
         """
-        if self.cfg.motion_blur > 0 or self.cfg.rolling_shutter_s > 0:
+        if not self.with_rgb:
+            image = np.zeros((self.cfg.height, self.cfg.width, 3), np.uint8)
+        elif self.cfg.motion_blur > 0 or self.cfg.rolling_shutter_s > 0:
             image = np.clip(np.rint(self._render_effects(data)), 0, 255).astype(np.uint8)
         else:
             self.renderer.update_scene(data, camera=self.camera)
             image = self.renderer.render().copy()
-        if self.cfg.noise_std > 0 and rng is not None:
+        if self.cfg.noise_std > 0 and rng is not None and self.with_rgb:
             noisy = image.astype(np.float32) + rng.normal(0.0, self.cfg.noise_std, image.shape)
             image = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
         depth = None

@@ -189,8 +189,19 @@ def dem(cfg: TerrainConfig, rng: np.random.Generator, X: np.ndarray, Y: np.ndarr
     return p.vertical_exaggeration * (z - z0) + _roughness(cfg, rng, X, Y)
 
 
-def build_terrain(cfg: TerrainConfig, seed: int) -> Terrain:
-    """Generate a terrain from scratch (no cache)."""
+# What a terrain carries when nothing will see its albedo (depth-only rendering): physics and depth
+# never read the texture, and building the 4096² one was ~1.4 s of every oracle batch mission.
+PLACEHOLDER_TEXTURE = np.full((4, 4, 3), 128, np.uint8)
+
+
+def _texture(cfg: TerrainConfig, seed: int, heights: np.ndarray, with_texture: bool) -> np.ndarray:
+    if not with_texture:
+        return PLACEHOLDER_TEXTURE
+    return ground_texture(heights, cfg.size_m, cfg.texture_px, cfg.texture_contrast, stream(seed, STREAM_TEXTURE))
+
+
+def build_terrain(cfg: TerrainConfig, seed: int, *, with_texture: bool = True) -> Terrain:
+    """Generate a terrain from scratch (no cache); ``with_texture`` False: a placeholder albedo."""
     gen = TERRAIN_GENERATORS.get(cfg.generator)
     xs = np.linspace(-cfg.size_m / 2, cfg.size_m / 2, cfg.resolution)
     X, Y = np.meshgrid(xs, xs)
@@ -200,25 +211,25 @@ def build_terrain(cfg: TerrainConfig, seed: int) -> Terrain:
         return hfield_height(heights, cfg.size_m, x, y)
 
     rocks = make_rocks(cfg.rocks, cfg.size_m, stream(seed, STREAM_ROCKS), ground)
-    texture = ground_texture(heights, cfg.size_m, cfg.texture_px, cfg.texture_contrast, stream(seed, STREAM_TEXTURE))
+    texture = _texture(cfg, seed, heights, with_texture)
     return Terrain(
         heights=heights, size_m=cfg.size_m, texture=texture, rocks=rocks, seed=int(seed),
         cache_key=cache.cache_key(cfg, seed),
     )
 
 
-def generate_terrain(cfg: TerrainConfig, seed: int, *, use_cache: bool = True) -> Terrain:
-    """The terrain for (generator, parameters, seed), loaded from the disk cache when present."""
+def generate_terrain(cfg: TerrainConfig, seed: int, *, use_cache: bool = True, with_texture: bool = True) -> Terrain:
+    """The terrain for (generator, parameters, seed), loaded from the disk cache when present.
+
+    ``with_texture`` False gives a placeholder albedo: for depth-only rendering (oracle, no artefacts)."""
     TERRAIN_GENERATORS.get(cfg.generator)  # unknown names fail before touching the cache
     if use_cache:
         hit = cache.load(cache.cache_key(cfg, seed))
         if hit is not None:
             # The texture is not cached (~50 MB per seed would fill the disk in a batch); it is a
             # deterministic function of the heights and the seed, so rebuild it (~1 s).
-            texture = ground_texture(hit.heights, cfg.size_m, cfg.texture_px, cfg.texture_contrast,
-                                     stream(seed, STREAM_TEXTURE))
-            return dataclasses.replace(hit, texture=texture)
-    terrain = build_terrain(cfg, seed)
+            return dataclasses.replace(hit, texture=_texture(cfg, seed, hit.heights, with_texture))
+    terrain = build_terrain(cfg, seed, with_texture=with_texture)
     if use_cache:
         cache.store(terrain)
     return terrain

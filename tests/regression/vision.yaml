@@ -1,0 +1,22 @@
+# Vision success regression (tests/regression/test_success_rates.py; the same rules as thresholds.yaml,
+# hopsim/batch/regression.py): the camera pipeline end to end (SfM, parabola scale, dense, ICP, the
+# bad-map checks) on two procedural scenarios. reference.outcomes is recorded by
+# `python benchmarks/set_thresholds.py --file tests/regression/vision.yaml [--from-run RUN_DIR]` from
+# one run of the code version it names.
+batch:
+  scenarios:
+  - flat-rocky
+  - valley-plateau
+  planners:
+  - normal
+  - protrusion
+  seeds: 0-2
+  perception: vision
+  overrides: []
+  timeout_s: 1800
+max_cell_loss: 2
+max_total_loss: 3
+max_difference_drop: 2
+difference_checked: []
+rugged: []
+not_worse_alpha: 0.05
