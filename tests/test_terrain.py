@@ -6,7 +6,6 @@ import os
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
-import time
 from pathlib import Path
 
 import cv2
@@ -82,11 +81,17 @@ def test_streams_are_independent() -> None:
 def test_cache_returns_identical_data(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setenv("HOPSIM_CACHE", str(tmp_path))
     cfg = small_cfg("crater_field")
-    t0 = time.perf_counter()
     fresh = generate_terrain(cfg, 7)
-    t1 = time.perf_counter()
+    import hopsim.terrain.generators as gens
+
+    real_build = gens.build_terrain
+
+    def no_build(*args, **kwargs):  # a hit must come from the cache, not be generated again
+        raise AssertionError("cache hit regenerated the terrain")
+
+    monkeypatch.setattr(gens, "build_terrain", no_build)
     hit = generate_terrain(cfg, 7)
-    t2 = time.perf_counter()
+    monkeypatch.setattr(gens, "build_terrain", real_build)
     files = list((tmp_path / "terrain").glob("*.npz"))
     assert len(files) == 1 and files[0].stem == fresh.cache_key
     assert not list((tmp_path / "terrain").glob("*.tmp"))  # temp file was renamed into place
@@ -95,7 +100,6 @@ def test_cache_returns_identical_data(tmp_path: Path, monkeypatch: pytest.Monkey
     for r, q in zip(fresh.rocks, hit.rocks, strict=True):
         assert np.array_equal(r.vertices, q.vertices) and np.array_equal(r.faces, q.faces)
         assert r.rgb == q.rgb and r.radius == q.radius and np.array_equal(r.center, q.center)
-    assert t2 - t1 < t1 - t0
     files[0].write_bytes(b"garbage")  # a corrupt entry is regenerated, not fatal
     again = generate_terrain(cfg, 7)
     assert np.array_equal(again.heights, fresh.heights)
