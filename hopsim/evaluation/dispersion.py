@@ -39,9 +39,10 @@ PLACEMENT_TRIES = 20
 
 
 def no_noise_overrides() -> list[str]:
-    """``--set`` items that zero every injected σ."""
-    return ["noise.launch_angle_deg=0", "noise.launch_speed_mps=0", "noise.position_m=0", "noise.imu_tilt_deg=0",
-            "noise.gyro_bias_deg_per_h=0", "noise.gyro_arw_deg_per_sqrt_h=0"]
+    """``--set`` items that zero every injected σ (every field of the noise section is one)."""
+    from hopsim.sim.config import NoiseConfig
+
+    return [f"noise.{name}=0" for name in NoiseConfig.model_fields]
 
 
 def perfect_map(terrain: Any, center_xy: np.ndarray, half_size_m: float, normal_radius_m: float) -> PointCloud:
