@@ -10,9 +10,6 @@ MAX_LINES = 80  # from `def` to the last line, docstring included (the style aim
 
 # "path:qualname" of the functions still over MAX_LINES. Split one, then drop it here (a stale entry fails).
 LONG_FUNCTIONS = frozenset({
-    # being split now (issue 11): the lead splits correct_position, another helper run_mission
-    "hopsim/perception/icp.py:correct_position",
-    "hopsim/mission/loop.py:run_mission",
     # over the limit when this test came, not split yet
     "hopsim/planning/pipeline.py:ImagePlanner.plan",
     "hopsim/evaluation/dispersion.py:run_dispersion",

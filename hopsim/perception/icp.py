@@ -210,10 +210,8 @@ def correct_position(
     previous hop's landing estimate); without it, the centre of the overlap of the bounding boxes.
     With ``pivot`` (the new launch point) and the colour alignment failing at the commanded yaw, the
     yaw is searched too; the result then holds ``yaw_rad``: turn the new cloud by it about ``pivot``
-    first, then translate.
+    first, then translate. Steps: colour start, ICP rounds, verdict (fitness, RMSE, size, support).
     """
-    from scipy.spatial import cKDTree
-
     cfg = cfg or VisionConfig()
     zero = np.zeros(3)
     if len(prev_cloud) < 50 or len(new_cloud) < 50:
@@ -224,86 +222,139 @@ def correct_position(
         if np.any(hi <= lo):
             return IcpResult(False, "the clouds do not overlap", zero, 0.0, float("nan"), 0, 0)
         center_xy = 0.5 * (lo + hi)
-    center_xy = np.asarray(center_xy, float)[:2]
+    start = _colour_start(prev_cloud, new_cloud, np.asarray(center_xy, float)[:2], cfg, pivot)
+    fit = _icp_rounds(prev_cloud, start, cfg, rounds, iterations)
+    if fit.failure:
+        return IcpResult(False, fit.failure, zero, 0.0, fit.rmse, fit.n_iter, 0)
+    support = _support(fit.tree, fit.Q, fit.N, fit.P, fit.t, fit.dist, fit.n_iter)
+    reason = _verdict(fit, support, cfg)
+    if reason:
+        return IcpResult(False, reason, zero, fit.fitness, fit.rmse, fit.n_iter, fit.n_used, support=support)
+    return IcpResult(True, "", fit.t, fit.fitness, fit.rmse, fit.n_iter, fit.n_used, start.coarse_peak, start.yaw,
+                     support)
 
-    t = np.zeros(3)
-    prior = np.zeros(3)  # per-axis weight (fraction of the point count) pulling t towards t_prior
-    coarse_peak = float("nan")
-    yaw = 0.0
-    if cfg.icp_coarse_xy:
-        xy, coarse_peak = coarse_xy(prev_cloud, new_cloud, center_xy, cfg.icp_section_m, cfg.icp_max_correction_m)
-        if pivot is not None and cfg.icp_yaw_search and coarse_peak < cfg.icp_yaw_search_below_ncc:
-            y_best, xy_best, peak_best = _yaw_search(prev_cloud, new_cloud, np.asarray(pivot, float), cfg)
-            # Only a clearly better match turns the cloud (the NCC of a wrong yaw is ~0.1-0.25).
-            if peak_best >= cfg.icp_yaw_search_below_ncc and peak_best > coarse_peak + 0.2:
-                yaw, xy, coarse_peak = y_best, xy_best, peak_best
-                new_cloud = rotated_about(new_cloud, yaw, np.asarray(pivot, float))
-                center_xy = np.asarray(pivot, float)[:2]
-        if coarse_peak >= cfg.icp_coarse_min_ncc:
-            # Height offset at that shift: median vertical gap between horizontally coincident points.
-            tree2 = cKDTree(prev_cloud.points[:, :2])
-            d2, i2 = tree2.query(new_cloud.points[:, :2] + xy, distance_upper_bound=0.1)
-            hit = np.isfinite(d2)
-            if hit.sum() >= 50:
-                dz = float(np.median(prev_cloud.points[i2[hit], 2] - new_cloud.points[hit, 2]))
-                t = np.array([xy[0], xy[1], dz])
-                prior[:2] = cfg.icp_xy_prior
-    t_prior = t.copy()
-    dist = cfg.icp_max_dist_m
+
+@dataclass
+class _Start:
+    """Where ICP starts: the colour alignment's shift (and yaw), and how strongly it holds x, y."""
+
+    new_cloud: PointCloud  # turned by ``yaw`` about the pivot when the yaw search won
+    center_xy: np.ndarray
+    t: np.ndarray
+    prior: np.ndarray  # per-axis weight (fraction of the point count) pulling t towards the start
+    coarse_peak: float = float("nan")
+    yaw: float = 0.0
+
+
+def _colour_start(prev_cloud: PointCloud, new_cloud: PointCloud, center_xy: np.ndarray, cfg: VisionConfig,
+                  pivot: np.ndarray | None) -> _Start:
+    from scipy.spatial import cKDTree
+
+    start = _Start(new_cloud, center_xy, np.zeros(3), np.zeros(3))
+    if not cfg.icp_coarse_xy:
+        return start
+    xy, start.coarse_peak = coarse_xy(prev_cloud, new_cloud, center_xy, cfg.icp_section_m, cfg.icp_max_correction_m)
+    if pivot is not None and cfg.icp_yaw_search and start.coarse_peak < cfg.icp_yaw_search_below_ncc:
+        y_best, xy_best, peak_best = _yaw_search(prev_cloud, new_cloud, np.asarray(pivot, float), cfg)
+        # Only a clearly better match turns the cloud (the NCC of a wrong yaw is ~0.1-0.25).
+        if peak_best >= cfg.icp_yaw_search_below_ncc and peak_best > start.coarse_peak + 0.2:
+            start.yaw, xy, start.coarse_peak = y_best, xy_best, peak_best
+            start.new_cloud = rotated_about(new_cloud, start.yaw, np.asarray(pivot, float))
+            start.center_xy = np.asarray(pivot, float)[:2]
+    if start.coarse_peak >= cfg.icp_coarse_min_ncc:
+        # Height offset at that shift: median vertical gap between horizontally coincident points.
+        new = start.new_cloud
+        d2, i2 = cKDTree(prev_cloud.points[:, :2]).query(new.points[:, :2] + xy, distance_upper_bound=0.1)
+        hit = np.isfinite(d2)
+        if hit.sum() >= 50:
+            dz = float(np.median(prev_cloud.points[i2[hit], 2] - new.points[hit, 2]))
+            start.t = np.array([xy[0], xy[1], dz])
+            start.prior[:2] = cfg.icp_xy_prior
+    return start
+
+
+@dataclass
+class _Fit:
+    """The state after the ICP rounds (the last round's section, for the support figures)."""
+
+    t: np.ndarray
+    failure: str = ""
+    fitness: float = 0.0
+    rmse: float = float("nan")
+    n_used: int = 0
+    n_iter: int = 0
+    dist: float = 0.0
+    tree: object = None
+    Q: np.ndarray | None = None
+    N: np.ndarray | None = None
+    P: np.ndarray | None = None
+
+
+def _icp_rounds(prev_cloud: PointCloud, start: _Start, cfg: VisionConfig, rounds: int, iterations: int) -> _Fit:
+    """Translation-only point-to-plane ICP on a section that grows while the distance shrinks."""
+    from scipy.spatial import cKDTree
+
+    new_cloud, center_xy, prior = start.new_cloud, start.center_xy, start.prior
+    fit = _Fit(start.t.copy(), dist=cfg.icp_max_dist_m)
+    t_prior = start.t.copy()
     half = cfg.icp_section_m
     keep_new = np.ones(len(new_cloud), bool)
-    n_iter = 0
-    fitness, rmse, n_used = 0.0, float("nan"), 0
     for r in range(rounds):
         # The section: a square around the overlap centre, growing each round.
         sect_prev = np.all(np.abs(prev_cloud.points[:, :2] - center_xy) <= half, axis=1)
-        sect_new = keep_new & np.all(np.abs(new_cloud.points[:, :2] + t[:2] - center_xy) <= half, axis=1)
+        sect_new = keep_new & np.all(np.abs(new_cloud.points[:, :2] + fit.t[:2] - center_xy) <= half, axis=1)
         if sect_prev.sum() < 50 or sect_new.sum() < 50:
-            return IcpResult(False, f"section {2 * half:.1f} m has too few points", zero, 0.0, rmse, n_iter, 0)
+            fit.failure = f"section {2 * half:.1f} m has too few points"
+            return fit
         Q, N = prev_cloud.points[sect_prev], prev_cloud.normals[sect_prev]
         P = new_cloud.points[sect_new]
         tree = cKDTree(Q)
         for _ in range(iterations):
-            d, idx = tree.query(P + t, distance_upper_bound=dist)
+            d, idx = tree.query(P + fit.t, distance_upper_bound=fit.dist)
             ok = np.isfinite(d)
             if ok.sum() < 30:
-                return IcpResult(False, "no correspondences within the section", zero, 0.0, rmse, n_iter, 0)
+                fit.failure = "no correspondences within the section"
+                return fit
             n = N[idx[ok]]
-            res = np.einsum("ij,ij->i", n, Q[idx[ok]] - P[ok] - t)  # point-to-plane residuals
+            res = np.einsum("ij,ij->i", n, Q[idx[ok]] - P[ok] - fit.t)  # point-to-plane residuals
             # The colour fix holds x, y where the ground is too smooth to move them (A's x, y entries are
             # the squared slopes); steep, rocky overlap still refines them geometrically.
             W = np.diag(prior * ok.sum())
             A = n.T @ n + W
             if np.linalg.cond(A) > 1e6:
-                return IcpResult(False, "flat overlap: the offset is unobservable", zero, 0.0, rmse, n_iter, 0)
-            step = np.linalg.solve(A, n.T @ res + W @ (t_prior - t))
-            t = t + step
-            n_iter += 1
+                fit.failure = "flat overlap: the offset is unobservable"
+                return fit
+            step = np.linalg.solve(A, n.T @ res + W @ (t_prior - fit.t))
+            fit.t = fit.t + step
+            fit.n_iter += 1
             if np.linalg.norm(step) < 1e-5:
                 break
-        d, idx = tree.query(P + t, distance_upper_bound=dist)
+        d, idx = tree.query(P + fit.t, distance_upper_bound=fit.dist)
         ok = np.isfinite(d)
-        fitness = float(ok.mean())
-        rmse = float(np.sqrt(np.mean(np.einsum("ij,ij->i", N[idx[ok]], Q[idx[ok]] - P[ok] - t) ** 2)))
-        n_used = int(ok.sum())
+        fit.fitness = float(ok.mean())
+        fit.rmse = float(np.sqrt(np.mean(np.einsum("ij,ij->i", N[idx[ok]], Q[idx[ok]] - P[ok] - fit.t) ** 2)))
+        fit.n_used = int(ok.sum())
+        fit.tree, fit.Q, fit.N, fit.P = tree, Q, N, P
         # Eliminate the non-overlapping part: new points with no old point within the current distance.
         keep_new[np.nonzero(sect_new)[0][~ok]] = False
         if r < rounds - 1:
-            dist = max(dist * 0.5, cfg.icp_min_dist_m)
+            fit.dist = max(fit.dist * 0.5, cfg.icp_min_dist_m)
             half *= cfg.icp_section_growth
-    support = _support(tree, Q, N, P, t, dist, n_iter)
-    reason = ""
-    if fitness < cfg.icp_min_fitness:
-        reason = f"fitness {fitness:.2f} < {cfg.icp_min_fitness}"
-    elif rmse > cfg.icp_max_rmse_m:
-        reason = f"rmse {rmse:.3f} m > {cfg.icp_max_rmse_m}"
-    elif np.linalg.norm(t) > cfg.icp_max_correction_m:
-        reason = f"correction {np.linalg.norm(t):.2f} m > {cfg.icp_max_correction_m}"
-    elif support["cost_ratio"] > cfg.icp_max_cost_ratio:
-        reason = f"no better than dead reckoning (cost ratio {support['cost_ratio']:.2f} > {cfg.icp_max_cost_ratio})"
-    if reason:
-        return IcpResult(False, reason, zero, fitness, rmse, n_iter, n_used, support=support)
-    return IcpResult(True, "", t, fitness, rmse, n_iter, n_used, coarse_peak, yaw, support)
+    return fit
+
+
+def _verdict(fit: _Fit, support: dict[str, float], cfg: VisionConfig) -> str:
+    """Why the alignment is rejected ('' = applied): poor overlap or fit, too large, or not better
+    supported than dead reckoning."""
+    if fit.fitness < cfg.icp_min_fitness:
+        return f"fitness {fit.fitness:.2f} < {cfg.icp_min_fitness}"
+    if fit.rmse > cfg.icp_max_rmse_m:
+        return f"rmse {fit.rmse:.3f} m > {cfg.icp_max_rmse_m}"
+    if np.linalg.norm(fit.t) > cfg.icp_max_correction_m:
+        return f"correction {np.linalg.norm(fit.t):.2f} m > {cfg.icp_max_correction_m}"
+    if support["cost_ratio"] > cfg.icp_max_cost_ratio:
+        return f"no better than dead reckoning (cost ratio {support['cost_ratio']:.2f} > {cfg.icp_max_cost_ratio})"
+    return ""
 
 
 SUPPORT_NOISE_M = 0.01  # m: the dense cloud's surface noise (median distance to the truth 1.3-2.2 cm)
