@@ -20,3 +20,28 @@ max_difference_drop: 2
 difference_checked: []
 rugged: []
 not_worse_alpha: 0.05
+reference:
+  date: '2026-12-16'
+  code_versions:
+  - 9f94a61901fae517
+  run_dirs:
+  - runs/cmp-vision
+  outcomes:
+    flat-rocky:
+      normal:
+        0: reached_goal
+        1: no_safe_target
+        2: reached_goal
+      protrusion:
+        0: reached_goal
+        1: no_safe_target
+        2: reached_goal
+    valley-plateau:
+      normal:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
+      protrusion:
+        0: reached_goal
+        1: reached_goal
+        2: reached_goal
