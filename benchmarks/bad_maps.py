@@ -64,6 +64,10 @@ def table(rows: list[dict]) -> dict:
         "accepted_after_a_rejected_try": len(retried_ok),
         "other_failures": dict(Counter(str(r.get("reason", ""))[:40] for r in failed if r not in rejected)),
         "accepted_bad_maps": len(bad), "accepted_bad_missions": [r["mission"] for r in bad],
+        # the same maps judged by what planning reads: the surface and the camera poses
+        "accepted_dense_median_over_5cm": sum(r.get("dense_median_m_near", 0) > 0.05 for r in ok),
+        "accepted_camera_rotation_over_3deg": sum(r.get("camera_rot_error_deg", 0) > 3 for r in ok),
+        "accepted_camera_rmse_over_10cm": sum(r.get("camera_rmse_m", 0) > 0.10 for r in ok),
         "max_gravity_error_accepted_deg": max((r.get("gravity_error_deg", 0) for r in ok), default=float("nan")),
         "max_scale_error_accepted_pct": max((r.get("scale_error_pct", 0) for r in ok), default=float("nan")),
         "icp_ran": len(icp_ran), "icp_applied": sum(bool(r.get("icp_applied")) for r in icp_ran),
