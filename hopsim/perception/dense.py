@@ -18,6 +18,7 @@ import numpy as np
 
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig, VisionConfig
+from hopsim.perception.normals import voxel_downsample
 from hopsim.render.frames import PinholeIntrinsics
 
 NEIGHBOUR_OFFSETS = (-2, -1, 1, 2)
@@ -177,7 +178,10 @@ def fuse_tsdf(
         return np.zeros((0, 3)), np.zeros((0, 3))
     pts = pcd.point.positions.numpy().astype(np.float64)
     cols = pcd.point.colors.numpy().astype(np.float64) if "colors" in pcd.point else np.full_like(pts, 0.5)
-    return pts, np.clip(cols, 0, 1)
+    # The CPU hash map hands the surface points out in a thread-dependent order: the same seed gave
+    # three different missions (the order reaches the voxel averages and RANSAC). Sort them.
+    order = np.lexsort((pts[:, 2], pts[:, 1], pts[:, 0]))
+    return pts[order], np.clip(cols[order], 0, 1)
 
 
 def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float,
@@ -185,12 +189,13 @@ def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, r
     """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z)."""
     import open3d as o3d
 
+    # hopsim's voxel thinning, not Open3D's: its output is ordered by voxel key (Open3D's follows a hash map)
+    points, colors = voxel_downsample(points, colors, voxel_m)
+    if len(points) < 3:
+        return PointCloud.empty()
     pcd = o3d.geometry.PointCloud()
     pcd.points = o3d.utility.Vector3dVector(points)
     pcd.colors = o3d.utility.Vector3dVector(colors)
-    pcd = pcd.voxel_down_sample(voxel_m)
-    if len(pcd.points) < 3:
-        return PointCloud.empty()
     # max_nn bounds the cost: a 0.15 m ball on ground sampled every 5 cm holds ~30 points.
     pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=max_nn))
     nrm = np.asarray(pcd.normals).copy()
