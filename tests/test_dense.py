@@ -70,3 +70,20 @@ def test_fused_cloud_lies_on_the_terrain(flight) -> None:
     dz = np.abs(P[:, 2] - terrain.height(P[:, 0], P[:, 1]))
     assert np.median(dz) < 0.04
     assert np.all(res.cloud.normals[:, 2] >= 0)  # oriented up
+
+
+def test_cloud_does_not_depend_on_the_input_order() -> None:
+    """Open3D's CPU TSDF hands out its points in a thread-dependent order; the cloud the planner gets
+    must not depend on it (the same vision seed once ended three different ways)."""
+    from hopsim.perception.dense import cloud_with_normals
+
+    rng = np.random.default_rng(0)
+    xy = rng.uniform(-2, 2, (20000, 2))
+    pts = np.column_stack([xy, 0.1 * np.sin(2 * xy[:, 0]) + 0.01 * rng.standard_normal(len(xy))])
+    cols = rng.uniform(0, 1, pts.shape)
+    a = cloud_with_normals(pts, cols, 0.05, 0.15, 60)
+    perm = rng.permutation(len(pts))
+    b = cloud_with_normals(pts[perm], cols[perm], 0.05, 0.15, 60)
+    assert len(a) == len(b) > 1000
+    np.testing.assert_allclose(a.points, b.points, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(a.normals, b.normals, rtol=0, atol=1e-9)
