@@ -23,18 +23,18 @@ not_worse_alpha: 0.05
 reference:
   date: '2026-12-16'
   code_versions:
-  - 9f94a61901fae517
+  - e5dbae1953040bcd
   run_dirs:
-  - runs/cmp-vision
+  - runs/vision-reference/code-e5dbae1953040bcd
   outcomes:
     flat-rocky:
       normal:
         0: reached_goal
-        1: no_safe_target
+        1: reached_goal
         2: reached_goal
       protrusion:
-        0: reached_goal
-        1: no_safe_target
+        0: no_safe_target
+        1: reached_goal
         2: reached_goal
     valley-plateau:
       normal:
