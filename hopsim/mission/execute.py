@@ -132,7 +132,6 @@ def flight_inertial(frames: FrameSet, hop: HopResult, aim: Aim, body_at_rest: np
     the true attitude). The lift-off speed from integrating the accelerometer through the push is the
     true one times (1 + a scale-factor error, ``noise.imu_speed_frac``).
     """
-    sensed = aim.world_from_body_sensed if aim.world_from_body_sensed is not None else body_at_rest
-    up_world_as_sensed = body_at_rest @ sensed.T @ np.array([0.0, 0.0, 1.0])
+    up_world_as_sensed = body_at_rest @ aim.world_from_body_sensed.T @ np.array([0.0, 0.0, 1.0])
     up = {fr.name: fr.world_from_cam[:3, :3].T @ up_world_as_sensed for fr in frames.frames}
     return FlightInertial(up, float(hop.liftoff_time_s), float(hop.speed_actual) * (1.0 + speed_error_frac))

@@ -185,7 +185,7 @@ def fuse_tsdf(
 
 
 def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float,
-                       max_nn: int = 200) -> PointCloud:
+                       max_nn: int) -> PointCloud:
     """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z)."""
     import open3d as o3d
 

@@ -62,11 +62,10 @@ def _sfm_and_fit(
     gravity: float,
     work_dir: Path,
     relaxed: bool,
-    check_values: dict[str, float],
     remap_only: bool = False,
-) -> tuple[SfmResult, ScaleResult | None, str, float]:
+) -> tuple[SfmResult, ScaleResult | None, str, float, dict[str, float]]:
     """SfM, the parabola fit and the bad-map checks; returns (sfm, fit or None, failure reason or "",
-    fit seconds). The checks' values of this try are put into ``check_values``.
+    fit seconds, the checks' values: empty when the try failed before them).
 
     ``remap_only``: keep the features and matches already in ``work_dir/database.db`` and only rerun
     the (relaxed) incremental mapping.
@@ -79,10 +78,10 @@ def _sfm_and_fit(
     else:
         sfm = run_sfm(work_dir / "images", names, frames.intrinsics, vc, work_dir, relaxed=relaxed)
     if not sfm.ok:
-        return sfm, None, sfm.reason, 0.0
+        return sfm, None, sfm.reason, 0.0, {}
     need = max(vc.min_registered, int(np.ceil(vc.min_registered_fraction * len(names))))
     if sfm.num_registered < need:
-        return sfm, None, f"only {sfm.num_registered}/{len(names)} images registered (need {need})", 0.0
+        return sfm, None, f"only {sfm.num_registered}/{len(names)} images registered (need {need})", 0.0, {}
     # Frames during the spring push (t ~ 0) are not ballistic: on the mission renderer's frames, keeping
     # the t = 0 frame gave a 0.5 % scale error from the true poses alone (2.2 % end to end).
     reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam and fr.time_s >= vc.fit_min_time_s]
@@ -95,12 +94,10 @@ def _sfm_and_fit(
         times, poses, frames.cog_from_cam, gravity, heading_rad, launch, vc, sfm.world_from_cam[first.name]
     )
     if not fit.ok:
-        return sfm, fit, fit.reason, time.perf_counter() - t0
+        return sfm, fit, fit.reason, time.perf_counter() - t0, {}
     checks = reconstruction_checks(fit, sfm.world_from_cam, sfm.mean_reproj_error_px, frames.inertial, gravity, vc)
-    check_values.clear()
-    check_values.update({f"check_{c.name}": c.value for c in checks})
     reason = failed_checks_reason(checks) if vc.check_maps else ""
-    return sfm, fit, reason, time.perf_counter() - t0
+    return sfm, fit, reason, time.perf_counter() - t0, {f"check_{c.name}": c.value for c in checks}
 
 
 @dataclass
@@ -124,16 +121,15 @@ def _reconstruct(hop: _Hop, names: list[str]) -> tuple[SfmResult, ScaleResult | 
     """SfM + fit + checks, with the retry ladder: the same matches remapped with relaxed thresholds
     (a few seconds), then fully relaxed SfM (upsampled SIFT, 2x features and overlap: ~4x SfM)."""
     vc = hop.cfg.vision
-    checks: dict[str, float] = {}
     tries = [("first", False, False)] + ([("remap", True, True), ("full", True, False)] if vc.retry_relaxed else [])
     hop.timing["sfm"] = hop.timing["scale"] = 0.0
     hop.metrics["retried"] = False
     for k, (label, relaxed, remap_only) in enumerate(tries):
-        sfm, fit, reason, t_fit = _sfm_and_fit(hop.frames, names, hop.launch, hop.heading_rad, hop.cfg,
-                                               hop.gravity_mps2, hop.work_dir, relaxed, checks, remap_only)
+        sfm, fit, reason, t_fit, checks = _sfm_and_fit(hop.frames, names, hop.launch, hop.heading_rad, hop.cfg,
+                                                       hop.gravity_mps2, hop.work_dir, relaxed, remap_only)
         hop.timing["sfm"] += sfm.seconds
         hop.timing["scale"] += t_fit
-        hop.metrics.update(checks)
+        hop.metrics.update(checks)  # the last try that reached the checks
         if k:
             hop.metrics["retried"], hop.metrics["retry"] = True, label
         if not reason:

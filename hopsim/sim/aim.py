@@ -35,7 +35,7 @@ class Aim:
     reachable: bool  # False: the target needs more than the spring's top speed (speed is clipped)
     turn: TurnResult
     position_est: np.ndarray  # (3,) CoG estimate after the turn (it pivots about the foot)
-    world_from_body_sensed: np.ndarray | None = None  # (3, 3) the last sensed attitude at rest (IMU)
+    world_from_body_sensed: np.ndarray  # (3, 3) the last sensed attitude at rest (IMU)
 
 
 def sensed_launch_attitude(world: World, estimator: AttitudeEstimator) -> LaunchAttitude:
