@@ -77,7 +77,8 @@ def cmd_run(args: argparse.Namespace) -> int:
     record = run_mission(cfg, out, save_artifacts=not args.no_artifacts, progress=print)
     print(f"status: {record['status']} after {record['n_hops']} hops, "
           f"{record['final_distance_to_goal']:.2f} m from the goal, {record['wall_time_s']:.1f} s")
-    print(f"outputs: {out}/record.json, {out}/trajectory.png, {out}/hop_XX/")
+    figures = "" if args.no_artifacts else f", {out}/trajectory.png, {out}/hop_XX/"
+    print(f"outputs: {out}/record.json{figures}")
     from hopsim.report.mission_page import write_mission_page
 
     print(f"mission page: {write_mission_page(out)}")

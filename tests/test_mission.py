@@ -33,7 +33,7 @@ def two_runs(tmp_path_factory: pytest.TempPathFactory) -> tuple[dict, dict, Path
     out_a = tmp_path_factory.mktemp("a")
     out_b = tmp_path_factory.mktemp("b")
     a = run_mission(cfg, out_a, save_artifacts=True)
-    b = run_mission(cfg, out_b, save_artifacts=False)
+    b = run_mission(cfg, out_b, save_artifacts=False, score_plans=True)  # scores asked for: records must match
     return a, b, out_a
 
 
@@ -45,6 +45,8 @@ def test_record_schema(two_runs: tuple[dict, dict, Path]) -> None:
     assert on_disk["hops"], "at least the bootstrap hop runs"
     for hop in on_disk["hops"]:
         assert set(hop) >= HOP_KEYS
+    planned = [h for h in on_disk["hops"] if h["planner_used"] != "blind"]
+    assert planned and all("safe_mask" in h["plan_score"] for h in planned)  # artefacts on: plans are scored
     assert (out / "config.yaml").is_file() and (out / "trajectory.png").is_file()
     hop0 = out / "hop_00"
     assert (hop0 / "frames" / "frames.json").is_file() and list((hop0 / "frames").glob("*.png"))
@@ -102,7 +104,8 @@ def test_no_safe_target_is_an_outcome_with_its_record(tmp_path: Path) -> None:
     last = load_record(tmp_path / "record.json").to_json()["hops"][-1]  # the short layout of a hop never flown
     assert set(last) == {"index", "planner_used", "outcome", "start_estimate", "reason", "plan_score", "plan",
                          "timing_s"}
-    assert (tmp_path / "trajectory.png").is_file()
+    assert last["plan_score"] is None  # without artefacts nothing is scored unless asked
+    assert not (tmp_path / "trajectory.png").exists()  # nor is the trajectory figure drawn
 
 
 def test_vision_mission_runs_the_real_loop(tmp_path: Path) -> None:

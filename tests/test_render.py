@@ -13,9 +13,10 @@ from hopsim.sim.hop import place_rover
 from hopsim.terrain.generators import build_terrain
 
 
-@pytest.fixture(scope="module")
-def world_and_camera():
-    cfg = load_scenario("flat-rocky", ["terrain.texture_px=512", "camera.width=160", "camera.height=120"])
+@pytest.fixture(scope="module", params=[160, 80], ids=["depth-at-image-size", "depth-half-size"])
+def world_and_camera(request):
+    cfg = load_scenario("flat-rocky", ["terrain.texture_px=512", "camera.width=160", "camera.height=120",
+                                       f"camera.depth_width={request.param}"])
     terrain = build_terrain(cfg.terrain, 0)
     world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
     place_rover(world, 0.0, 0.0, 0.0)
@@ -30,9 +31,12 @@ def test_depth_is_metric_along_the_optical_axis(world_and_camera) -> None:
     world.data.qpos[world.ids.free_qpos + 2] += 1.5
     mujoco.mj_forward(world.model, world.data)
     frame = cam.capture(world.data, 0, 0.0)
-    K, T = cam.intrinsics.matrix, frame.world_from_cam
+    K, T = cam.depth_intrinsics.matrix, frame.world_from_cam
+    scale = cam.depth_intrinsics.width / cam.intrinsics.width
+    assert frame.depth.shape == (round(120 * scale), round(160 * scale))
+    assert frame.image.shape[:2] == (120, 160)  # the image keeps its own size
     geomid = np.zeros(1, np.int32)
-    for v, u in [(110, 80), (90, 20), (80, 150), (100, 60)]:
+    for v, u in [(int(v * scale), int(u * scale)) for v, u in [(110, 80), (90, 20), (80, 150), (100, 60)]]:
         ray = T[:3, :3] @ np.array([(u + 0.5 - K[0, 2]) / K[0, 0], (v + 0.5 - K[1, 2]) / K[1, 1], 1.0])
         dist = mujoco.mj_ray(world.model, world.data, T[:3, 3], ray / np.linalg.norm(ray), None, 1, -1, geomid)
         assert dist > 0

@@ -133,6 +133,7 @@ class _Mission:
     cfg: ScenarioConfig
     out_dir: Path
     save_artifacts: bool
+    score_plans: bool  # evaluation: score each plan against the ground-truth safety map
     progress: Callable[[str], None] | None
     mw: MissionWorld
     camera: BodyCamera
@@ -143,7 +144,7 @@ class _Mission:
     goal: np.ndarray  # (2,) m
 
 
-def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool,
+def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool, score_plans: bool,
            progress: Callable[[str], None] | None) -> _Mission:
     """World, rover at its start, camera, noise streams, attitude estimator and planners."""
     from hopsim.sim.hop import place_rover
@@ -160,7 +161,8 @@ def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool,
     estimator = start_estimator(mw.world, cfg, streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
     planners, blind = GoalAwarePlanners(cfg, mw.ctx), BlindPlanner(cfg.planner, mw.ctx)
     goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
-    return _Mission(cfg, out_dir, save_artifacts, progress, mw, camera, streams, estimator, planners, blind, goal)
+    return _Mission(cfg, out_dir, save_artifacts, score_plans, progress, mw, camera, streams, estimator, planners,
+                    blind, goal)
 
 
 def _plan(m: _Mission, state: MissionState, index: int, ground: np.ndarray, attitude: LaunchAttitude) -> PlanResult:
@@ -186,9 +188,11 @@ def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
     attitude = sensed_launch_attitude(world, m.estimator)  # IMU at rest: the launch's elevation per azimuth
     plan = _plan(m, state, index, ground, attitude)
     timing["plan"] = time.perf_counter() - t0
-    t0 = time.perf_counter()
-    plan_score = score_hop_plan(plan, m.mw.terrain, m.cfg, world.footprint_radius_m, state.cloud_frame_offset)
-    timing["score"] = time.perf_counter() - t0
+    plan_score = None
+    if m.score_plans:
+        t0 = time.perf_counter()
+        plan_score = score_hop_plan(plan, m.mw.terrain, m.cfg, world.footprint_radius_m, state.cloud_frame_offset)
+        timing["score"] = time.perf_counter() - t0
     hop_dir = m.out_dir / f"hop_{index:02d}"
     if plan.status != "ok":
         state.hops.append({"index": index, "planner_used": plan.extras["planner"], "outcome": NO_SAFE_TARGET,
@@ -201,7 +205,8 @@ def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
 
 
 def _execute_hop(m: _Mission, state: MissionState, index: int, plan: PlanResult, attitude: LaunchAttitude,
-                 ground: np.ndarray, hop_dir: Path, timing: dict[str, float], plan_score: dict[str, Any]) -> str | None:
+                 ground: np.ndarray, hop_dir: Path, timing: dict[str, float],
+                 plan_score: dict[str, Any] | None) -> str | None:
     """Fly the plan, perceive the flight (unless the hop ended the mission), record the hop, judge it."""
     cfg = m.cfg
     noise = m.streams.draw()
@@ -276,15 +281,20 @@ def _mission_record(m: _Mission, state: MissionState, start_true: np.ndarray, wa
 
 
 def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
+                score_plans: bool | None = None,
                 progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Run one mission to its end and write ``record.json`` and ``config.yaml`` under ``out_dir``.
+
+    ``score_plans`` (default: as ``save_artifacts``) scores each plan against the ground-truth safety
+    map (``plan_score`` in the hop records, 0.2-0.4 s a hop); it is evaluation only and changes
+    nothing the rover does. ``save_artifacts`` False also skips ``trajectory.png``.
 
     Returns the record as written (a :class:`~hopsim.records.schema.MissionRecord` dumped to JSON types).
     """
     t_start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.yaml").write_text(dump_scenario(cfg))
-    m = _start(cfg, out_dir, save_artifacts, progress)
+    m = _start(cfg, out_dir, save_artifacts, save_artifacts if score_plans is None else score_plans, progress)
     state = MissionState(estimate=m.mw.world.cog_position().copy())
     start_true = state.estimate.copy()
     try:
@@ -294,6 +304,8 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
     record = _mission_record(m, state, start_true, time.perf_counter() - t_start)
     save_record(record, out_dir / RECORD_NAME)
     data = record.to_json()
+    if not save_artifacts:
+        return data
     try:
         write_trajectory_plot(m.mw.terrain, data, out_dir / "trajectory.png")
     except Exception as exc:  # a figure must never turn a finished mission into a crash

@@ -162,11 +162,11 @@ def annulus_coverage(points_xy: np.ndarray, center_xy: np.ndarray, d_min_m: floa
     return float(hit.mean())
 
 
-def oracle_points(frames: FrameSet, max_range_m: float, stride: int = 2) -> np.ndarray:
+def oracle_points(frames: FrameSet, max_range_m: float, stride: int = 1) -> np.ndarray:
     """The true world points the camera saw in this flight (rendered depth, true poses), (N, 3)."""
     from hopsim.perception.oracle import backproject
 
-    K = frames.intrinsics.matrix
+    K = frames.depth_matrix
     pts = [backproject(f.depth, f.image, K, f.world_from_cam, stride, max_range_m)[0]
            for f in frames.frames if f.depth is not None]
     return np.concatenate(pts) if pts else np.zeros((0, 3))

@@ -26,58 +26,51 @@ def voxel_downsample(points: np.ndarray, colors: np.ndarray, voxel_m: float) -> 
     return out_p, out_c
 
 
+# The neighbourhood: a rough ball of radius ~2.5 cells (offsets with |d|^2 <= 6), in a fixed order
+# (the order the moments are summed in, so results are bit-reproducible).
+_BALL_OFFSETS = tuple((dx, dy, dz) for dx in range(-2, 3) for dy in range(-2, 3) for dz in range(-2, 3)
+                      if dx * dx + dy * dy + dz * dz <= 6)
+_PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))  # upper triangle of the second moment
+
+
 def estimate_normals(points: np.ndarray, radius_m: float, up: np.ndarray | None = None) -> np.ndarray:
     """PCA normals over a ``radius_m`` neighbourhood, oriented toward ``up`` (default +z).
 
     The neighbourhood is approximated on a coarse grid of cell radius/2: the covariance of each
-    point is the sum of the moments of the 5x5x5 cells around it, which is exact to the cell size
-    and avoids a KD-tree query per point (too slow at 10^5-10^6 points on two cores).
+    point is the sum of the moments of the cells in a ball of ~5 cells around it, which is exact to
+    the cell size and avoids a KD-tree query per point (too slow at 10^5-10^6 points on two cores).
+    The moments are packed in one row per cell (count, sums, products) and a neighbour is found by a
+    constant offset of the cell's linear index (the grid is padded by 2 cells), so each of the 81
+    offsets costs one search and one gather.
     """
     up = np.array([0.0, 0.0, 1.0]) if up is None else np.asarray(up, float)
-    n = len(points)
-    if n == 0:
+    if len(points) == 0:
         return np.zeros((0, 3))
-    cell = radius_m / 2.0
-    keys = np.floor(points / cell).astype(np.int64)
-    uniq, inverse = np.unique(keys, axis=0, return_inverse=True)
-    inverse = inverse.ravel()
-    m = len(uniq)
-    # Per-cell moments: count, sum, sum of outer products.
-    cnt = np.bincount(inverse, minlength=m).astype(float)
-    s1 = np.stack([np.bincount(inverse, points[:, k], m) for k in range(3)], 1)
-    s2 = np.zeros((m, 3, 3))
-    for a in range(3):
-        for b in range(a, 3):
-            s2[:, a, b] = s2[:, b, a] = np.bincount(inverse, points[:, a] * points[:, b], m)
-    # Sum the moments over each cell's 5x5x5 neighbourhood via a hashed lookup.
-    lo = uniq.min(0) - 2
-    dims = uniq.max(0) - lo + 3
-    lin = np.ravel_multi_index((uniq - lo).T, dims)
-    order = np.argsort(lin)
-    lin_sorted = lin[order]
-    acc_c = np.zeros(m)
-    acc_s1 = np.zeros((m, 3))
-    acc_s2 = np.zeros((m, 3, 3))
-    rng = range(-2, 3)
-    for dx in rng:
-        for dy in rng:
-            for dz in rng:
-                if dx * dx + dy * dy + dz * dz > 6:  # keep a rough ball of radius ~ 2.5 cells
-                    continue
-                nb = np.ravel_multi_index((uniq - lo + np.array([dx, dy, dz])).T, dims)
-                pos = np.searchsorted(lin_sorted, nb)
-                pos = np.minimum(pos, m - 1)
-                hit = lin_sorted[pos] == nb
-                src = order[pos[hit]]
-                acc_c[hit] += cnt[src]
-                acc_s1[hit] += s1[src]
-                acc_s2[hit] += s2[src]
-    mean = acc_s1 / acc_c[:, None]
-    cov = acc_s2 / acc_c[:, None, None] - mean[:, :, None] * mean[:, None, :]
+    keys = np.floor(points / (radius_m / 2.0)).astype(np.int64)
+    lo = keys.min(0) - 2
+    dims = keys.max(0) - lo + 3
+    cells, inverse = np.unique(np.ravel_multi_index((keys - lo).T, dims), return_inverse=True)
+    m = len(cells)
+    moments = np.zeros((m + 1, 10))  # row m stays zero: the "no such cell" row
+    moments[:m, 0] = np.bincount(inverse, minlength=m)
+    for k in range(3):
+        moments[:m, 1 + k] = np.bincount(inverse, points[:, k], m)
+    for j, (a, b) in enumerate(_PAIRS):
+        moments[:m, 4 + j] = np.bincount(inverse, points[:, a] * points[:, b], m)
+    strides = np.array([dims[1] * dims[2], dims[2], 1])
+    acc = np.zeros((m, 10))
+    for offset in _BALL_OFFSETS:
+        query = cells + int(np.dot(offset, strides))
+        pos = np.minimum(np.searchsorted(cells, query), m - 1)
+        acc += moments[np.where(cells[pos] == query, pos, m)]
+    count = acc[:, 0]
+    mean = acc[:, 1:4] / count[:, None]
+    cov = np.empty((m, 3, 3))
+    for j, (a, b) in enumerate(_PAIRS):
+        cov[:, a, b] = cov[:, b, a] = acc[:, 4 + j] / count - mean[:, a] * mean[:, b]
     _, vecs = np.linalg.eigh(cov)
     cell_normals = vecs[:, :, 0]
     cell_normals *= np.where(cell_normals @ up < 0, -1.0, 1.0)[:, None]
-    # Too few neighbours for a plane: fall back to "unknown" = up-facing is wrong; mark as horizontal.
-    few = acc_c < 3
-    cell_normals[few] = np.array([1.0, 0.0, 0.0])
+    # Too few neighbours for a plane: up-facing would claim "flat"; mark the cell horizontal-normal (unsafe).
+    cell_normals[count < 3] = np.array([1.0, 0.0, 0.0])
     return cell_normals[inverse]

@@ -22,19 +22,28 @@ from hopsim.render.frames import FrameSet
 
 def backproject(depth: np.ndarray, image: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray,
                 stride: int, max_range: float) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels (every ``stride``-th) with valid depth -> world points and their colours in [0, 1]."""
+    """Pixels (every ``stride``-th) with valid depth -> world points and their colours in [0, 1].
+
+    ``K`` is the depth image's; the image may be larger (same field of view): a point takes the
+    colour of the image pixel under its depth pixel's centre.
+    """
     h, w = depth.shape
     vs, us = np.mgrid[stride // 2 : h : stride, stride // 2 : w : stride]
     z = depth[vs, us]
     ok = (z > 1e-3) & (z < max_range)
-    u, v, z = us[ok].astype(float), vs[ok].astype(float), z[ok].astype(float)
+    vs, us = vs[ok], us[ok]
+    u, v, z = us.astype(float), vs.astype(float), z[ok].astype(float)
     cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
     pts = cam @ world_from_cam[:3, :3].T + world_from_cam[:3, 3]
-    return pts, image[vs[ok], us[ok]].astype(float) / 255.0
+    ih, iw = image.shape[:2]
+    if (ih, iw) != (h, w):
+        vs = np.minimum(((vs + 0.5) * (ih / h)).astype(int), ih - 1)
+        us = np.minimum(((us + 0.5) * (iw / w)).astype(int), iw - 1)
+    return pts, image[vs, us].astype(float) / 255.0
 
 
 def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: np.ndarray,
-                    rest_true: np.ndarray, cfg: PerceptionConfig, stride: int = 2,
+                    rest_true: np.ndarray, cfg: PerceptionConfig, stride: int = 1,
                     yaw_offset_rad: float = 0.0) -> PerceptionResult:
     """Fuse every frame's depth into a voxel-thinned cloud with PCA normals, anchored on the estimate.
 
@@ -46,7 +55,7 @@ def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: n
     with_depth = [f for f in frames.frames if f.depth is not None]
     if not with_depth:
         return PerceptionResult("failed", PointCloud.empty(), None, "no depth frames")
-    K = frames.intrinsics.matrix
+    K = frames.depth_matrix
     pts, cols = zip(*(backproject(f.depth, f.image, K, f.world_from_cam, stride, cfg.max_range_m)
                       for f in with_depth), strict=True)
     points, colors = np.concatenate(pts), np.concatenate(cols)

@@ -35,13 +35,24 @@ class BodyCamera:
     with_rgb: bool = True  # False: frames carry a black image (depth-only consumers)
 
     def __post_init__(self) -> None:
-        self.renderer = mujoco.Renderer(self.model, self.cfg.height, self.cfg.width)
-        self.intrinsics = PinholeIntrinsics.from_fovy(self.cfg.width, self.cfg.height,
-                                                      float(self.model.camera(self.camera).fovy[0]))
+        fovy = float(self.model.camera(self.camera).fovy[0])
+        self.intrinsics = PinholeIntrinsics.from_fovy(self.cfg.width, self.cfg.height, fovy)
+        depth_height = max(1, round(self.cfg.depth_width * self.cfg.height / self.cfg.width))
+        self.depth_intrinsics = PinholeIntrinsics.from_fovy(self.cfg.depth_width, depth_height, fovy)
+        # One GL context per image size: the RGB image at its size, depth at ``depth_width`` (the
+        # same renderer when the sizes agree); an oracle without artefacts renders depth only.
+        self.renderer = (mujoco.Renderer(self.model, self.cfg.height, self.cfg.width)
+                         if self.with_rgb or not self.with_depth else None)
+        same_size = self.cfg.depth_width == self.cfg.width and depth_height == self.cfg.height
+        self.depth_renderer = None
+        if self.with_depth:
+            self.depth_renderer = (self.renderer if same_size and self.renderer is not None
+                                   else mujoco.Renderer(self.model, depth_height, self.cfg.depth_width))
         self._scratch: mujoco.MjData | None = None  # made on first use by blur / rolling shutter
 
     def _render_ahead(self, data: mujoco.MjData, dt: float) -> np.ndarray:
         """RGB as seen ``dt`` seconds after ``data`` (a scratch copy is stepped; ``data`` is untouched)."""
+        assert self.renderer is not None, "an RGB render from a depth-only camera"
         if dt <= 0:
             self.renderer.update_scene(data, camera=self.camera)
             return self.renderer.render().astype(np.float32)
@@ -77,21 +88,23 @@ class BodyCamera:
         elif self.cfg.motion_blur > 0 or self.cfg.rolling_shutter_s > 0:
             image = np.clip(np.rint(self._render_effects(data)), 0, 255).astype(np.uint8)
         else:
+            assert self.renderer is not None
             self.renderer.update_scene(data, camera=self.camera)
             image = self.renderer.render().copy()
         if self.cfg.noise_std > 0 and rng is not None and self.with_rgb:
             noisy = image.astype(np.float32) + rng.normal(0.0, self.cfg.noise_std, image.shape)
             image = np.clip(np.rint(noisy), 0, 255).astype(np.uint8)
         depth = None
-        if self.with_depth:
-            self.renderer.enable_depth_rendering()
-            self.renderer.update_scene(data, camera=self.camera)
-            depth = self.renderer.render().astype(np.float32)
-            self.renderer.disable_depth_rendering()
+        if self.depth_renderer is not None:
+            self.depth_renderer.enable_depth_rendering()
+            self.depth_renderer.update_scene(data, camera=self.camera)
+            depth = self.depth_renderer.render().astype(np.float32)
+            self.depth_renderer.disable_depth_rendering()
         return Frame(index, time_s, image, camera_pose_world(self.model, data, self.camera), depth)
 
     def new_frameset(self, cog_from_cam: np.ndarray) -> FrameSet:
-        return FrameSet(self.intrinsics, [], cog_from_cam)
+        return FrameSet(self.intrinsics, [], cog_from_cam, depth_intrinsics=self.depth_intrinsics)
 
     def close(self) -> None:
-        self.renderer.close()
+        for r in {id(r): r for r in (self.renderer, self.depth_renderer) if r is not None}.values():
+            r.close()

@@ -11,6 +11,11 @@ class CameraConfig(Section):
     width: int = param(640, unit="px", doc="image width", ge=16, le=4096)
     height: int = param(480, unit="px", doc="image height", ge=16, le=4096)
     fovy_deg: float = param(100.0, unit="deg", doc="vertical field of view", gt=10, lt=170)
+    depth_width: int = param(
+        320, unit="px", ge=16, le=4096,
+        doc="width of the rendered depth image (same field of view and aspect; the oracle's map and the "
+            "evaluation read it): at 320 px a pixel spans 5 cm, the map's voxel, at 5 m, so more pixels "
+            "only add points to average; rendering it at the image's 640 px costs 4x the GL read-back")
     frame_interval_s: float = param(0.15, unit="s", doc="time between frames during flight", gt=0.001)
     pitch_down_deg: float = param(30.0, unit="deg", doc="camera pitch below the body's forward axis", ge=0, le=90)
     motion_blur: float = param(0.0, unit="s", doc="exposure time simulated by frame averaging (0 = off)", ge=0)

@@ -76,6 +76,12 @@ class FrameSet:
     frames: list[Frame] = field(default_factory=list)
     cog_from_cam: np.ndarray = field(default_factory=lambda: np.eye(4))  # camera pose in the body (CoG) frame
     inertial: FlightInertial | None = None  # the IMU's view of the flight (None: not sensed)
+    depth_intrinsics: PinholeIntrinsics | None = None  # of Frame.depth; None: the image's
+
+    @property
+    def depth_matrix(self) -> np.ndarray:
+        """3x3 camera matrix of the depth images (they may be rendered smaller than the image)."""
+        return (self.depth_intrinsics or self.intrinsics).matrix
 
     def save(self, directory: Path, *, save_depth: bool = False) -> None:
         """Write PNGs and ``frames.json`` (intrinsics, times, true poses) to ``directory``."""
@@ -89,6 +95,7 @@ class FrameSet:
         meta = {
             "camera_model": "PINHOLE",
             "intrinsics": self.intrinsics.__dict__,
+            "depth_intrinsics": (self.depth_intrinsics or self.intrinsics).__dict__,
             "cog_from_cam": self.cog_from_cam.tolist(),
             "frames": [
                 {"name": f.name, "index": f.index, "time_s": f.time_s, "world_from_cam_true": f.world_from_cam.tolist()}
@@ -109,4 +116,5 @@ class FrameSet:
             dpath = directory / f["name"].replace(".png", "_depth.npy")
             depth = np.load(dpath) if dpath.exists() else None
             frames.append(Frame(f["index"], f["time_s"], img, np.array(f["world_from_cam_true"]), depth))
-        return FrameSet(intr, frames, np.array(meta["cog_from_cam"]))
+        depth_intr = PinholeIntrinsics(**meta.get("depth_intrinsics", meta["intrinsics"]))
+        return FrameSet(intr, frames, np.array(meta["cog_from_cam"]), depth_intrinsics=depth_intr)
