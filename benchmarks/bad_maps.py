@@ -4,7 +4,10 @@
 
 Per perceived hop (record.json of every mission in the run directories; the truth-based metrics are
 evaluation-only fields the pipeline never reads):
-- accepted bad maps: accepted reconstructions with gravity error > 3 deg or scale error > 2 %;
+- accepted bad maps: accepted reconstructions whose map is mis-levelled by > 3 deg (``levelling_error_deg``:
+  the cameras' estimated against true "up") or mis-scaled by > 2 % (``scale_error_path_pct``: the camera
+  path's length); the same count by the camera-centre similarity (``gravity_error_deg``,
+  ``scale_error_pct``, ill-conditioned on short flat arcs; hopsim/perception/metrics.py) is listed beside;
 - rejected: hops ended by a failed check (``bad map: ...``), by check name;
 - ICP worse: hops where the applied correction made the launch-position error worse by > 5 cm,
   out of the hops where ICP ran (a previous cloud existed);
@@ -47,8 +50,10 @@ def table(rows: list[dict]) -> dict:
     names = Counter(part.split()[0] for r in rejected for part in r["reason"][len("bad map: "):].split("; "))
     retried_ok = [r for r in ok if any(str(r.get(k, "")).startswith("bad map")
                                        for k in ("first_try_reason", "remap_reason", "full_reason"))]
-    bad = [r for r in ok if (r.get("gravity_error_deg", 0) > GRAVITY_BAD_DEG
-                             or r.get("scale_error_pct", 0) > SCALE_BAD_PCT)]
+    bad = [r for r in ok if (r.get("levelling_error_deg", 0) > GRAVITY_BAD_DEG
+                             or r.get("scale_error_path_pct", 0) > SCALE_BAD_PCT)]
+    bad_by_centres = [r for r in ok if (r.get("gravity_error_deg", 0) > GRAVITY_BAD_DEG
+                                        or r.get("scale_error_pct", 0) > SCALE_BAD_PCT)]
     icp_ran = [r for r in ok if r.get("icp_applied") is not None]
     worse = [r for r in icp_ran if r.get("launch_error_after_icp_m", 0) - r.get("launch_error_before_icp_m", 0)
              > ICP_WORSE_M]
@@ -64,6 +69,12 @@ def table(rows: list[dict]) -> dict:
         "accepted_after_a_rejected_try": len(retried_ok),
         "other_failures": dict(Counter(str(r.get("reason", ""))[:40] for r in failed if r not in rejected)),
         "accepted_bad_maps": len(bad), "accepted_bad_missions": [r["mission"] for r in bad],
+        "accepted_bad_by_camera_centres": len(bad_by_centres),
+        "accepted_bad_by_camera_centres_missions": [r["mission"] for r in bad_by_centres],
+        "accepted_heading_error_over_5deg": sum(r.get("heading_error_deg", 0) > 5 for r in ok),
+        "max_levelling_error_accepted_deg": max((r.get("levelling_error_deg", 0) for r in ok), default=float("nan")),
+        "max_path_scale_error_accepted_pct": max((r.get("scale_error_path_pct", 0) for r in ok),
+                                                 default=float("nan")),
         # the same maps judged by what planning reads: the surface and the camera poses
         "accepted_dense_median_over_5cm": sum(r.get("dense_median_m_near", 0) > 0.05 for r in ok),
         "accepted_camera_rotation_over_3deg": sum(r.get("camera_rot_error_deg", 0) > 3 for r in ok),

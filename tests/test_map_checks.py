@@ -12,7 +12,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopsim.perception.checks import MapCheck, failed_checks_reason, gravity_vs_imu_deg, liftoff_speed_error
+from hopsim.perception.checks import (
+    MapCheck,
+    failed_checks_reason,
+    gravity_vs_imu_deg,
+    launch_dir_vs_imu_deg,
+    liftoff_speed_error,
+)
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.icp import correct_position
@@ -43,6 +49,25 @@ def test_gravity_check_measures_the_tilt_between_fit_and_imu() -> None:
     assert gravity_vs_imu_deg(_fit(np.eye(3), [1, 0, 1]), cams, imu) == pytest.approx(0.0, abs=1e-6)
     assert gravity_vs_imu_deg(_fit(_tilt(4.0), [1, 0, 1]), cams, imu) == pytest.approx(4.0, abs=1e-6)
     assert np.isnan(gravity_vs_imu_deg(_fit(np.eye(3), [1, 0, 1]), cams, FlightInertial()))
+
+
+def test_launch_direction_check_measures_the_turn_between_fit_and_imu() -> None:
+    cams = {f"f{i}": np.eye(4) for i in range(5)}
+    for T, pitch in zip(cams.values(), np.linspace(0, 0.5, 5), strict=True):
+        T[:3, :3] = _tilt(np.degrees(pitch))
+    t_lo, v0 = 0.04, np.array([1.5, 0.3, 1.8])
+    v_lo = v0 - np.array([0.0, 0.0, G * t_lo])  # the IMU's lift-off is after the fit's t = 0
+    d = v_lo / np.linalg.norm(v_lo)
+    imu = FlightInertial({}, t_lo, float(np.linalg.norm(v_lo)), {n: T[:3, :3].T @ d for n, T in cams.items()})
+    assert launch_dir_vs_imu_deg(_fit(np.eye(3), v0), cams, imu, G) == pytest.approx(0.0, abs=1e-6)
+    c, s = np.cos(np.radians(5.0)), np.sin(np.radians(5.0))
+    yaw5 = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])  # a trajectory turned 5 deg in yaw
+    turned = yaw5 @ v_lo
+    expected = np.degrees(np.arccos(turned @ v_lo / (v_lo @ v_lo)))  # < 5 deg: the launch is steep
+    got = launch_dir_vs_imu_deg(_fit(np.eye(3), yaw5 @ v0), cams, imu, G)
+    assert got == pytest.approx(expected, rel=1e-6)
+    assert got > VisionConfig().max_launch_dir_vs_imu_deg
+    assert np.isnan(launch_dir_vs_imu_deg(_fit(np.eye(3), v0), cams, FlightInertial(), G))
 
 
 def test_speed_check_compares_the_speed_at_liftoff() -> None:
@@ -99,10 +124,13 @@ def flight():
     terrain = make_terrain(seed=0)
     spec = FlightSpec(width=320, height=240, speed_mps=2.6, heading_rad=0.2, frame_interval_s=0.18)
     frames, p0, _ = render_flight(terrain, spec, seed=0)
-    # The IMU from the truth: up in every camera, the launch speed (the synthetic flight is ballistic
-    # from t = 0).
+    # The IMU from the truth: up in every camera, the launch speed and direction (the synthetic flight
+    # is ballistic from t = 0).
+    a, h = np.radians(spec.launch_angle_deg), spec.heading_rad
+    v_dir = np.array([np.cos(a) * np.cos(h), np.cos(a) * np.sin(h), np.sin(a)])
     frames.inertial = FlightInertial({f.name: f.world_from_cam[:3, :3].T @ [0, 0, 1.0] for f in frames.frames},
-                                     0.0, spec.speed_mps)
+                                     0.0, spec.speed_mps,
+                                     {f.name: f.world_from_cam[:3, :3].T @ v_dir for f in frames.frames})
     return spec, frames, p0
 
 
@@ -118,13 +146,16 @@ def test_a_good_map_passes_and_a_contradicted_one_is_refused(flight, tmp_path: P
     assert good.status == "ok", good.reason
     assert good.metrics["check_gravity_vs_imu_deg"] < 0.5
     assert good.metrics["check_liftoff_speed_error"] < 0.01
+    assert good.metrics["check_launch_dir_vs_imu_deg"] < 1.0
     # An IMU that disagrees by 5 deg and 5 %: the same reconstruction now contradicts it.
     tilted = {n: _tilt(5.0) @ u for n, u in frames.inertial.up_in_camera.items()}
-    bad_imu = FlightInertial(tilted, 0.0, frames.inertial.liftoff_speed_mps * 1.05)
+    turned = {n: _tilt(5.0) @ u for n, u in frames.inertial.liftoff_dir_in_camera.items()}
+    bad_imu = FlightInertial(tilted, 0.0, frames.inertial.liftoff_speed_mps * 1.05, turned)
     bad = _perceive(flight, tmp_path / "bad", bad_imu, retry_relaxed=False)
     assert bad.status == "failed"
-    assert "gravity_vs_imu_deg" in bad.reason and "liftoff_speed_error" in bad.reason
+    assert all(name in bad.reason for name in ("gravity_vs_imu_deg", "liftoff_speed_error", "launch_dir_vs_imu_deg"))
     assert bad.metrics["check_gravity_vs_imu_deg"] == pytest.approx(5.0, abs=0.6)
+    assert bad.metrics["check_launch_dir_vs_imu_deg"] == pytest.approx(5.0, abs=1.0)
     # Checks off: recorded, not enforced.
     kept = _perceive(flight, tmp_path / "kept", bad_imu, retry_relaxed=False, check_maps=False)
     assert kept.status == "ok" and kept.metrics["check_liftoff_speed_error"] > 0.03

@@ -130,8 +130,14 @@ def flight_inertial(frames: FrameSet, hop: HopResult, aim: Aim, body_at_rest: np
     (under 3 s; the bias drifts < 0.01 deg in that time) is the true relative rotation, so the IMU's
     up in a camera is the true one turned by the accelerometer's tilt error at rest (the sensed minus
     the true attitude). The lift-off speed from integrating the accelerometer through the push is the
-    true one times (1 + a scale-factor error, ``noise.imu_speed_frac``).
+    true one times (1 + a scale-factor error, ``noise.imu_speed_frac``); its direction is the true one
+    turned by the same attitude error as "up" (the push is integrated in the IMU's world frame, which
+    is tilted by the accelerometer's error; sensor misalignment, ~0.1 deg, is left out).
     """
-    up_world_as_sensed = body_at_rest @ aim.world_from_body_sensed.T @ np.array([0.0, 0.0, 1.0])
+    sensed_from_true = body_at_rest @ aim.world_from_body_sensed.T  # world as the IMU knows it
+    up_world_as_sensed = sensed_from_true @ np.array([0.0, 0.0, 1.0])
+    liftoff_dir_as_sensed = sensed_from_true @ np.asarray(hop.launch_direction_actual, float)
     up = {fr.name: fr.world_from_cam[:3, :3].T @ up_world_as_sensed for fr in frames.frames}
-    return FlightInertial(up, float(hop.liftoff_time_s), float(hop.speed_actual) * (1.0 + speed_error_frac))
+    liftoff_dir = {fr.name: fr.world_from_cam[:3, :3].T @ liftoff_dir_as_sensed for fr in frames.frames}
+    return FlightInertial(up, float(hop.liftoff_time_s), float(hop.speed_actual) * (1.0 + speed_error_frac),
+                          liftoff_dir)

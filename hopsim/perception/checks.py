@@ -8,10 +8,14 @@ it was not fitted to:
   IMU's (the accelerometer's tilt at rest, carried to the frame by the gyro). Median over frames.
 - ``liftoff_speed_error``: the fitted parabola's speed at lift-off against the accelerometer's
   integration of the push (relative). The speed scales with the map, so this bounds the scale error.
+- ``launch_dir_vs_imu_deg``: the fitted parabola's velocity direction at lift-off against the IMU's
+  (the push's integral), both in each camera's frame, median over frames. A smoothly distorted SfM
+  trajectory keeps a clean parabola and good camera attitudes but launches in the wrong direction.
 - ``reprojection_px``: COLMAP's mean reprojection error; good hop models have 0.25-0.35 px, warped
   ones 1.1-1.3 px (hopsim/perception/sfm.py).
 
-The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_liftoff_speed_error``,
+The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_launch_dir_vs_imu_deg``,
+``max_liftoff_speed_error``,
 ``max_reprojection_px``); a failed check makes the pipeline retry with other SfM settings, then end
 the hop as ``perception_failed``.
 """
@@ -57,13 +61,36 @@ def gravity_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.ndarra
     return float(np.median(angles)) if angles else float("nan")
 
 
+def _fit_liftoff_velocity(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> np.ndarray:
+    """The fitted parabola's CoG velocity at the IMU's lift-off time (map world frame), m/s."""
+    assert fit.v0_world is not None
+    t = inertial.liftoff_time_s if np.isfinite(inertial.liftoff_time_s) else 0.0
+    return fit.v0_world + np.array([0.0, 0.0, -gravity_mps2]) * t
+
+
+def launch_dir_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.ndarray], inertial: FlightInertial,
+                          gravity_mps2: float) -> float:
+    """Median angle between the fit's and the IMU's lift-off velocity direction in the registered cameras, deg."""
+    assert fit.R_world_from_sfm is not None
+    v = _fit_liftoff_velocity(fit, inertial, gravity_mps2)
+    speed = float(np.linalg.norm(v))
+    if speed == 0.0:
+        return float("nan")
+    angles = []
+    for name, T in world_from_cam_sfm.items():
+        imu_dir = inertial.liftoff_dir_in_camera.get(name)
+        if imu_dir is None:
+            continue
+        fit_dir = (fit.R_world_from_sfm @ T[:3, :3]).T @ (v / speed)
+        angles.append(np.degrees(np.arccos(np.clip(float(fit_dir @ imu_dir), -1.0, 1.0))))
+    return float(np.median(angles)) if angles else float("nan")
+
+
 def liftoff_speed_error(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> float:
     """|fitted speed at lift-off / IMU lift-off speed - 1|; NaN when the IMU gave no speed."""
-    assert fit.v0_world is not None
     if not (np.isfinite(inertial.liftoff_speed_mps) and inertial.liftoff_speed_mps > 0):
         return float("nan")
-    t = inertial.liftoff_time_s if np.isfinite(inertial.liftoff_time_s) else 0.0
-    v = fit.v0_world + np.array([0.0, 0.0, -gravity_mps2]) * t
+    v = _fit_liftoff_velocity(fit, inertial, gravity_mps2)
     return float(abs(np.linalg.norm(v) / inertial.liftoff_speed_mps - 1.0))
 
 
@@ -80,6 +107,9 @@ def reconstruction_checks(
     if inertial is not None:
         checks.append(MapCheck("gravity_vs_imu_deg", gravity_vs_imu_deg(fit, world_from_cam_sfm, inertial),
                                cfg.max_gravity_vs_imu_deg))
+        checks.append(MapCheck("launch_dir_vs_imu_deg",
+                               launch_dir_vs_imu_deg(fit, world_from_cam_sfm, inertial, gravity_mps2),
+                               cfg.max_launch_dir_vs_imu_deg))
         checks.append(MapCheck("liftoff_speed_error", liftoff_speed_error(fit, inertial, gravity_mps2),
                                cfg.max_liftoff_speed_error))
     return checks

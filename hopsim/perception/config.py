@@ -106,6 +106,13 @@ class VisionConfig(Section):
         doc="median angle between the fit's and the IMU's gravity in the cameras (good maps up to 1.24 deg on "
             "24 tuning hops; the IMU adds ~0.3 deg, so an accepted map is < 2.6 deg off)",
     )
+    max_launch_dir_vs_imu_deg: float = param(
+        2.5, unit="deg", gt=0,
+        doc="median angle, in the cameras, between the fitted and the IMU's lift-off velocity direction; "
+            "catches smoothly distorted SfM trajectories (tilted, bent, turned in yaw) that keep a clean "
+            "parabola and correct camera attitudes (on 409 hops of runs/cmp-vision: good maps p90 0.67, "
+            "p99 2.7 deg; the four maps with > 3 deg trajectory tilt 2.8-31 deg, a 48 deg yaw error 59 deg)",
+    )
     max_liftoff_speed_error: float = param(
         0.015, unit="-", doc="relative disagreement of the fitted and the IMU's lift-off speed (bounds the "
         "scale error)", gt=0,

@@ -95,6 +95,7 @@ def vision_metrics(
         for f in fr
     ]
     m["camera_rot_error_deg"] = float(np.mean(rot_err))
+    m.update(_map_geometry_errors(est, fr, C_est, C_true))
 
     P = result.cloud.points - corr
     nrm = result.cloud.normals
@@ -142,6 +143,28 @@ def vision_metrics(
     return m
 
 
+def _map_geometry_errors(est: dict[str, np.ndarray], fr: list, C_est: np.ndarray, C_true: np.ndarray) -> dict:
+    """The map's own levelling and scale errors (evaluation).
+
+    ``gravity_error_deg``/``scale_error_pct`` above come from the best similarity between the
+    estimated and true camera centres; its rotation is poorly conditioned on a short, flat arc with
+    0.1-0.3 m of smooth distortion (22 deg "tilt" for a map whose camera attitudes are 0.4 deg off and
+    whose cloud lies 4 cm from the surface). What the cloud is built with is the cameras' attitudes
+    and their spacing, so: ``levelling_error_deg`` is the median angle between the estimated and the
+    true "up" in each camera; ``scale_error_path_pct`` compares the length of the camera path.
+    """
+    z = np.array([0.0, 0.0, 1.0])
+    tilt = [np.degrees(np.arccos(np.clip(float((est[f.name][:3, :3].T @ z) @ (f.world_from_cam[:3, :3].T @ z)),
+                                         -1.0, 1.0))) for f in fr]
+    out = {"levelling_error_deg": float(np.median(tilt))}
+    if len(C_true) >= 2:
+        length_true = float(np.linalg.norm(np.diff(C_true, axis=0), axis=1).sum())
+        length_est = float(np.linalg.norm(np.diff(C_est, axis=0), axis=1).sum())
+        if length_true > 0:
+            out["scale_error_path_pct"] = 100.0 * abs(length_est / length_true - 1.0)
+    return out
+
+
 def annulus_coverage(points_xy: np.ndarray, center_xy: np.ndarray, d_min_m: float, d_max_m: float,
                      reach_m: float = 0.25, cell_m: float = 0.1) -> float:
     """Fraction of the annulus d_min..d_max around ``center_xy`` within ``reach_m`` of a point.
@@ -162,7 +185,7 @@ def annulus_coverage(points_xy: np.ndarray, center_xy: np.ndarray, d_min_m: floa
     return float(hit.mean())
 
 
-def oracle_points(frames: FrameSet, max_range_m: float, stride: int = 1) -> np.ndarray:
+def oracle_points(frames: FrameSet, max_range_m: float, stride: int = 2) -> np.ndarray:
     """The true world points the camera saw in this flight (rendered depth, true poses), (N, 3)."""
     from hopsim.perception.oracle import backproject
 

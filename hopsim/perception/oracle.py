@@ -43,7 +43,7 @@ def backproject(depth: np.ndarray, image: np.ndarray, K: np.ndarray, world_from_
 
 
 def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: np.ndarray,
-                    rest_true: np.ndarray, cfg: PerceptionConfig, stride: int = 1,
+                    rest_true: np.ndarray, cfg: PerceptionConfig, stride: int = 2,
                     yaw_offset_rad: float = 0.0) -> PerceptionResult:
     """Fuse every frame's depth into a voxel-thinned cloud with PCA normals, anchored on the estimate.
 

@@ -61,11 +61,14 @@ class FlightInertial:
     accelerometer's tilt at rest before the push (with its error) carried to the frame by the gyro.
     ``liftoff_speed_mps``: |CoG velocity| when the push ended, from integrating the accelerometer;
     ``liftoff_time_s``: when the specific force fell to zero (s after release).
+    ``liftoff_dir_in_camera``: per frame name, the direction of the lift-off velocity (the push's
+    integral) in that camera's frame, carried there by the gyro like ``up_in_camera``.
     """
 
     up_in_camera: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) unit
     liftoff_time_s: float = float("nan")
     liftoff_speed_mps: float = float("nan")
+    liftoff_dir_in_camera: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) unit
 
 
 @dataclass
