@@ -86,9 +86,11 @@ class VisionConfig(Section):
         gt=0,
     )
     icp_max_cost_ratio: float = param(
-        0.9, unit="-", gt=0, le=1,
+        0.6, unit="-", gt=0, le=1,
         doc="a correction is applied only if it leaves at most this fraction of dead reckoning's truncated "
-            "point-to-plane cost on the overlap (19 tuning hops: 0.10-0.72)",
+            "point-to-plane cost on the overlap (on the 337 ICP hops of runs/cmp-vision: 0.9 let 22 "
+            "corrections worsen the launch estimate by > 5 cm, 0.6 lets 14 and keeps 210 of the 213 that "
+            "improved it by > 5 cm)",
     )
     icp_max_correction_m: float = param(
         4.0, unit="m", doc="corrections larger than this are rejected, and the colour search range (bounces: <= 3.6 m)",
