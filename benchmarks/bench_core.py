@@ -1,6 +1,6 @@
 """Core throughput: physics steps/s, render ms per 640x480 frame, oracle-mode hops per minute.
 
-    .venv/bin/python benchmarks/bench_core.py [--scenario valley-plateau] [--missions 3]
+    .venv/bin/python benchmarks/bench_core.py [--scenario valley-plateau] [--missions 3] [--set KEY=VALUE ...]
 
 Prints a Markdown table (copied into the README). Single process; run on an idle machine.
 """
@@ -19,6 +19,8 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--scenario", default="valley-plateau")
     ap.add_argument("--missions", type=int, default=3)
+    ap.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                    help="scenario override for the missions (e.g. camera.depth_width=320)")
     args = ap.parse_args()
     backend = select_gl_backend()
     import mujoco
@@ -61,7 +63,7 @@ def main() -> None:
     hops, secs = 0, 0.0
     with tempfile.TemporaryDirectory() as tmp:
         for seed in range(args.missions):
-            c = load_scenario(args.scenario, [f"seed={seed}"])
+            c = load_scenario(args.scenario, [*args.overrides, f"seed={seed}"])
             t0 = time.perf_counter()
             rec = run_mission(c, Path(tmp) / str(seed), save_artifacts=False)
             secs += time.perf_counter() - t0
@@ -73,7 +75,8 @@ def main() -> None:
     print(f"| physics steps/s (rover on terrain, dt={dt_ms:g} ms) | {steps_per_s:,.0f} | >= 100,000 |")
     print(f"| render ms per 640x480 RGB frame | {rgb_ms:.1f} | <= 50 |")
     print(f"| render ms per RGB + depth frame (oracle) | {rgbd_ms:.1f} | - |")
-    label = f"oracle-mode hops/min ({args.missions} missions, {hops} hops, no artefacts)"
+    label = f"oracle-mode hops/min ({args.missions} missions, {hops} hops, no artefacts{', ' if args.overrides else ''}"
+    label += " ".join(args.overrides) + ")"
     print(f"| {label} | {hops / secs * 60:.1f} | >= 60 |")
 
 

@@ -25,6 +25,7 @@ from hopsim.terrain.groundtruth import (
     rock_top_height,
     safety_map,
     surface_height,
+    surface_normal,
 )
 from hopsim.terrain.mjcf import add_terrain_to_spec
 from hopsim.terrain.noise import stream
@@ -210,6 +211,28 @@ def test_normals_of_tilted_plane_exact() -> None:
     assert np.max(np.abs(sm.slope_deg - slope)) < 1e-9
     assert not sm.safe.any()
     assert safety_map(t, (0.0, 0.0), 5.0, 50, slope + 0.01, 0.25).safe.all()
+
+
+def test_surface_normal_sees_rocks_the_ground_normal_does_not() -> None:
+    """The truth a cloud's normals are judged against: over a rock's flank the surface is steep; the
+    bare ground under it is flat; away from rocks the two agree exactly."""
+    t = build_terrain(small_cfg("flat", size_m=30.0, rocks=RockConfig(density=0.5)), 4)
+    big = max(t.rocks, key=lambda r: r.radius)
+    ang = np.linspace(0, 2 * np.pi, 16, endpoint=False)
+    r = 0.7 * big.radius  # on the flank, inside the outline
+    x, y = big.center[0] + r * np.cos(ang), big.center[1] + r * np.sin(ang)
+    tilt = lambda n: np.degrees(np.arccos(n[..., 2]))  # noqa: E731
+    assert np.all(tilt(ground_normal(t, x, y, 0.15)) < 1e-6)
+    assert np.median(tilt(surface_normal(t, x, y, 0.15))) > 20.0
+    pts = np.random.default_rng(0).uniform(-14, 14, (400, 2))
+    clear = np.ones(len(pts), bool)
+    for rock in t.rocks:  # more than the footprint disc's radius from every rock's xy bounding box
+        lo, hi = rock.vertices[:, :2].min(0) - 0.1, rock.vertices[:, :2].max(0) + 0.1
+        clear &= ~np.all((pts >= lo) & (pts <= hi), axis=1)
+    far = pts[clear]
+    assert len(far) > 20
+    diff = surface_normal(t, far[:, 0], far[:, 1], 0.15) - ground_normal(t, far[:, 0], far[:, 1], 0.15)
+    assert np.abs(diff).max() < 1e-12, np.abs(diff).max()
 
 
 def test_safety_map_rocks() -> None:

@@ -53,7 +53,7 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
     """
     if cfg.perception.mode == ORACLE:
         res = perceive_oracle(frames, hop.start_true, state.estimate, hop.rest_true, cfg.perception,
-                              yaw_offset_rad=yaw_error_rad)
+                              stride=cfg.perception.oracle_stride, yaw_offset_rad=yaw_error_rad)
         if res.status != "ok" or res.landing_estimate is None:
             return PerceivedHop(res, state.estimate, {"status": res.status, "reason": res.reason})
         estimate = res.landing_estimate + noise.position_error_m
@@ -75,17 +75,20 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
     """
     from hopsim.perception.metrics import vision_metrics
     from hopsim.perception.vision import perceive_vision
-    from hopsim.terrain.groundtruth import ground_height, ground_normal
+    from hopsim.terrain.groundtruth import surface_height, surface_normal
 
     work_dir = hop_dir / VISION_DIR
     res = perceive_vision(frames, state.estimate, heading_rad, cfg.perception, cfg.gravity_mps2, work_dir,
                           prev_cloud=state.cloud)
     metrics: dict[str, Any] = {k: v for k, v in res.metrics.items() if not isinstance(v, list)}
     try:
+        # Judged against the surface the camera sees, rocks included: a rock is steep in the cloud and
+        # in the truth (against bare ground, even the oracle's exact cloud agreed on only 92-95 % of
+        # flat-rocky's points; against the surface, 98-99.7 %).
         metrics.update(vision_metrics(
             res, frames, work_dir,
-            lambda x, y: ground_height(terrain, x, y),
-            ground_normal=lambda x, y: ground_normal(terrain, x, y, cfg.perception.normal_radius_m),
+            lambda x, y: surface_height(terrain, x, y),
+            ground_normal=lambda x, y: surface_normal(terrain, x, y, cfg.perception.normal_radius_m),
             alpha_deg=cfg.planner.max_slope_deg, d_max_m=cfg.planner.d_max_m,
             true_landing=hop.touchdown_true, true_launch=hop.start_true,
         ))

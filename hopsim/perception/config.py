@@ -133,4 +133,9 @@ class PerceptionConfig(Section):
             "0.1-0.3 m show as steep; 0.5 m flattened them (registered flat-mask miss rate 0.50 vs 0.29)")
     voxel_m: float = param(0.05, unit="m", doc="voxel size the cloud is thinned to", gt=0)
     max_range_m: float = param(25.0, unit="m", doc="points farther than this from the camera are dropped", gt=0)
+    oracle_stride: int = param(
+        2, unit="px", ge=1, le=16,
+        doc="the oracle back-projects every Nth pixel of the depth image in each direction (2 on the "
+            "640 px depth image: 1 point per 1.6 cm at 1 m range; with camera.depth_width=320, 1 samples "
+            "the same density)")
     vision: VisionConfig = param(VisionConfig, unit="-", doc="monocular vision pipeline settings")

@@ -6,11 +6,16 @@ import numpy as np
 
 
 def _linear_keys(points: np.ndarray, cell: float) -> np.ndarray:
-    """One int64 per grid cell (1-D unique is ~10x faster than unique over rows)."""
-    keys = np.floor(points / cell).astype(np.int64)
-    keys -= keys.min(0)
-    dims = keys.max(0) + 1
-    return np.ravel_multi_index(keys.T, dims)
+    """One int64 per grid cell (1-D unique is ~10x faster than unique over rows).
+
+    In place on one float copy: at 10^6 points each fresh temporary costs its page faults.
+    """
+    k = points / cell
+    np.floor(k, out=k)
+    k -= k.min(0)
+    dims = (k.max(0) + 1).astype(np.int64)
+    ki = k.astype(np.int64)
+    return (ki[:, 0] * dims[1] + ki[:, 1]) * dims[2] + ki[:, 2]
 
 
 def voxel_downsample(points: np.ndarray, colors: np.ndarray, voxel_m: float) -> tuple[np.ndarray, np.ndarray]:

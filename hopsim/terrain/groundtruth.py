@@ -150,10 +150,20 @@ def _disc_pattern(radius: float) -> tuple[np.ndarray, np.ndarray]:
 
 def ground_normal(terrain: Terrain, x: np.ndarray, y: np.ndarray, footprint_m: float) -> np.ndarray:
     """Unit upward normal (..., 3) of the least-squares plane over the footprint disc (diameter) at (x, y)."""
+    return _disc_plane_normal(lambda xx, yy: ground_height(terrain, xx, yy), x, y, footprint_m)
+
+
+def surface_normal(terrain: Terrain, x: np.ndarray, y: np.ndarray, footprint_m: float) -> np.ndarray:
+    """As :func:`ground_normal`, over the surface the camera sees (ground or rock top): the truth a
+    reconstructed cloud's normals are judged against (a rock is steep in both)."""
+    return _disc_plane_normal(lambda xx, yy: surface_height(terrain, xx, yy), x, y, footprint_m)
+
+
+def _disc_plane_normal(height, x: np.ndarray, y: np.ndarray, footprint_m: float) -> np.ndarray:
     x = np.asarray(x, dtype=np.float64)
     y = np.asarray(y, dtype=np.float64)
     dx, dy = _disc_pattern(footprint_m / 2)
-    z = ground_height(terrain, x[..., None] + dx, y[..., None] + dy)
+    z = height(x[..., None] + dx, y[..., None] + dy)
     a = z @ dx / np.sum(dx * dx)  # dz/dx
     b = z @ dy / np.sum(dy * dy)
     n = np.stack([-a, -b, np.ones_like(a)], axis=-1)
