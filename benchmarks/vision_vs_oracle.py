@@ -1,6 +1,6 @@
 """Vision against the oracle on the same seeds: success (Wilson 95 %), failures, paired McNemar, cost.
 
-    .venv/bin/python benchmarks/vision_vs_oracle.py ORACLE_RUN VISION_RUN [--seeds 0-9]
+    .venv/bin/python benchmarks/vision_vs_oracle.py ORACLE_RUN VISION_RUN [VISION_RUN ...] [--seeds 0-9]
 
 Prints a Markdown table per (scenario, planner) for the seeds both runs hold (``--seeds`` restricts
 them), plus, inside each run, normal against protrusion. "Cost" is the success-rate difference
@@ -39,11 +39,12 @@ def _failures(statuses: list[str]) -> str:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("oracle", type=Path)
-    ap.add_argument("vision", type=Path)
+    ap.add_argument("vision", type=Path, nargs="+", help="vision runs (their missions are pooled)")
     ap.add_argument("--seeds", default=None)
     ap.add_argument("--json", type=Path, default=None)
     args = ap.parse_args()
-    o, v = outcomes(args.oracle), outcomes(args.vision)
+    o = outcomes(args.oracle)
+    v = {k: s for run in args.vision for k, s in outcomes(run).items()}
     keep = set(parse_seeds(args.seeds)) if args.seeds else None
     keys = sorted(k for k in v if k in o and (keep is None or k[2] in keep))
     cells = sorted({(s, p) for s, p, _ in keys})

@@ -212,7 +212,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, help="mission seed")
     p.add_argument("--perception", choices=PERCEPTION_MODES, help="perception mode")
     p.add_argument("--out", help="output directory (default: runs/<scenario>-<planner>-<perception>-seed<N>)")
-    p.add_argument("--no-artifacts", action="store_true", help="write only record.json, config.yaml and the plot")
+    p.add_argument("--no-artifacts", action="store_true",
+                   help="write only record.json and config.yaml (no figures, no plan scores)")
     common(p)
     p.set_defaults(func=cmd_run)
 

@@ -84,7 +84,8 @@ def add_batch_parsers(subparsers: Any) -> None:
     p.add_argument("--set", dest="overrides", action="append", metavar="KEY=VALUE",
                    help="scenario override applied to every mission (repeatable)")
     p.add_argument("--retry-failed", action="store_true", help="on resume, re-run crashed/timed-out missions")
-    p.add_argument("--no-artifacts", action="store_true", help="record only (no per-hop frames/figures)")
+    p.add_argument("--no-artifacts", action="store_true",
+                   help="records only (no per-hop frames or figures, no plan scores)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.set_defaults(func=_batch)
 

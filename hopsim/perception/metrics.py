@@ -95,7 +95,7 @@ def vision_metrics(
         for f in fr
     ]
     m["camera_rot_error_deg"] = float(np.mean(rot_err))
-    m.update(_map_geometry_errors(est, fr, C_est, C_true))
+    m.update(_map_levelling_error(est, fr))
 
     P = result.cloud.points - corr
     nrm = result.cloud.normals
@@ -143,26 +143,19 @@ def vision_metrics(
     return m
 
 
-def _map_geometry_errors(est: dict[str, np.ndarray], fr: list, C_est: np.ndarray, C_true: np.ndarray) -> dict:
-    """The map's own levelling and scale errors (evaluation).
+def _map_levelling_error(est: dict[str, np.ndarray], fr: list) -> dict:
+    """The map's own levelling error (evaluation): the median angle between the estimated and the true
+    "up" in each camera, the attitudes the cloud is built with.
 
-    ``gravity_error_deg``/``scale_error_pct`` above come from the best similarity between the
-    estimated and true camera centres; its rotation is poorly conditioned on a short, flat arc with
-    0.1-0.3 m of smooth distortion (22 deg "tilt" for a map whose camera attitudes are 0.4 deg off and
-    whose cloud lies 4 cm from the surface). What the cloud is built with is the cameras' attitudes
-    and their spacing, so: ``levelling_error_deg`` is the median angle between the estimated and the
-    true "up" in each camera; ``scale_error_path_pct`` compares the length of the camera path.
+    ``gravity_error_deg`` above is the tilt of the best similarity between the estimated and true
+    camera centres; that rotation is poorly conditioned on a short, flat arc with 0.1-0.3 m of smooth
+    distortion (22 deg "tilt" for a map whose camera attitudes were 0.4 deg off and whose cloud lay
+    4 cm from the surface). The similarity's scale stays well conditioned (``scale_error_pct``).
     """
     z = np.array([0.0, 0.0, 1.0])
     tilt = [np.degrees(np.arccos(np.clip(float((est[f.name][:3, :3].T @ z) @ (f.world_from_cam[:3, :3].T @ z)),
                                          -1.0, 1.0))) for f in fr]
-    out = {"levelling_error_deg": float(np.median(tilt))}
-    if len(C_true) >= 2:
-        length_true = float(np.linalg.norm(np.diff(C_true, axis=0), axis=1).sum())
-        length_est = float(np.linalg.norm(np.diff(C_est, axis=0), axis=1).sum())
-        if length_true > 0:
-            out["scale_error_path_pct"] = 100.0 * abs(length_est / length_true - 1.0)
-    return out
+    return {"levelling_error_deg": float(np.median(tilt))}
 
 
 def annulus_coverage(points_xy: np.ndarray, center_xy: np.ndarray, d_min_m: float, d_max_m: float,

@@ -216,8 +216,9 @@ def build_world(
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
 
     spec.visual.quality.shadowsize = 0  # no shadow maps: faster offscreen rendering
-    spec.visual.global_.offwidth = max(camera.width, 640)
-    spec.visual.global_.offheight = max(camera.height, 480)
+    depth_height = round(camera.depth_width * camera.height / camera.width)  # the depth image may be larger
+    spec.visual.global_.offwidth = max(camera.width, camera.depth_width, 640)
+    spec.visual.global_.offheight = max(camera.height, depth_height, 480)
     spec.visual.headlight.ambient = [0.25, 0.25, 0.25]
     spec.visual.headlight.diffuse = [0.3, 0.3, 0.3]
     spec.worldbody.add_light(
