@@ -17,6 +17,7 @@ from hopsim.perception.checks import (
     failed_checks_reason,
     gravity_vs_imu_deg,
     launch_dir_vs_imu_deg,
+    launch_dir_world_vs_imu_deg,
     liftoff_speed_error,
 )
 from hopsim.perception.cloud import PointCloud
@@ -68,6 +69,14 @@ def test_launch_direction_check_measures_the_turn_between_fit_and_imu() -> None:
     assert got == pytest.approx(expected, rel=1e-6)
     assert got > VisionConfig().max_launch_dir_vs_imu_deg
     assert np.isnan(launch_dir_vs_imu_deg(_fit(np.eye(3), v0), cams, FlightInertial(), G))
+    # In the world frame the same turn shows, and so does a map turned as a whole, cameras with it
+    # (which the per-camera comparison cannot see).
+    imu_world = dataclasses.replace(imu, liftoff_dir_world=d)
+    assert launch_dir_world_vs_imu_deg(_fit(np.eye(3), v0), imu_world, G) == pytest.approx(0.0, abs=1e-6)
+    assert launch_dir_world_vs_imu_deg(_fit(np.eye(3), yaw5 @ v0), imu_world, G) == pytest.approx(expected, rel=1e-6)
+    turned_cams = {n: np.block([[yaw5 @ T[:3, :3], T[:3, 3:]], [T[3:]]]) for n, T in cams.items()}
+    assert launch_dir_vs_imu_deg(_fit(np.eye(3), yaw5 @ v0), turned_cams, imu, G) == pytest.approx(0.0, abs=1e-6)
+    assert np.isnan(launch_dir_world_vs_imu_deg(_fit(np.eye(3), v0), imu, G))  # no world direction sensed
 
 
 def test_speed_check_compares_the_speed_at_liftoff() -> None:
@@ -130,7 +139,7 @@ def flight():
     v_dir = np.array([np.cos(a) * np.cos(h), np.cos(a) * np.sin(h), np.sin(a)])
     frames.inertial = FlightInertial({f.name: f.world_from_cam[:3, :3].T @ [0, 0, 1.0] for f in frames.frames},
                                      0.0, spec.speed_mps,
-                                     {f.name: f.world_from_cam[:3, :3].T @ v_dir for f in frames.frames})
+                                     {f.name: f.world_from_cam[:3, :3].T @ v_dir for f in frames.frames}, v_dir)
     return spec, frames, p0
 
 
@@ -147,13 +156,16 @@ def test_a_good_map_passes_and_a_contradicted_one_is_refused(flight, tmp_path: P
     assert good.metrics["check_gravity_vs_imu_deg"] < 0.5
     assert good.metrics["check_liftoff_speed_error"] < 0.01
     assert good.metrics["check_launch_dir_vs_imu_deg"] < 1.0
+    assert good.metrics["check_launch_dir_world_vs_imu_deg"] < 1.0
     # An IMU that disagrees by 5 deg and 5 %: the same reconstruction now contradicts it.
     tilted = {n: _tilt(5.0) @ u for n, u in frames.inertial.up_in_camera.items()}
     turned = {n: _tilt(5.0) @ u for n, u in frames.inertial.liftoff_dir_in_camera.items()}
-    bad_imu = FlightInertial(tilted, 0.0, frames.inertial.liftoff_speed_mps * 1.05, turned)
+    bad_imu = FlightInertial(tilted, 0.0, frames.inertial.liftoff_speed_mps * 1.05, turned,
+                             _tilt(5.0) @ frames.inertial.liftoff_dir_world)
     bad = _perceive(flight, tmp_path / "bad", bad_imu, retry_relaxed=False)
     assert bad.status == "failed"
-    assert all(name in bad.reason for name in ("gravity_vs_imu_deg", "liftoff_speed_error", "launch_dir_vs_imu_deg"))
+    assert all(name in bad.reason for name in ("gravity_vs_imu_deg", "liftoff_speed_error", "launch_dir_vs_imu_deg",
+                                               "launch_dir_world_vs_imu_deg"))
     assert bad.metrics["check_gravity_vs_imu_deg"] == pytest.approx(5.0, abs=0.6)
     assert bad.metrics["check_launch_dir_vs_imu_deg"] == pytest.approx(5.0, abs=1.0)
     # Checks off: recorded, not enforced.

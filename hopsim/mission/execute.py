@@ -140,4 +140,4 @@ def flight_inertial(frames: FrameSet, hop: HopResult, aim: Aim, body_at_rest: np
     up = {fr.name: fr.world_from_cam[:3, :3].T @ up_world_as_sensed for fr in frames.frames}
     liftoff_dir = {fr.name: fr.world_from_cam[:3, :3].T @ liftoff_dir_as_sensed for fr in frames.frames}
     return FlightInertial(up, float(hop.liftoff_time_s), float(hop.speed_actual) * (1.0 + speed_error_frac),
-                          liftoff_dir)
+                          liftoff_dir, liftoff_dir_as_sensed)

@@ -11,10 +11,14 @@ it was not fitted to:
 - ``launch_dir_vs_imu_deg``: the fitted parabola's velocity direction at lift-off against the IMU's
   (the push's integral), both in each camera's frame, median over frames. A smoothly distorted SfM
   trajectory keeps a clean parabola and good camera attitudes but launches in the wrong direction.
+- ``launch_dir_world_vs_imu_deg``: the same two directions in the map's world frame. It also catches
+  a map turned in yaw as a whole (its camera attitudes consistently off; seen at 6.7 deg on a
+  rolling-hills launch), which the per-camera comparison cannot see.
 - ``reprojection_px``: COLMAP's mean reprojection error; good hop models have 0.25-0.35 px, warped
   ones 1.1-1.3 px (hopsim/perception/sfm.py).
 
-The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_launch_dir_vs_imu_deg``,
+The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_launch_dir_vs_imu_deg`` (both launch
+direction checks),
 ``max_liftoff_speed_error``,
 ``max_reprojection_px``); a failed check makes the pipeline retry with other SfM settings, then end
 the hop as ``perception_failed``.
@@ -86,6 +90,17 @@ def launch_dir_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.nda
     return float(np.median(angles)) if angles else float("nan")
 
 
+def launch_dir_world_vs_imu_deg(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> float:
+    """Angle between the fit's lift-off velocity (map world frame) and the IMU's (rover's world frame), deg."""
+    if inertial.liftoff_dir_world is None:
+        return float("nan")
+    v = _fit_liftoff_velocity(fit, inertial, gravity_mps2)
+    speed = float(np.linalg.norm(v))
+    if speed == 0.0:
+        return float("nan")
+    return float(np.degrees(np.arccos(np.clip(float(v @ inertial.liftoff_dir_world) / speed, -1.0, 1.0))))
+
+
 def liftoff_speed_error(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> float:
     """|fitted speed at lift-off / IMU lift-off speed - 1|; NaN when the IMU gave no speed."""
     if not (np.isfinite(inertial.liftoff_speed_mps) and inertial.liftoff_speed_mps > 0):
@@ -109,6 +124,8 @@ def reconstruction_checks(
                                cfg.max_gravity_vs_imu_deg))
         checks.append(MapCheck("launch_dir_vs_imu_deg",
                                launch_dir_vs_imu_deg(fit, world_from_cam_sfm, inertial, gravity_mps2),
+                               cfg.max_launch_dir_vs_imu_deg))
+        checks.append(MapCheck("launch_dir_world_vs_imu_deg", launch_dir_world_vs_imu_deg(fit, inertial, gravity_mps2),
                                cfg.max_launch_dir_vs_imu_deg))
         checks.append(MapCheck("liftoff_speed_error", liftoff_speed_error(fit, inertial, gravity_mps2),
                                cfg.max_liftoff_speed_error))

@@ -110,10 +110,11 @@ class VisionConfig(Section):
     )
     max_launch_dir_vs_imu_deg: float = param(
         2.5, unit="deg", gt=0,
-        doc="median angle, in the cameras, between the fitted and the IMU's lift-off velocity direction; "
-            "catches smoothly distorted SfM trajectories (tilted, bent, turned in yaw) that keep a clean "
-            "parabola and correct camera attitudes (on 409 hops of runs/cmp-vision: good maps p90 0.67, "
-            "p99 2.7 deg; the four maps with > 3 deg trajectory tilt 2.8-31 deg, a 48 deg yaw error 59 deg)",
+        doc="angle between the fitted and the IMU's lift-off velocity direction, in the cameras (median) and "
+            "in the world frame; catches smoothly distorted SfM trajectories that keep a clean parabola and "
+            "correct camera attitudes, and maps turned in yaw (on 409 hops of runs/cmp-vision, world frame: "
+            "good maps p90 0.67, p99 2.7 deg; the four maps with > 3 deg trajectory tilt 2.8-31 deg, a "
+            "48 deg yaw error 59 deg)",
     )
     max_liftoff_speed_error: float = param(
         0.015, unit="-", doc="relative disagreement of the fitted and the IMU's lift-off speed (bounds the "

@@ -62,13 +62,16 @@ class FlightInertial:
     ``liftoff_speed_mps``: |CoG velocity| when the push ended, from integrating the accelerometer;
     ``liftoff_time_s``: when the specific force fell to zero (s after release).
     ``liftoff_dir_in_camera``: per frame name, the direction of the lift-off velocity (the push's
-    integral) in that camera's frame, carried there by the gyro like ``up_in_camera``.
+    integral) in that camera's frame, carried there by the gyro like ``up_in_camera``;
+    ``liftoff_dir_world``: the same direction in the rover's own world frame (its sensed attitude and
+    yaw estimate), the frame a reconstruction is anchored in.
     """
 
     up_in_camera: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) unit
     liftoff_time_s: float = float("nan")
     liftoff_speed_mps: float = float("nan")
     liftoff_dir_in_camera: dict[str, np.ndarray] = field(default_factory=dict)  # name -> (3,) unit
+    liftoff_dir_world: np.ndarray | None = None  # (3,) unit
 
 
 @dataclass
