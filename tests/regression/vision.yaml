@@ -23,9 +23,9 @@ not_worse_alpha: 0.05
 reference:
   date: '2026-12-16'
   code_versions:
-  - e5dbae1953040bcd
+  - e51943772464e171
   run_dirs:
-  - runs/vision-reference/code-e5dbae1953040bcd
+  - runs/vision-reference/code-e51943772464e171
   outcomes:
     flat-rocky:
       normal:
@@ -33,14 +33,14 @@ reference:
         1: reached_goal
         2: reached_goal
       protrusion:
-        0: no_safe_target
+        0: reached_goal
         1: reached_goal
         2: reached_goal
     valley-plateau:
       normal:
         0: reached_goal
         1: reached_goal
-        2: reached_goal
+        2: no_safe_target
       protrusion:
         0: reached_goal
         1: reached_goal
