@@ -125,7 +125,7 @@ def _coverage_metrics(cfg: ScenarioConfig, frames: FrameSet, points_true_frame: 
 
     d_min, d_max = cfg.planner.d_min_m, cfg.planner.d_max_m
     m = {"annulus_coverage": annulus_coverage(points_true_frame, rest_true, d_min, d_max)}
-    truth = oracle_points(frames, cfg.perception.max_range_m)
+    truth = oracle_points(frames, cfg.perception.max_range_m, cfg.perception.oracle_stride)  # the oracle's sampling
     if len(truth):
         m["annulus_coverage_oracle"] = annulus_coverage(truth, rest_true, d_min, d_max)
         m["annulus_coverage_ratio"] = (m["annulus_coverage"] / m["annulus_coverage_oracle"]

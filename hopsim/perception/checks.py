@@ -17,11 +17,9 @@ it was not fitted to:
 - ``reprojection_px``: COLMAP's mean reprojection error; good hop models have 0.25-0.35 px, warped
   ones 1.1-1.3 px (hopsim/perception/sfm.py).
 
-The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_launch_dir_vs_imu_deg`` (both launch
-direction checks),
-``max_liftoff_speed_error``,
-``max_reprojection_px``); a failed check makes the pipeline retry with other SfM settings, then end
-the hop as ``perception_failed``.
+The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_launch_dir_vs_imu_deg`` for both
+launch-direction checks, ``max_liftoff_speed_error``, ``max_reprojection_px``); a failed check makes
+the pipeline retry with other SfM settings, then end the hop as ``perception_failed``.
 """
 
 from __future__ import annotations
@@ -51,18 +49,24 @@ class MapCheck:
         return f"{self.name} {self.value:.3g} > {self.limit:.3g}"
 
 
-def gravity_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.ndarray], inertial: FlightInertial) -> float:
-    """Median angle between the fit's and the IMU's up direction in the registered cameras, deg."""
+def _median_angle_in_cameras_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.ndarray], world_dir: np.ndarray,
+                                 imu_in_camera: dict[str, np.ndarray]) -> float:
+    """Median angle between a fitted world direction, turned into each registered camera, and the IMU's
+    direction in that camera, deg (NaN when the IMU has none of those cameras)."""
     assert fit.R_world_from_sfm is not None
-    z = np.array([0.0, 0.0, 1.0])
     angles = []
     for name, T in world_from_cam_sfm.items():
-        imu_up = inertial.up_in_camera.get(name)
-        if imu_up is None:
+        imu_dir = imu_in_camera.get(name)
+        if imu_dir is None:
             continue
-        fit_up = (fit.R_world_from_sfm @ T[:3, :3]).T @ z
-        angles.append(np.degrees(np.arccos(np.clip(float(fit_up @ imu_up), -1.0, 1.0))))
+        fit_dir = (fit.R_world_from_sfm @ T[:3, :3]).T @ world_dir
+        angles.append(np.degrees(np.arccos(np.clip(float(fit_dir @ imu_dir), -1.0, 1.0))))
     return float(np.median(angles)) if angles else float("nan")
+
+
+def gravity_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.ndarray], inertial: FlightInertial) -> float:
+    """Median angle between the fit's and the IMU's up direction in the registered cameras, deg."""
+    return _median_angle_in_cameras_deg(fit, world_from_cam_sfm, np.array([0.0, 0.0, 1.0]), inertial.up_in_camera)
 
 
 def _fit_liftoff_velocity(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> np.ndarray:
@@ -75,19 +79,11 @@ def _fit_liftoff_velocity(fit: ScaleResult, inertial: FlightInertial, gravity_mp
 def launch_dir_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.ndarray], inertial: FlightInertial,
                           gravity_mps2: float) -> float:
     """Median angle between the fit's and the IMU's lift-off velocity direction in the registered cameras, deg."""
-    assert fit.R_world_from_sfm is not None
     v = _fit_liftoff_velocity(fit, inertial, gravity_mps2)
     speed = float(np.linalg.norm(v))
     if speed == 0.0:
         return float("nan")
-    angles = []
-    for name, T in world_from_cam_sfm.items():
-        imu_dir = inertial.liftoff_dir_in_camera.get(name)
-        if imu_dir is None:
-            continue
-        fit_dir = (fit.R_world_from_sfm @ T[:3, :3]).T @ (v / speed)
-        angles.append(np.degrees(np.arccos(np.clip(float(fit_dir @ imu_dir), -1.0, 1.0))))
-    return float(np.median(angles)) if angles else float("nan")
+    return _median_angle_in_cameras_deg(fit, world_from_cam_sfm, v / speed, inertial.liftoff_dir_in_camera)
 
 
 def launch_dir_world_vs_imu_deg(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> float:
