@@ -20,12 +20,12 @@ from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
 
 
-def backproject(depth: np.ndarray, image: np.ndarray, K: np.ndarray, world_from_cam: np.ndarray,
-                stride: int, max_range: float) -> tuple[np.ndarray, np.ndarray]:
+def backproject(depth: np.ndarray, image: np.ndarray | None, K: np.ndarray, world_from_cam: np.ndarray,
+                stride: int, max_range: float) -> tuple[np.ndarray, np.ndarray | None]:
     """Pixels (every ``stride``-th) with valid depth -> world points and their colours in [0, 1].
 
     ``K`` is the depth image's; the image may be larger (same field of view): a point takes the
-    colour of the image pixel under its depth pixel's centre.
+    colour of the image pixel under its depth pixel's centre. ``image=None``: no colours.
     """
     h, w = depth.shape
     vs, us = np.mgrid[stride // 2 : h : stride, stride // 2 : w : stride]
@@ -35,6 +35,8 @@ def backproject(depth: np.ndarray, image: np.ndarray, K: np.ndarray, world_from_
     u, v, z = us.astype(float), vs.astype(float), z[ok].astype(float)
     cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
     pts = cam @ world_from_cam[:3, :3].T + world_from_cam[:3, 3]
+    if image is None:
+        return pts, None
     ih, iw = image.shape[:2]
     if (ih, iw) != (h, w):
         vs = np.minimum(((vs + 0.5) * (ih / h)).astype(int), ih - 1)
@@ -56,9 +58,10 @@ def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: n
     if not with_depth:
         return PerceptionResult("failed", PointCloud.empty(), None, "no depth frames")
     K = frames.depth_matrix
-    pts, cols = zip(*(backproject(f.depth, f.image, K, f.world_from_cam, stride, cfg.max_range_m)
-                      for f in with_depth), strict=True)
-    points, colors = np.concatenate(pts), np.concatenate(cols)
+    pts, cols = zip(*(backproject(f.depth, f.image if frames.has_rgb else None, K, f.world_from_cam, stride,
+                                  cfg.max_range_m) for f in with_depth), strict=True)
+    points = np.concatenate(pts)
+    colors = np.concatenate(cols) if frames.has_rgb else None
     t1 = time.perf_counter()
     points, colors = voxel_downsample(points, colors, cfg.voxel_m)
     normals = estimate_normals(points, cfg.normal_radius_m)

@@ -103,7 +103,8 @@ class BodyCamera:
         return Frame(index, time_s, image, camera_pose_world(self.model, data, self.camera), depth)
 
     def new_frameset(self, cog_from_cam: np.ndarray) -> FrameSet:
-        return FrameSet(self.intrinsics, [], cog_from_cam, depth_intrinsics=self.depth_intrinsics)
+        return FrameSet(self.intrinsics, [], cog_from_cam, depth_intrinsics=self.depth_intrinsics,
+                        has_rgb=self.with_rgb)
 
     def close(self) -> None:
         for r in {id(r): r for r in (self.renderer, self.depth_renderer) if r is not None}.values():

@@ -83,6 +83,7 @@ class FrameSet:
     cog_from_cam: np.ndarray = field(default_factory=lambda: np.eye(4))  # camera pose in the body (CoG) frame
     inertial: FlightInertial | None = None  # the IMU's view of the flight (None: not sensed)
     depth_intrinsics: PinholeIntrinsics | None = None  # of Frame.depth; None: the image's
+    has_rgb: bool = True  # False: a depth-only camera rendered these frames; their images are black
 
     @property
     def depth_matrix(self) -> np.ndarray:
