@@ -111,3 +111,36 @@ def test_landing_on_flat_ground() -> None:
     np.testing.assert_allclose(point[:2], (p0 + v0 * t_true)[:2], atol=0.02)
     _, _, method = predict_landing(fit, lambda x, y: float("nan"), t[-1], G, 0.15)
     assert method == "last_frame"
+
+
+def _frameset(t: np.ndarray, cog_from_cam: np.ndarray):
+    from hopsim.render.frames import Frame, FrameSet, PinholeIntrinsics
+
+    img = np.zeros((4, 4, 3), np.uint8)
+    frames = [Frame(i, float(ti), img, np.eye(4)) for i, ti in enumerate(t)]
+    return FrameSet(PinholeIntrinsics.from_fovy(4, 4, 1.0), frames, cog_from_cam)
+
+
+def test_a_frame_off_the_fitted_flight_is_dropped_and_the_fit_kept_exact() -> None:
+    from hopsim.perception.vision import fit_flight
+
+    # No spin: the heading reference (the earliest kept frame's body axis) is the same in every frame.
+    t, _, sfm, cog_from_cam, p0, v0, s_true = _flight(spin_dps=(0.0, 0.0, 0.0))
+    t = t - t[0]  # frame 0 at release (t = 0): outside the fit window, constrained by nothing else
+    p0 = p0 + v0 * 0.02 + 0.5 * np.array([0, 0, -G]) * 0.02**2  # the CoG and velocity at the new t = 0
+    v0 = v0 + np.array([0, 0, -G]) * 0.02
+    frames = _frameset(t, cog_from_cam)
+    poses = {fr.name: T for fr, T in zip(frames.frames, sfm, strict=True)}
+    vc = VisionConfig()
+    fit, offsets, kept = fit_flight(frames, poses, p0, 0.3, vc, G)
+    assert fit.ok and len(kept) == len(poses) and max(offsets.values()) < 1e-6
+    np.testing.assert_allclose(fit.v0_world, v0, atol=1e-7)
+
+    bad = dict(poses)
+    bad["frame_0000.png"] = poses["frame_0000.png"].copy()
+    bad["frame_0000.png"][:3, 3] += np.array([0.3, 0.0, 0.0]) / s_true  # 0.3 m off, in SfM units
+    fit, offsets, kept = fit_flight(frames, bad, p0, 0.3, vc, G)
+    assert "frame_0000.png" not in kept and len(kept) == len(poses) - 1
+    assert 0.25 < offsets["frame_0000.png"] < 0.35
+    assert fit.ok and abs(fit.scale_m_per_unit / s_true - 1) < 1e-8
+    np.testing.assert_allclose(fit.v0_world, v0, atol=1e-7)

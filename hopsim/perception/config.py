@@ -30,6 +30,13 @@ class VisionConfig(Section):
     fit_min_time_s: float = param(
         0.05, unit="s", doc="frames before this time after release (spring still pushing) are not fitted", ge=0
     )
+    max_frame_offset_m: float = param(
+        0.05, unit="m", gt=0,
+        doc="a registered frame whose CoG (its pose, lever-corrected) lies farther than this from the fitted "
+            "flight at its time stamp is dropped from the map: the t = 0 frame, outside the fit, once sat "
+            "0.3 m off a clean 1 mm fit and put 4.9 % on the map's camera scale; the push itself moves "
+            "the CoG < 2 cm from the fitted parabola's start",
+    )
     max_fit_residual_frac: float = param(
         0.003, unit="-", doc="parabola fit RMS residual / path extent above which the fit is degenerate", gt=0
     )

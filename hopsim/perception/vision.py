@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import json
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import cv2
@@ -22,7 +22,7 @@ from scipy.spatial import cKDTree
 
 from hopsim.perception.checks import failed_checks_reason, reconstruction_checks
 from hopsim.perception.cloud import PointCloud
-from hopsim.perception.config import PerceptionConfig
+from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.dense import reconstruct_dense
 from hopsim.perception.icp import correct_position, overlap_center, rotated_about, yaw_matrix
 from hopsim.perception.scale import ScaleResult, fit_trajectory, predict_landing
@@ -82,22 +82,67 @@ def _sfm_and_fit(
     need = max(vc.min_registered, int(np.ceil(vc.min_registered_fraction * len(names))))
     if sfm.num_registered < need:
         return sfm, None, f"only {sfm.num_registered}/{len(names)} images registered (need {need})", 0.0, {}
-    # Frames during the spring push (t ~ 0) are not ballistic: on the mission renderer's frames, keeping
-    # the t = 0 frame gave a 0.5 % scale error from the true poses alone (2.2 % end to end).
-    reg = [fr for fr in frames.frames if fr.name in sfm.world_from_cam and fr.time_s >= vc.fit_min_time_s]
-    times = np.array([fr.time_s for fr in reg])
-    poses = np.array([sfm.world_from_cam[fr.name] for fr in reg])
-    # The heading reference: the body axis in the earliest registered frame (at release, before any spin).
-    first = min((fr for fr in frames.frames if fr.name in sfm.world_from_cam), key=lambda fr: fr.time_s)
     t0 = time.perf_counter()
-    fit = fit_trajectory(
-        times, poses, frames.cog_from_cam, gravity, heading_rad, launch, vc, sfm.world_from_cam[first.name]
-    )
+    fit, offsets, kept = fit_flight(frames, sfm.world_from_cam, launch, heading_rad, vc, gravity)
+    if len(kept) < sfm.num_registered:  # the frames off the flight are treated as unregistered
+        sfm = replace(sfm, world_from_cam=kept)
+        if sfm.num_registered < need:
+            return (sfm, None, f"only {sfm.num_registered}/{len(names)} images on the fitted flight (need {need})",
+                    time.perf_counter() - t0, {})
     if not fit.ok:
         return sfm, fit, fit.reason, time.perf_counter() - t0, {}
     checks = reconstruction_checks(fit, sfm.world_from_cam, sfm.mean_reproj_error_px, frames.inertial, gravity, vc)
     reason = failed_checks_reason(checks) if vc.check_maps else ""
-    return sfm, fit, reason, time.perf_counter() - t0, {f"check_{c.name}": c.value for c in checks}
+    values = {f"check_{c.name}": c.value for c in checks}
+    values.update(frame_offset_max_m=max(offsets.values()), frames_off_flight=len(offsets) - len(kept))
+    return sfm, fit, reason, time.perf_counter() - t0, values
+
+
+def fit_flight(frames: FrameSet, world_from_cam: dict[str, np.ndarray], launch: np.ndarray, heading_rad: float,
+               vc: VisionConfig, gravity: float) -> tuple[ScaleResult, dict[str, float], dict[str, np.ndarray]]:
+    """The parabola fit, without the registered frames that lie off the fitted flight.
+
+    Returns the fit, each registered frame's offset from the first fit (m) and the SfM poses kept: those
+    within ``vc.max_frame_offset_m`` (refitted without the others when any was dropped).
+    """
+    fit = _fit_ballistic(frames, world_from_cam, launch, heading_rad, vc, gravity)
+    if not fit.ok:
+        return fit, {}, world_from_cam
+    offsets = _frame_offsets_m(fit, world_from_cam, frames, gravity)
+    kept = {k: v for k, v in world_from_cam.items() if offsets[k] <= vc.max_frame_offset_m}
+    if len(kept) < len(world_from_cam) and len(kept) >= 3:
+        fit = _fit_ballistic(frames, kept, launch, heading_rad, vc, gravity)
+    return fit, offsets, kept
+
+
+def _fit_ballistic(frames: FrameSet, world_from_cam: dict[str, np.ndarray], launch: np.ndarray, heading_rad: float,
+                   vc: VisionConfig, gravity: float) -> ScaleResult:
+    """The parabola fit on the registered frames of the ballistic phase."""
+    # Frames during the spring push (t ~ 0) are not ballistic: on the mission renderer's frames, keeping
+    # the t = 0 frame gave a 0.5 % scale error from the true poses alone (2.2 % end to end).
+    reg = [fr for fr in frames.frames if fr.name in world_from_cam and fr.time_s >= vc.fit_min_time_s]
+    times = np.array([fr.time_s for fr in reg])
+    poses = np.array([world_from_cam[fr.name] for fr in reg])
+    # The heading reference: the body axis in the earliest registered frame (at release, before any spin).
+    first = min((fr for fr in frames.frames if fr.name in world_from_cam), key=lambda fr: fr.time_s)
+    return fit_trajectory(times, poses, frames.cog_from_cam, gravity, heading_rad, launch, vc,
+                          world_from_cam[first.name])
+
+
+def _frame_offsets_m(fit: ScaleResult, world_from_cam: dict[str, np.ndarray], frames: FrameSet,
+                     gravity: float) -> dict[str, float]:
+    """Distance (m) of each registered frame's CoG from the fitted flight at the frame's time stamp.
+
+    Also for the frames the fit leaves out (the spring push at t ~ 0, on the parabola's start to < 2 cm),
+    whose poses nothing else constrains.
+    """
+    cam_from_cog = np.linalg.inv(frames.cog_from_cam)
+    out = {}
+    for fr in frames.frames:
+        if fr.name in world_from_cam:
+            cog = (fit.pose_to_world(world_from_cam[fr.name]) @ cam_from_cog)[:3, 3]
+            out[fr.name] = float(np.linalg.norm(cog - fit.cog_world(max(fr.time_s, 0.0), gravity)[0]))
+    return out
 
 
 @dataclass
