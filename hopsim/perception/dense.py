@@ -18,7 +18,7 @@ import numpy as np
 
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig, VisionConfig
-from hopsim.perception.normals import voxel_downsample
+from hopsim.perception.normals import estimate_normals, voxel_downsample
 from hopsim.render.frames import PinholeIntrinsics
 
 NEIGHBOUR_OFFSETS = (-2, -1, 1, 2)
@@ -185,14 +185,19 @@ def fuse_tsdf(
 
 
 def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float,
-                       max_nn: int) -> PointCloud:
-    """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z)."""
+                       max_nn: int, estimator: str = "grid") -> PointCloud:
+    """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z).
+
+    ``estimator``: "grid" (the oracle's, hopsim.perception.normals) or "kdtree" (Open3D, ``max_nn``).
+    """
     import open3d as o3d
 
     # hopsim's voxel thinning, not Open3D's: its output is ordered by voxel key (Open3D's follows a hash map)
     points, colors = voxel_downsample(points, colors, voxel_m)
     if len(points) < 3:
         return PointCloud.empty()
+    if estimator == "grid":
+        return PointCloud(points, estimate_normals(points, radius_m), colors)
     pcd = o3d.geometry.PointCloud()
     pcd.points = o3d.utility.Vector3dVector(points)
     pcd.colors = o3d.utility.Vector3dVector(colors)
@@ -247,7 +252,7 @@ def reconstruct_dense(
     depths = consistency_filter(depths, K, cfw, vc.consistency_rel)
     pts, cols = fuse_tsdf(depths, rgb, K, cfw, vc, cfg.max_range_m)
     t2 = time.perf_counter()
-    cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m, vc.normal_max_nn)
+    cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m, vc.normal_max_nn, vc.normal_estimator)
     t3 = time.perf_counter()
     timing = {"depth_maps": t1 - t0, "fusion": t2 - t1, "normals": t3 - t2}
     if len(cloud) == 0:
