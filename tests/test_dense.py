@@ -72,7 +72,8 @@ def test_fused_cloud_lies_on_the_terrain(flight) -> None:
     assert np.all(res.cloud.normals[:, 2] >= 0)  # oriented up
 
 
-def test_cloud_does_not_depend_on_the_input_order() -> None:
+@pytest.mark.parametrize("estimator", ["grid", "kdtree"])
+def test_cloud_does_not_depend_on_the_input_order(estimator: str) -> None:
     """Open3D's CPU TSDF hands out its points in a thread-dependent order; the cloud the planner gets
     must not depend on it (the same vision seed once ended three different ways)."""
     from hopsim.perception.dense import cloud_with_normals
@@ -81,9 +82,16 @@ def test_cloud_does_not_depend_on_the_input_order() -> None:
     xy = rng.uniform(-2, 2, (20000, 2))
     pts = np.column_stack([xy, 0.1 * np.sin(2 * xy[:, 0]) + 0.01 * rng.standard_normal(len(xy))])
     cols = rng.uniform(0, 1, pts.shape)
-    a = cloud_with_normals(pts, cols, 0.05, 0.15, 60)
+    a = cloud_with_normals(pts, cols, 0.05, 0.15, 60, estimator)
     perm = rng.permutation(len(pts))
-    b = cloud_with_normals(pts[perm], cols[perm], 0.05, 0.15, 60)
+    b = cloud_with_normals(pts[perm], cols[perm], 0.05, 0.15, 60, estimator)
     assert len(a) == len(b) > 1000
     np.testing.assert_allclose(a.points, b.points, rtol=0, atol=1e-12)
     np.testing.assert_allclose(a.normals, b.normals, rtol=0, atol=1e-9)
+    # Against the truth: z = 0.1 sin(2x) has the normal (-0.2 cos 2x, 0, 1) with 1 cm noise.
+    x = a.points[:, 0]
+    truth = np.column_stack([-0.2 * np.cos(2 * x), np.zeros_like(x), np.ones_like(x)])
+    truth /= np.linalg.norm(truth, axis=1, keepdims=True)
+    inside = np.all(np.abs(a.points[:, :2]) < 1.8, axis=1)
+    err = np.degrees(np.arccos(np.clip((a.normals * truth).sum(1), -1, 1)))[inside]
+    assert np.median(err) < 1.5 and np.percentile(err, 95) < 4.0  # measured: grid 0.86 / 1.9, kdtree 1.4 / 3.1
