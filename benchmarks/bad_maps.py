@@ -84,7 +84,7 @@ def table(rows: list[dict]) -> dict:
         "perceived_hops": len(rows), "accepted": len(ok), "failed": len(failed),
         "rejected_by_checks": len(rejected), "rejected_by_check": dict(names),
         "accepted_after_a_rejected_try": len(retried_ok),
-        "other_failures": dict(Counter(str(r.get("reason", ""))[:40] for r in failed if r not in rejected)),
+        "other_failures": dict(Counter(str(r.get("reason", ""))[:80] for r in failed if r not in rejected)),
         "accepted_bad_maps": len(bad), "accepted_bad_missions": [r["mission"] for r in bad],
         "accepted_bad_by_camera_centres": len(bad_by_centres),
         "accepted_bad_by_camera_centres_missions": [r["mission"] for r in bad_by_centres],

@@ -26,7 +26,7 @@ from hopsim.perception.metrics import vision_metrics
 from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
 from hopsim.perception.vision import perceive_vision
 
-TARGETS = {"scale_error_pct": 0.5, "gravity_error_deg": 0.5, "dense_median_m_near": 0.03, "slope_agreement_near": 0.9}
+TARGETS = {"scale_error_pct": 0.5, "gravity_error_deg": 0.5, "dense_median_m_near": 0.03, "slope_agreement_near": 0.95}
 COLS = (
     "scale_error_pct",
     "gravity_error_deg",

@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-TARGETS = {"scale_error_pct": 0.5, "gravity_error_deg": 0.5, "dense_median_cm": 3.0, "slope_agreement_pct": 90.0}
+TARGETS = {"scale_error_pct": 0.5, "gravity_error_deg": 0.5, "dense_median_cm": 3.0, "slope_agreement_pct": 95.0}
 STAGES = ("sfm", "scale", "dense_depth_maps", "dense_fusion", "dense_normals", "landing", "icp", "total")
 
 
