@@ -62,11 +62,12 @@ class VisionConfig(Section):
         6.0, unit="voxels", gt=0,
         doc="TSDF truncation distance in voxels (6 with min weight 1: +9 % near-track completeness, -0.8 points "
             "slope agreement vs 4 and 2; benchmarks/bench_vision_levers.py)")
-    normal_estimator: Literal["grid", "kdtree"] = param(
-        "grid", unit="name",
-        doc="PCA normals of the dense cloud: 'grid' is the oracle's (cell moments over a ball of ~2.5 cells of "
-            "normal_radius_m / 2; 2 points more slope agreement than 'kdtree' on the tuning seeds, 88.7 vs 87.0 "
-            "%, in half the time), 'kdtree' Open3D's hybrid KD-tree search (normal_radius_m, normal_max_nn)")
+    normal_estimator: Literal["kdtree", "grid"] = param(
+        "kdtree", unit="name",
+        doc="PCA normals of the dense cloud: 'kdtree' is Open3D's hybrid KD-tree search (normal_radius_m, "
+            "normal_max_nn); 'grid' the oracle's (cell moments over a ball of ~2.5 cells of normal_radius_m / 2): "
+            "+1.7 points slope agreement on the same clouds in half the time, but one normal per 7.5 cm cell, "
+            "and the normal planner reached the goal on fewer held-apart seeds with it (README)")
     normal_max_nn: int = param(
         60, unit="points", doc="neighbours a 'kdtree' normal uses at most (within normal_radius_m)", ge=3
     )

@@ -185,10 +185,10 @@ def fuse_tsdf(
 
 
 def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float,
-                       max_nn: int, estimator: str = "grid") -> PointCloud:
+                       max_nn: int, estimator: str = "kdtree") -> PointCloud:
     """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z).
 
-    ``estimator``: "grid" (the oracle's, hopsim.perception.normals) or "kdtree" (Open3D, ``max_nn``).
+    ``estimator``: "kdtree" (Open3D, ``max_nn``) or "grid" (the oracle's, hopsim.perception.normals).
     """
     import open3d as o3d
 
