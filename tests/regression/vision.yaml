@@ -23,9 +23,9 @@ not_worse_alpha: 0.05
 reference:
   date: '2026-12-16'
   code_versions:
-  - e51943772464e171
+  - 18df215a6ba979f7
   run_dirs:
-  - runs/vision-reference/code-e51943772464e171
+  - runs/vision-reference/code-18df215a6ba979f7
   outcomes:
     flat-rocky:
       normal:
