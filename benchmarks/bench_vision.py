@@ -54,7 +54,8 @@ def main() -> None:
     ap.add_argument("--missions", nargs="*", help="scenario:seed items: benchmark real missions instead")
     ap.add_argument("--max-hops", type=int, default=10, help="hops per mission (--missions)")
     ap.add_argument("--no-icp-runs", action="store_true", help="also fly each mission with ICP off (--missions)")
-    ap.add_argument("--set", nargs="*", default=[], help="scenario overrides KEY=VALUE for every mission (--missions)")
+    ap.add_argument("--set", nargs="*", default=[],
+                    help="KEY=VALUE: scenario overrides per mission (--missions), else VisionConfig fields")
     args = ap.parse_args()
     if args.missions:
         import sys
@@ -64,7 +65,14 @@ def main() -> None:
 
         run_missions(args.missions, args.max_hops, args.out, args.no_icp_runs, args.set)
         return
-    cfg = PerceptionConfig(mode="vision", vision=VisionConfig(dense_stride=args.dense_stride))
+    # Chained mode: --set takes VisionConfig fields (perception.vision.KEY=VALUE or KEY=VALUE).
+    overrides = {}
+    for item in args.set:
+        key, _, value = item.partition("=")
+        overrides[key.removeprefix("perception.vision.")] = json.loads(value) if value[:1] in "0123456789-[{tf" \
+            else value
+    overrides.setdefault("dense_stride", args.dense_stride)
+    cfg = PerceptionConfig(mode="vision", vision=VisionConfig(**overrides))
     g = 1.62
     rows = []
     rng = np.random.default_rng(0)

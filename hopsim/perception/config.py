@@ -52,10 +52,18 @@ class VisionConfig(Section):
     # --- dense (hopsim/perception/dense.py)
     dense_width: int = param(320, unit="px", doc="image width the plane sweep runs at (frames are downscaled)", ge=32)
     dense_planes: int = param(48, unit="-", doc="fronto-parallel planes, uniform in inverse depth", ge=4)
+    dense_sweep: Literal["fronto", "ground", "both"] = param(
+        "fronto", unit="name",
+        doc="sweep planes: 'fronto' (constant depth), 'ground' (horizontal, at camera heights), 'both' (each "
+            "pixel keeps the family that matches best; twice the sweep's cost)")
+    dense_baseline_step: int = param(
+        1, unit="frames", ge=1, doc="source views of frame i: i +- step, i +- 2 step (wider: less noise at range)")
     zncc_window: int = param(7, unit="px", doc="ZNCC window side (odd)", ge=3)
     min_zncc: float = param(0.6, unit="-", doc="best-two-views ZNCC below which a pixel is discarded", ge=-1, le=1)
     min_texture_std: float = param(3.0, unit="DN", doc="reference window std below which a pixel is untextured", ge=0)
     consistency_rel: float = param(0.03, unit="-", doc="cross-view depth agreement needed, fraction of depth", gt=0)
+    consistency_min_agree: int = param(
+        1, unit="maps", ge=1, le=4, doc="neighbouring depth maps (2 nearest each side) that must agree on a pixel")
     dense_stride: int = param(1, unit="frames", doc="compute a depth map for every Nth registered frame", ge=1)
     tsdf_voxel_m: float = param(0.04, unit="m", doc="TSDF voxel size", gt=0)
     tsdf_trunc_voxels: float = param(

@@ -21,8 +21,6 @@ from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.normals import estimate_normals, voxel_downsample
 from hopsim.render.frames import PinholeIntrinsics
 
-NEIGHBOUR_OFFSETS = (-2, -1, 1, 2)
-
 
 @dataclass
 class DenseResult:
@@ -46,6 +44,19 @@ def _box(img: np.ndarray, k: int) -> np.ndarray:
     return cv2.boxFilter(img, cv2.CV_32F, (k, k), borderType=cv2.BORDER_REFLECT)
 
 
+def neighbour_offsets(step: int) -> tuple[int, ...]:
+    """Source views of frame i: i +- step, i +- 2 step (a wider baseline halves the depth noise at range)."""
+    return (-2 * step, -step, step, 2 * step)
+
+
+@dataclass(frozen=True)
+class PlaneFamily:
+    """Sweep planes n . X = d in the reference camera's frame, one unit normal ``n`` and offsets ``d`` (m)."""
+
+    normal_cam: np.ndarray  # (3,) unit; n . ray > 0 for the rays that can meet the planes
+    offsets_m: np.ndarray  # (P,) plane offsets, uniform in 1 / d
+
+
 def sweep_depth(
     ref: np.ndarray,
     srcs: list[np.ndarray],
@@ -54,16 +65,51 @@ def sweep_depth(
     src_cam_from_world: list[np.ndarray],
     depth_range: tuple[float, float],
     cfg: VisionConfig,
+    families: list[PlaneFamily] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Plane-sweep depth map of ``ref`` (grey float32). Returns (depth m, 0 = invalid; best score)."""
-    k = cfg.zncc_window
+    """Plane-sweep depth map of ``ref`` (grey float32). Returns (depth m, 0 = invalid; best score).
+
+    ``families`` default to fronto-parallel planes (n = optical axis, d = depth) over ``depth_range``;
+    with several, each pixel keeps the family whose best plane scores highest.
+    """
+    if families is None:
+        inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], cfg.dense_planes)
+        families = [PlaneFamily(np.array([0.0, 0.0, 1.0]), 1.0 / inv_d)]
     h, w = ref.shape
     Kinv = np.linalg.inv(K)
-    inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], cfg.dense_planes)
+    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    rays = np.stack([u, v, np.ones_like(u)], -1) @ Kinv.T  # z = 1: depth = d / (n . ray)
+    depth = np.zeros((h, w), np.float32)
+    score = np.full((h, w), -1.0, np.float32)
+    for fam in families:
+        cos = rays @ fam.normal_cam
+        d, s = _sweep_family(ref, srcs, K, Kinv, ref_cam_from_world, src_cam_from_world, fam, cfg)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            z = np.where((d > 0) & (cos > 1e-3), d / cos, 0.0).astype(np.float32)
+        better = (z > 0) & (s > score)
+        depth[better] = z[better]
+        score = np.maximum(score, np.where(z > 0, s, -1.0)).astype(np.float32)
+    return depth, score
+
+
+def _sweep_family(
+    ref: np.ndarray,
+    srcs: list[np.ndarray],
+    K: np.ndarray,
+    Kinv: np.ndarray,
+    ref_cam_from_world: np.ndarray,
+    src_cam_from_world: list[np.ndarray],
+    family: PlaneFamily,
+    cfg: VisionConfig,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Best plane offset per pixel (m, 0 = invalid) and its best-two-views ZNCC, for one plane family."""
+    k = cfg.zncc_window
+    h, w = ref.shape
+    inv_d = 1.0 / family.offsets_m
     mu_r = _box(ref, k)
     var_r = np.maximum(_box(ref * ref, k) - mu_r**2, 0)
     rel = [S @ np.linalg.inv(ref_cam_from_world) for S in src_cam_from_world]  # src_from_ref
-    n = np.array([0.0, 0.0, 1.0])
+    n = family.normal_cam
     ones = np.ones((h, w), np.uint8)
     window = np.ones((k, k), np.uint8)
     scores = np.empty((len(inv_d), h, w), np.float32)
@@ -73,6 +119,7 @@ def sweep_depth(
         best1 = np.full((h, w), -1.0, np.float32)
         best2 = np.full((h, w), -1.0, np.float32)
         for src, T in zip(srcs, rel, strict=True):
+            # Points on the plane n . X = d map by X_src = (R + t n^T / d) X_ref.
             H = K @ (T[:3, :3] + np.outer(T[:3, 3], n) * q) @ Kinv
             # warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would
             # poison boxFilter's running sums along the whole row); a window counts only if all of it
@@ -103,30 +150,39 @@ def sweep_depth(
     denom = sm - 2 * s0 + sp
     off = np.where(inner & (denom < -1e-6), 0.5 * (sm - sp) / np.where(denom < -1e-6, denom, -1.0), 0.0)
     q = np.interp(best + np.clip(off, -0.5, 0.5), np.arange(len(inv_d)), inv_d)
-    depth = (1.0 / q).astype(np.float32)
+    offset = (1.0 / q).astype(np.float32)
     texture = np.sqrt(var_r) >= cfg.min_texture_std / 255.0
     good = inner & (s0 >= cfg.min_zncc) & texture
-    depth[~good] = 0.0
-    return depth, s0
+    offset[~good] = 0.0
+    return offset, s0
 
 
 def consistency_filter(
-    depths: list[np.ndarray], K: np.ndarray, cam_from_world: list[np.ndarray], rel_tol: float, min_agree: int = 1
+    depths: list[np.ndarray], K: np.ndarray, cam_from_world: list[np.ndarray], rel_tol: float, min_agree: int = 1,
+    per_side: int = 2, computed: list[int] | None = None,
 ) -> list[np.ndarray]:
-    """Keep a pixel only if at least ``min_agree`` neighbouring depth maps see the same 3-D point."""
+    """Keep a pixel only if at least ``min_agree`` neighbouring depth maps see the same 3-D point.
+
+    The neighbours of a map are the ``per_side`` nearest frames on each side among ``computed`` (the frames
+    a depth map was computed for; default all): with ``dense_stride`` > 1 the frames between carry none,
+    so fixed offsets would find nothing to agree with.
+    """
     h, w = depths[0].shape
     u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
     rays = np.stack([u, v, np.ones_like(u)], -1) @ np.linalg.inv(K).T  # z = 1
+    computed = list(range(len(depths))) if computed is None else computed
     out = []
     for i, D in enumerate(depths):
         valid = D > 0
+        if i not in computed or not valid.any():
+            out.append(D)
+            continue
+        k = computed.index(i)
+        neighbours = computed[max(0, k - per_side):k] + computed[k + 1:k + 1 + per_side]
         X = rays[valid] * D[valid, None]
         world = X @ np.linalg.inv(cam_from_world[i])[:3, :3].T + np.linalg.inv(cam_from_world[i])[:3, 3]
         agree = np.zeros(len(X), int)
-        for o in NEIGHBOUR_OFFSETS:
-            j = i + o
-            if not 0 <= j < len(depths):
-                continue
+        for j in neighbours:
             Y = world @ cam_from_world[j][:3, :3].T + cam_from_world[j][:3, 3]
             z = Y[:, 2]
             with np.errstate(divide="ignore", invalid="ignore"):
@@ -165,6 +221,7 @@ def fuse_tsdf(
         device=o3c.Device("CPU:0"),
     )
     Kt = o3c.Tensor(K, o3c.float64)
+    integrated = 0
     for D, C, T in zip(depths, colors, cam_from_world, strict=True):
         if not (D > 0).any():
             continue  # Open3D aborts on a frame that touches no block
@@ -172,7 +229,12 @@ def fuse_tsdf(
         color = o3d.t.geometry.Image(o3c.Tensor(np.ascontiguousarray(C, np.float32)))
         ext = o3c.Tensor(T, o3c.float64)
         coords = vbg.compute_unique_block_coordinates(depth, Kt, ext, 1.0, depth_max, cfg.tsdf_trunc_voxels)
+        if len(coords) == 0:
+            continue  # every depth beyond depth_max: the hash map would stay empty, and extraction aborts
         vbg.integrate(coords, depth, color, Kt, ext, 1.0, depth_max, cfg.tsdf_trunc_voxels)
+        integrated += 1
+    if integrated == 0:
+        return np.zeros((0, 3)), np.zeros((0, 3))
     pcd = vbg.extract_point_cloud(cfg.tsdf_min_weight)
     if "positions" not in pcd.point or len(pcd.point.positions) == 0:
         return np.zeros((0, 3)), np.zeros((0, 3))
@@ -208,6 +270,35 @@ def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, r
     return PointCloud(np.asarray(pcd.points).copy(), nrm, np.asarray(pcd.colors).copy())
 
 
+def _plane_families(
+    vc: VisionConfig, cam_from_world: np.ndarray, seen_cam: np.ndarray, depth_range: tuple[float, float]
+) -> list[PlaneFamily]:
+    """The sweep's plane families for one reference camera (``vc.dense_sweep``).
+
+    "fronto": planes at constant depth. "ground": horizontal planes (the world frame is gravity-aligned),
+    at camera heights over the range the sparse points this camera sees give (robust percentiles, padded
+    as the depths are). A fronto-parallel window on ground seen at a grazing angle spans a depth range;
+    its match is biased to a staircase, which reads flat ground as steep (README, slope agreement).
+    """
+    families = []
+    if vc.dense_sweep in ("fronto", "both"):
+        inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], vc.dense_planes)
+        families.append(PlaneFamily(np.array([0.0, 0.0, 1.0]), 1.0 / inv_d))
+    if vc.dense_sweep in ("ground", "both"):
+        down_cam = cam_from_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
+        heights = seen_cam @ down_cam  # camera height above each sparse point
+        heights = heights[heights > 0]
+        if len(heights) >= 10:
+            lo = max(float(np.percentile(heights, 1)) * 0.7, 0.05)
+            hi = max(float(np.percentile(heights, 99)) * 1.3, lo * 1.5)
+            inv_h = np.linspace(1.0 / lo, 1.0 / hi, vc.dense_planes)
+            families.append(PlaneFamily(down_cam, 1.0 / inv_h))
+    if not families:  # "ground" with the camera below most of what it sees: fall back to depth planes
+        inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], vc.dense_planes)
+        families.append(PlaneFamily(np.array([0.0, 0.0, 1.0]), 1.0 / inv_d))
+    return families
+
+
 def reconstruct_dense(
     images: list[np.ndarray],
     names: list[str],
@@ -228,6 +319,7 @@ def reconstruct_dense(
     rgb = [cv2.resize(im, size, interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0 for im in images]
     grey = [cv2.cvtColor(c, cv2.COLOR_RGB2GRAY) for c in rgb]
     cfw = [np.linalg.inv(T) for T in world_from_cam]
+    offsets = neighbour_offsets(vc.dense_baseline_step)
     depths: list[np.ndarray] = []
     for i in range(n):
         if i % vc.dense_stride and i != n - 1:
@@ -245,11 +337,13 @@ def reconstruct_dense(
             continue
         lo = max(float(np.percentile(z, 1)) * 0.7, 0.05)
         hi = min(float(np.percentile(z, 99)) * 1.3, cfg.max_range_m)
-        nb = [i + o for o in NEIGHBOUR_OFFSETS if 0 <= i + o < n]
-        d, _ = sweep_depth(grey[i], [grey[j] for j in nb], K, cfw[i], [cfw[j] for j in nb], (lo, hi), vc)
+        families = _plane_families(vc, cfw[i], Y[inside], (lo, hi))
+        nb = [i + o for o in offsets if 0 <= i + o < n]
+        d, _ = sweep_depth(grey[i], [grey[j] for j in nb], K, cfw[i], [cfw[j] for j in nb], (lo, hi), vc, families)
         depths.append(d)
     t1 = time.perf_counter()
-    depths = consistency_filter(depths, K, cfw, vc.consistency_rel)
+    computed = [i for i in range(n) if i % vc.dense_stride == 0 or i == n - 1]
+    depths = consistency_filter(depths, K, cfw, vc.consistency_rel, vc.consistency_min_agree, computed=computed)
     pts, cols = fuse_tsdf(depths, rgb, K, cfw, vc, cfg.max_range_m)
     t2 = time.perf_counter()
     cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m, vc.normal_max_nn, vc.normal_estimator)
