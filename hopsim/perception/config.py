@@ -21,7 +21,10 @@ class VisionConfig(Section):
         0, unit="-", doc="SIFT first octave: 0 = native resolution (4x faster than -1, scale error 0.17% vs 0.07%)"
     )
     sift_max_features: int = param(4096, unit="-", doc="SIFT features per image", gt=0)
-    match_overlap: int = param(10, unit="frames", doc="sequential matching: pair each image with the next N", gt=0)
+    match_overlap: int = param(
+        6, unit="frames", gt=0,
+        doc="sequential matching: pair each image with the next N (6 instead of 10: total x0.92, scale error "
+            "-0.01 points; benchmarks/bench_vision_levers.py)")
     min_registered_fraction: float = param(
         0.6, unit="-", doc="fewer registered images than this fraction of the frames fails the hop", gt=0, le=1
     )
@@ -53,9 +56,10 @@ class VisionConfig(Section):
     dense_width: int = param(320, unit="px", doc="image width the plane sweep runs at (frames are downscaled)", ge=32)
     dense_planes: int = param(48, unit="-", doc="fronto-parallel planes, uniform in inverse depth", ge=4)
     dense_sweep: Literal["fronto", "ground", "both"] = param(
-        "fronto", unit="name",
+        "both", unit="name",
         doc="sweep planes: 'fronto' (constant depth), 'ground' (horizontal, at camera heights), 'both' (each "
-            "pixel keeps the family that matches best; twice the sweep's cost)")
+            "pixel keeps the family that matches best; twice the sweep's cost). 'both' with dense_stride 2: "
+            "near-track slope agreement 89.5 -> 94.2 % at 0.96x the time (benchmarks/bench_vision_levers.py)")
     dense_baseline_step: int = param(
         1, unit="frames", ge=1, doc="source views of frame i: i +- step, i +- 2 step (wider: less noise at range)")
     zncc_window: int = param(7, unit="px", doc="ZNCC window side (odd)", ge=3)
@@ -64,7 +68,9 @@ class VisionConfig(Section):
     consistency_rel: float = param(0.03, unit="-", doc="cross-view depth agreement needed, fraction of depth", gt=0)
     consistency_min_agree: int = param(
         1, unit="maps", ge=1, le=4, doc="neighbouring depth maps (2 nearest each side) that must agree on a pixel")
-    dense_stride: int = param(1, unit="frames", doc="compute a depth map for every Nth registered frame", ge=1)
+    dense_stride: int = param(
+        2, unit="frames", ge=1,
+        doc="compute a depth map for every Nth registered frame (and the last); its sweep still uses all frames")
     tsdf_voxel_m: float = param(0.04, unit="m", doc="TSDF voxel size", gt=0)
     tsdf_trunc_voxels: float = param(
         6.0, unit="voxels", gt=0,

@@ -110,6 +110,8 @@ def _sweep_family(
     var_r = np.maximum(_box(ref * ref, k) - mu_r**2, 0)
     rel = [S @ np.linalg.inv(ref_cam_from_world) for S in src_cam_from_world]  # src_from_ref
     n = family.normal_cam
+    to_centre = np.array([[1.0, 0, 0.5], [0, 1, 0.5], [0, 0, 1]])  # OpenCV pixel index -> K's coordinates
+    to_int = np.linalg.inv(to_centre)
     ones = np.ones((h, w), np.uint8)
     window = np.ones((k, k), np.uint8)
     scores = np.empty((len(inv_d), h, w), np.float32)
@@ -119,8 +121,10 @@ def _sweep_family(
         best1 = np.full((h, w), -1.0, np.float32)
         best2 = np.full((h, w), -1.0, np.float32)
         for src, T in zip(srcs, rel, strict=True):
-            # Points on the plane n . X = d map by X_src = (R + t n^T / d) X_ref.
-            H = K @ (T[:3, :3] + np.outer(T[:3, 3], n) * q) @ Kinv
+            # Points on the plane n . X = d map by X_src = (R + t n^T / d) X_ref. K puts pixel centres at
+            # i + 0.5, OpenCV's warp at i: conjugate by the half-pixel shift (without it the depths came
+            # out 0.5 % short with depth planes and 1.2 % with ground planes, on a rendered flat plane).
+            H = to_int @ K @ (T[:3, :3] + np.outer(T[:3, 3], n) * q) @ Kinv @ to_centre
             # warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would
             # poison boxFilter's running sums along the whole row); a window counts only if all of it
             # is inside (erosion of the mask: the same as its box mean being 1, at a fraction of the cost).
@@ -270,7 +274,7 @@ def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, r
     return PointCloud(np.asarray(pcd.points).copy(), nrm, np.asarray(pcd.colors).copy())
 
 
-def _plane_families(
+def plane_families(
     vc: VisionConfig, cam_from_world: np.ndarray, seen_cam: np.ndarray, depth_range: tuple[float, float]
 ) -> list[PlaneFamily]:
     """The sweep's plane families for one reference camera (``vc.dense_sweep``).
@@ -337,7 +341,7 @@ def reconstruct_dense(
             continue
         lo = max(float(np.percentile(z, 1)) * 0.7, 0.05)
         hi = min(float(np.percentile(z, 99)) * 1.3, cfg.max_range_m)
-        families = _plane_families(vc, cfw[i], Y[inside], (lo, hi))
+        families = plane_families(vc, cfw[i], Y[inside], (lo, hi))
         nb = [i + o for o in offsets if 0 <= i + o < n]
         d, _ = sweep_depth(grey[i], [grey[j] for j in nb], K, cfw[i], [cfw[j] for j in nb], (lo, hi), vc, families)
         depths.append(d)
