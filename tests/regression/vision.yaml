@@ -21,11 +21,11 @@ difference_checked: []
 rugged: []
 not_worse_alpha: 0.05
 reference:
-  date: '2026-12-16'
+  date: '2026-12-17'
   code_versions:
-  - 18df215a6ba979f7
+  - cdfb5cf7b90d1b08
   run_dirs:
-  - runs/vision-reference/code-18df215a6ba979f7
+  - runs/vision-reference-v4/code-cdfb5cf7b90d1b08
   outcomes:
     flat-rocky:
       normal:
@@ -34,14 +34,14 @@ reference:
         2: reached_goal
       protrusion:
         0: reached_goal
-        1: reached_goal
+        1: collision
         2: reached_goal
     valley-plateau:
       normal:
         0: reached_goal
         1: reached_goal
-        2: no_safe_target
+        2: reached_goal
       protrusion:
         0: reached_goal
         1: reached_goal
-        2: reached_goal
+        2: no_safe_target
