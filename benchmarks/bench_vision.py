@@ -21,6 +21,7 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from hopsim.config import apply_overrides
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.metrics import vision_metrics
 from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
@@ -65,12 +66,10 @@ def main() -> None:
 
         run_missions(args.missions, args.max_hops, args.out, args.no_icp_runs, args.set)
         return
-    # Chained mode: --set takes VisionConfig fields (perception.vision.KEY=VALUE or KEY=VALUE).
-    overrides = {}
-    for item in args.set:
-        key, _, value = item.partition("=")
-        overrides[key.removeprefix("perception.vision.")] = json.loads(value) if value[:1] in "0123456789-[{tf" \
-            else value
+    # Chained mode: --set takes VisionConfig fields (perception.vision.KEY=VALUE or KEY=VALUE), values as YAML.
+    prefix = "perception.vision."
+    sets = [item if item.startswith(prefix) else prefix + item for item in args.set]
+    overrides = apply_overrides({}, sets).get("perception", {}).get("vision", {})
     overrides.setdefault("dense_stride", args.dense_stride)
     cfg = PerceptionConfig(mode="vision", vision=VisionConfig(**overrides))
     g = 1.62

@@ -57,6 +57,18 @@ class PlaneFamily:
     offsets_m: np.ndarray  # (P,) plane offsets, uniform in 1 / d
 
 
+def _fronto_family(depth_range: tuple[float, float], planes: int) -> PlaneFamily:
+    """Planes at constant depth (n = optical axis, d = depth), uniform in inverse depth over ``depth_range``."""
+    inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], planes)
+    return PlaneFamily(np.array([0.0, 0.0, 1.0]), 1.0 / inv_d)
+
+
+def _pixel_rays(K: np.ndarray, w: int, h: int) -> np.ndarray:
+    """(h, w, 3) rays through the pixel centres (i + 0.5, K's convention), scaled to z = 1."""
+    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
+    return np.stack([u, v, np.ones_like(u)], -1) @ np.linalg.inv(K).T
+
+
 def sweep_depth(
     ref: np.ndarray,
     srcs: list[np.ndarray],
@@ -73,12 +85,10 @@ def sweep_depth(
     with several, each pixel keeps the family whose best plane scores highest.
     """
     if families is None:
-        inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], cfg.dense_planes)
-        families = [PlaneFamily(np.array([0.0, 0.0, 1.0]), 1.0 / inv_d)]
+        families = [_fronto_family(depth_range, cfg.dense_planes)]
     h, w = ref.shape
     Kinv = np.linalg.inv(K)
-    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    rays = np.stack([u, v, np.ones_like(u)], -1) @ Kinv.T  # z = 1: depth = d / (n . ray)
+    rays = _pixel_rays(K, w, h)  # z = 1: depth = d / (n . ray)
     depth = np.zeros((h, w), np.float32)
     score = np.full((h, w), -1.0, np.float32)
     for fam in families:
@@ -172,8 +182,7 @@ def consistency_filter(
     so fixed offsets would find nothing to agree with.
     """
     h, w = depths[0].shape
-    u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    rays = np.stack([u, v, np.ones_like(u)], -1) @ np.linalg.inv(K).T  # z = 1
+    rays = _pixel_rays(K, w, h)
     computed = list(range(len(depths))) if computed is None else computed
     out = []
     for i, D in enumerate(depths):
@@ -286,8 +295,7 @@ def plane_families(
     """
     families = []
     if vc.dense_sweep in ("fronto", "both"):
-        inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], vc.dense_planes)
-        families.append(PlaneFamily(np.array([0.0, 0.0, 1.0]), 1.0 / inv_d))
+        families.append(_fronto_family(depth_range, vc.dense_planes))
     if vc.dense_sweep in ("ground", "both"):
         down_cam = cam_from_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
         heights = seen_cam @ down_cam  # camera height above each sparse point
@@ -298,8 +306,7 @@ def plane_families(
             inv_h = np.linspace(1.0 / lo, 1.0 / hi, vc.dense_planes)
             families.append(PlaneFamily(down_cam, 1.0 / inv_h))
     if not families:  # "ground" with the camera below most of what it sees: fall back to depth planes
-        inv_d = np.linspace(1.0 / depth_range[0], 1.0 / depth_range[1], vc.dense_planes)
-        families.append(PlaneFamily(np.array([0.0, 0.0, 1.0]), 1.0 / inv_d))
+        families.append(_fronto_family(depth_range, vc.dense_planes))
     return families
 
 
@@ -324,9 +331,10 @@ def reconstruct_dense(
     grey = [cv2.cvtColor(c, cv2.COLOR_RGB2GRAY) for c in rgb]
     cfw = [np.linalg.inv(T) for T in world_from_cam]
     offsets = neighbour_offsets(vc.dense_baseline_step)
+    computed = [i for i in range(n) if i % vc.dense_stride == 0 or i == n - 1]  # frames that get a depth map
     depths: list[np.ndarray] = []
     for i in range(n):
-        if i % vc.dense_stride and i != n - 1:
+        if i not in computed:
             depths.append(np.zeros(grey[i].shape, np.float32))
             continue
         # Depth range from the sparse points in front of this camera (robust percentiles, padded).
@@ -346,7 +354,6 @@ def reconstruct_dense(
         d, _ = sweep_depth(grey[i], [grey[j] for j in nb], K, cfw[i], [cfw[j] for j in nb], (lo, hi), vc, families)
         depths.append(d)
     t1 = time.perf_counter()
-    computed = [i for i in range(n) if i % vc.dense_stride == 0 or i == n - 1]
     depths = consistency_filter(depths, K, cfw, vc.consistency_rel, vc.consistency_min_agree, computed=computed)
     pts, cols = fuse_tsdf(depths, rgb, K, cfw, vc, cfg.max_range_m)
     t2 = time.perf_counter()
