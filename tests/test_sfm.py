@@ -63,3 +63,24 @@ def test_map_database_is_deterministic(tmp_path: Path) -> None:
     assert a.ok and b.ok
     for n in names:
         np.testing.assert_allclose(a.world_from_cam[n], b.world_from_cam[n], atol=1e-12)
+
+
+def test_provided_init_pairs_are_tried_once_per_relaxation(tmp_path: Path, monkeypatch) -> None:
+    """COLMAP repeats a provided pair init_num_trials times per relaxation, each failing alike (seconds of a
+    hop): our pairs get one trial; COLMAP's own choice (-1, -1) keeps its default, each trial another pair."""
+    truth, db_path = _synthetic_db(tmp_path)
+    names = sorted(im.name for im in truth.images.values())
+    seen: list[tuple[tuple[int, int], int]] = []
+    real = pycolmap.incremental_mapping
+
+    def spy(db, images, out, options):
+        seen.append(((options.init_image_id1, options.init_image_id2), options.init_num_trials))
+        # Fail the provided pairs so that the fallback runs too.
+        return real(db, images, out, options=options) if options.init_image_id1 == -1 else {}
+
+    monkeypatch.setattr(pycolmap, "incremental_mapping", spy)
+    res = map_database(db_path, tmp_path, names, VisionConfig(deterministic=True, seed=0), tmp_path / "sparse")
+    assert res.ok and res.num_registered == len(names)
+    provided = [trials for pair, trials in seen if pair != (-1, -1)]
+    assert provided and all(t == 1 for t in provided)
+    assert seen[-1] == ((-1, -1), pycolmap.IncrementalPipelineOptions().init_num_trials)

@@ -118,6 +118,7 @@ def _init_pairs(db_path: Path, names: list[str], relaxed: bool) -> list[tuple[in
     return [*pairs[:MAX_INIT_PAIRS], (-1, -1)]
 
 
+PROVIDED_PAIR_TRIALS = 1  # COLMAP's init trials for a pair we provide (see map_database)
 MAX_INIT_PAIRS = 8  # bounds the mapping time of a hard hop (~1 s per failed try)
 MAX_MEAN_REPROJ_PX = 0.7  # good hop models have 0.25-0.35 px; warped ones 1.1-1.3 px
 
@@ -183,8 +184,14 @@ def map_database(
     mapping = _options(cfg, relaxed)[-1]
     rec = None
     best_key = (-1, 0.0)
+    default_trials = mapping.init_num_trials
     for attempt in _init_pairs(db_path, names, relaxed):
         mapping.init_image_id1, mapping.init_image_id2 = attempt
+        # COLMAP retries a *provided* pair init_num_trials (200) times at each of its 4 threshold
+        # relaxations; every retry of the same pair failed the same way (~4 ms each: 0.6-2.3 s of a
+        # 15-20 image hop's mapping). One trial per relaxation: mapping x0.34 on 17 benchmark hops, the
+        # same models to the last bit. COLMAP's own choice (-1, -1) keeps its trials (each another pair).
+        mapping.init_num_trials = default_trials if attempt == (-1, -1) else PROVIDED_PAIR_TRIALS
         out = sparse_dir / f"try_{attempt[0]}_{attempt[1]}"
         shutil.rmtree(out, ignore_errors=True)  # left by a failed earlier mapping of this database
         out.mkdir()
