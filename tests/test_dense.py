@@ -97,6 +97,35 @@ def test_cloud_does_not_depend_on_the_input_order(estimator: str) -> None:
     assert np.median(err) < 1.5 and np.percentile(err, 95) < 4.0  # measured: grid 0.86 / 1.9, kdtree 1.4 / 3.1
 
 
+def test_far_points_get_the_wider_normal_radius() -> None:
+    """Range-adaptive normals: near points keep the footprint radius, far points get exactly the normals a
+    wider radius gives (their neighbourhoods are complete), and with depth noise that grows with range
+    (stereo: ~range^2) the far normals are closer to the truth."""
+    from hopsim.perception.dense import cloud_with_normals
+
+    rng = np.random.default_rng(1)
+    xy = rng.uniform(-6, 6, (60000, 2))
+    cam = np.array([[0.0, 0.0, 1.5]])
+    r = np.linalg.norm(np.column_stack([xy, np.zeros(len(xy))]) - cam, axis=1)
+    pts = np.column_stack([xy, 0.0015 * r**2 * rng.standard_normal(len(xy))])  # a flat plane, noisy at range
+    cols = np.zeros_like(pts)
+    near_only = cloud_with_normals(pts, cols, 0.05, 0.15, 60)
+    wide_only = cloud_with_normals(pts, cols, 0.05, 0.25, 100)
+    mixed = cloud_with_normals(pts, cols, 0.05, 0.15, 60, camera_centres=cam, far_range_m=3.0,
+                               far_radius_m=0.25, far_max_nn=100)
+    np.testing.assert_array_equal(mixed.points, near_only.points)
+    far = np.linalg.norm(mixed.points - cam, axis=1) > 3.0
+    assert 0.2 < far.mean() < 0.95
+    np.testing.assert_allclose(mixed.normals[~far], near_only.normals[~far], atol=1e-12)
+    np.testing.assert_allclose(mixed.normals[far], wide_only.normals[far], atol=1e-9)
+    tilt = np.degrees(np.arccos(np.clip(mixed.normals[:, 2], -1, 1)))
+    tilt_near_only = np.degrees(np.arccos(np.clip(near_only.normals[:, 2], -1, 1)))
+    assert np.median(tilt[far]) < 0.8 * np.median(tilt_near_only[far])
+    # Without camera centres (or an infinite far range) nothing changes.
+    same = cloud_with_normals(pts, cols, 0.05, 0.15, 60, far_range_m=3.0, far_radius_m=0.25)
+    np.testing.assert_array_equal(same.normals, near_only.normals)
+
+
 # --- plane families on an exactly known scene -----------------------------------------------------
 
 _K = np.array([[80.0, 0, 80], [0, 80.0, 60], [0, 0, 1]])

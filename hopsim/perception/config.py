@@ -85,6 +85,15 @@ class VisionConfig(Section):
     normal_max_nn: int = param(
         60, unit="points", doc="neighbours a 'kdtree' normal uses at most (within normal_radius_m)", ge=3
     )
+    normal_far_range_m: float = param(
+        3.0, unit="m", gt=0,
+        doc="points farther than this from every registered camera get 'kdtree' normals over normal_far_radius_m "
+            "(stereo depth noise grows with range^2); inf keeps perception.normal_radius_m everywhere")
+    normal_far_radius_m: float = param(
+        0.25, unit="m", gt=0,
+        doc="PCA radius of the far points' normals (README: near-track slope agreement on the benchmark "
+            "hops' clouds 94.7 -> 96.4 %, steep read as flat 1.53 -> 1.42 % of the points)")
+    normal_far_max_nn: int = param(100, unit="points", ge=3, doc="neighbours a far normal uses at most")
     tsdf_min_weight: float = param(1.0, unit="-", doc="TSDF weight needed to extract a surface point", ge=0)
     # --- ICP (hopsim/perception/icp.py)
     icp_enabled: bool = param(True, unit="bool", doc="correct the launch estimate by aligning to the previous hop")

@@ -259,28 +259,49 @@ def fuse_tsdf(
     return pts[order], np.clip(cols[order], 0, 1)
 
 
+def _kdtree_normals(points: np.ndarray, radius_m: float, max_nn: int) -> np.ndarray:
+    """Open3D's PCA normals over a hybrid radius / max_nn neighbourhood, oriented up (+z)."""
+    import open3d as o3d
+
+    pcd = o3d.geometry.PointCloud()
+    pcd.points = o3d.utility.Vector3dVector(points)
+    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=max_nn))
+    nrm = np.asarray(pcd.normals).copy()
+    nrm[nrm[:, 2] < 0] *= -1  # the world frame is gravity-aligned: up = +z
+    return nrm
+
+
 def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, radius_m: float,
-                       max_nn: int, estimator: str = "kdtree") -> PointCloud:
+                       max_nn: int, estimator: str = "kdtree", *, camera_centres: np.ndarray | None = None,
+                       far_range_m: float = float("inf"), far_radius_m: float | None = None,
+                       far_max_nn: int | None = None) -> PointCloud:
     """Thin to ``voxel_m``, PCA normals over ``radius_m`` (the rover's footprint), oriented up (+z).
 
     ``estimator``: "kdtree" (Open3D, ``max_nn``) or "grid" (the oracle's, hopsim.perception.normals).
+    With ``camera_centres`` (the registered cameras' estimated centres), a point farther than
+    ``far_range_m`` from all of them gets its normal over ``far_radius_m`` (``far_max_nn``) instead:
+    stereo depth noise grows with the square of the range, so a far normal needs more points for the
+    same accuracy (kdtree only).
     """
-    import open3d as o3d
-
     # hopsim's voxel thinning, not Open3D's: its output is ordered by voxel key (Open3D's follows a hash map)
     points, colors = voxel_downsample(points, colors, voxel_m)
     if len(points) < 3:
         return PointCloud.empty()
     if estimator == "grid":
         return PointCloud(points, estimate_normals(points, radius_m), colors)
-    pcd = o3d.geometry.PointCloud()
-    pcd.points = o3d.utility.Vector3dVector(points)
-    pcd.colors = o3d.utility.Vector3dVector(colors)
     # max_nn bounds the cost: a 0.15 m ball on ground sampled every 5 cm holds ~30 points.
-    pcd.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=radius_m, max_nn=max_nn))
-    nrm = np.asarray(pcd.normals).copy()
-    nrm[nrm[:, 2] < 0] *= -1  # the world frame is gravity-aligned: up = +z
-    return PointCloud(np.asarray(pcd.points).copy(), nrm, np.asarray(pcd.colors).copy())
+    nrm = _kdtree_normals(points, radius_m, max_nn)
+    if camera_centres is not None and len(camera_centres) and np.isfinite(far_range_m) and far_radius_m:
+        from scipy.spatial import cKDTree
+
+        rng = cKDTree(np.asarray(camera_centres, float)).query(points)[0]
+        far = rng > far_range_m
+        # The far normals' neighbourhoods: every point within far_radius_m of the far region.
+        support = np.flatnonzero(rng > far_range_m - far_radius_m)
+        if far.any() and len(support) >= 3:
+            sub = _kdtree_normals(points[support], far_radius_m, far_max_nn or max_nn)
+            nrm[support[far[support]]] = sub[far[support]]
+    return PointCloud(points, nrm, colors)
 
 
 def plane_families(
@@ -357,7 +378,10 @@ def reconstruct_dense(
     depths = consistency_filter(depths, K, cfw, vc.consistency_rel, vc.consistency_min_agree, computed=computed)
     pts, cols = fuse_tsdf(depths, rgb, K, cfw, vc, cfg.max_range_m)
     t2 = time.perf_counter()
-    cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m, vc.normal_max_nn, vc.normal_estimator)
+    cloud = cloud_with_normals(pts, cols, cfg.voxel_m, cfg.normal_radius_m, vc.normal_max_nn, vc.normal_estimator,
+                               camera_centres=np.array([T[:3, 3] for T in world_from_cam]),
+                               far_range_m=vc.normal_far_range_m, far_radius_m=vc.normal_far_radius_m,
+                               far_max_nn=vc.normal_far_max_nn)
     t3 = time.perf_counter()
     timing = {"depth_maps": t1 - t0, "fusion": t2 - t1, "normals": t3 - t2}
     if len(cloud) == 0:
