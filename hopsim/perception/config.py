@@ -88,7 +88,7 @@ class VisionConfig(Section):
     normal_far_range_m: float = param(
         3.0, unit="m", gt=0,
         doc="points farther than this from every registered camera get 'kdtree' normals over normal_far_radius_m "
-            "(stereo depth noise grows with range^2); inf keeps perception.normal_radius_m everywhere")
+            "(stereo depth noise grows with range^2); 1e9 keeps perception.normal_radius_m everywhere")
     normal_far_radius_m: float = param(
         0.25, unit="m", gt=0,
         doc="PCA radius of the far points' normals (README: near-track slope agreement on the benchmark "
