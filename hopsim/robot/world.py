@@ -14,6 +14,7 @@ import numpy as np
 
 from hopsim.paths import data_dir
 from hopsim.render.config import CameraConfig
+from hopsim.robot import cache as world_cache
 from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.geometry import FixedGeometry, LaunchLayout, launch_layout, shell_inertia
@@ -165,9 +166,14 @@ def _fixed_geometry(spec: mujoco.MjSpec) -> FixedGeometry:
 
 
 def build_world(
-    terrain: Terrain, rover: RoverConfig, camera: CameraConfig, physics: PhysicsConfig, gravity_mps2: float
+    terrain: Terrain, rover: RoverConfig, camera: CameraConfig, physics: PhysicsConfig, gravity_mps2: float,
+    *, cache: bool = True,
 ) -> World:
-    """Compile hopper + terrain for this config; the rover starts 1 m above the origin (use place_rover)."""
+    """Compile hopper + terrain for this config; the rover starts 1 m above the origin (use place_rover).
+
+    ``cache``: load the compiled model from the world cache (hopsim.robot.cache) when it holds this
+    world, and store it there otherwise (a generated terrain without a real texture only).
+    """
     m_shell = rover.body_mass_kg - rover.wheel_mass_kg - rover.foot_mass_kg
     if m_shell <= 0.05:
         raise ValueError("rover.body_mass_kg must exceed foot_mass_kg + wheel_mass_kg")
@@ -225,12 +231,10 @@ def build_world(
         name=names.SUN_LIGHT, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0.0, 0.0, 50.0],
         dir=[0.4, 0.3, -1.0], diffuse=[0.8, 0.8, 0.78], specular=[0.1, 0.1, 0.1], castshadow=False,
     )
-    add_terrain_to_spec(spec, terrain, friction=rover.friction, solref=solref)
-
-    model = spec.compile()
-    # clipping planes are relative to the model extent: convert the wanted absolute distances
-    model.vis.map.znear = NEAR_CLIP_M / model.stat.extent
-    model.vis.map.zfar = FAR_CLIP_M / model.stat.extent
+    key = world_cache.world_key(terrain, {
+        "rover": rover.model_dump(mode="json"), "camera": camera.model_dump(mode="json"),
+        "physics": physics.model_dump(mode="json"), "gravity_mps2": float(gravity_mps2)}) if cache else None
+    model = _compiled_model(spec, terrain, rover.friction, solref, key)
     data = mujoco.MjData(model)
     ids = _lookup_ids(model)
     world = World(model, data, terrain, rover, camera, physics, gravity_mps2, ids, fixed, masses, layout)
@@ -241,6 +245,22 @@ def build_world(
         ])
     mujoco.mj_forward(model, data)
     return world
+
+
+def _compiled_model(spec: mujoco.MjSpec, terrain: Terrain, friction: float, solref: tuple[float, float],
+                    key: str | None) -> mujoco.MjModel:
+    """The world cache's model for ``key``, or the spec with the terrain added, compiled (and stored)."""
+    model = world_cache.load(key) if key else None
+    if model is not None:
+        return model
+    add_terrain_to_spec(spec, terrain, friction=friction, solref=solref)
+    model = spec.compile()
+    # clipping planes are relative to the model extent: convert the wanted absolute distances
+    model.vis.map.znear = NEAR_CLIP_M / model.stat.extent
+    model.vis.map.zfar = FAR_CLIP_M / model.stat.extent
+    if key:
+        world_cache.store(key, model)
+    return model
 
 
 def _lookup_ids(model: mujoco.MjModel) -> WorldIds:
