@@ -90,9 +90,10 @@ class VisionConfig(Section):
         doc="points farther than this from every registered camera get 'kdtree' normals over normal_far_radius_m "
             "(stereo depth noise grows with range^2); 1e9 keeps perception.normal_radius_m everywhere")
     normal_far_radius_m: float = param(
-        0.25, unit="m", gt=0,
-        doc="PCA radius of the far points' normals (README: near-track slope agreement on the benchmark "
-            "hops' clouds 94.7 -> 96.4 %, steep read as flat 1.53 -> 1.42 % of the points)")
+        0.20, unit="m", gt=0,
+        doc="PCA radius of the far points' normals (benchmarks/bench_normal_levers.py on 19 benchmark hops: "
+            "near-track slope agreement 94.7 -> 96.0 %, steep recall 65.7 -> 63.8 %; 0.25 m: 96.5 % but "
+            "steep recall 59.6 %, rocks flatten)")
     normal_far_max_nn: int = param(100, unit="points", ge=3, doc="neighbours a far normal uses at most")
     tsdf_min_weight: float = param(1.0, unit="-", doc="TSDF weight needed to extract a surface point", ge=0)
     # --- ICP (hopsim/perception/icp.py)
