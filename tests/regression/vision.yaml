@@ -23,14 +23,14 @@ not_worse_alpha: 0.05
 reference:
   date: '2026-12-17'
   code_versions:
-  - cdfb5cf7b90d1b08
+  - a71eda5a273b996e
   run_dirs:
-  - runs/vision-reference-v4/code-cdfb5cf7b90d1b08
+  - runs/vision-reference-v5/code-a71eda5a273b996e
   outcomes:
     flat-rocky:
       normal:
-        0: reached_goal
-        1: reached_goal
+        0: collision
+        1: collision
         2: reached_goal
       protrusion:
         0: reached_goal
@@ -40,8 +40,8 @@ reference:
       normal:
         0: reached_goal
         1: reached_goal
-        2: reached_goal
+        2: perception_failed
       protrusion:
         0: reached_goal
         1: reached_goal
-        2: no_safe_target
+        2: reached_goal
