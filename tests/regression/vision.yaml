@@ -23,13 +23,13 @@ not_worse_alpha: 0.05
 reference:
   date: '2026-12-17'
   code_versions:
-  - a71eda5a273b996e
+  - c77aea8634c91afd
   run_dirs:
-  - runs/vision-reference-v5/code-a71eda5a273b996e
+  - runs/vision-reference-v6/code-c77aea8634c91afd
   outcomes:
     flat-rocky:
       normal:
-        0: collision
+        0: reached_goal
         1: collision
         2: reached_goal
       protrusion:
@@ -44,4 +44,4 @@ reference:
       protrusion:
         0: reached_goal
         1: reached_goal
-        2: reached_goal
+        2: no_safe_target
