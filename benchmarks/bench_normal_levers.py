@@ -69,14 +69,10 @@ def capture(missions: list[str], max_hops: int, out: Path) -> None:
         metrics.vision_metrics = real
 
 
-def _kdtree_normals(P: np.ndarray, radius: float, max_nn: int) -> np.ndarray:
-    from hopsim.perception.dense import _kdtree_normals as normals
-
-    return normals(P, radius, max_nn)
-
-
 def judge(out: Path) -> None:
     from scipy.spatial import cKDTree
+
+    from hopsim.perception.dense import _kdtree_normals
 
     rows: dict[str, list[tuple[float, float, float]]] = {k: [] for k in LEVERS}
     files = sorted(glob.glob(str(out / "clouds" / "hop_*.npz")))

@@ -8,7 +8,7 @@ bigger and its texture is rebuilt anyway.
 
 Location: ``$HOPSIM_CACHE/world`` or ``<repo>/.cache/hopsim/world`` (next to the terrain cache).
 ``HOPSIM_WORLD_CACHE_MB`` bounds its size (default 1024; 0 turns the cache off); the least recently
-used entries are removed first. Writers save to a unique temp file and ``os.replace`` it into place.
+used entries are removed first. Entries are written atomically (hopsim.atomic).
 """
 
 from __future__ import annotations
@@ -17,11 +17,12 @@ import contextlib
 import hashlib
 import json
 import os
-import tempfile
 from pathlib import Path
 
 import mujoco
+import numpy as np
 
+from hopsim.atomic import atomic_file
 from hopsim.terrain.cache import cache_dir as terrain_cache_dir
 from hopsim.terrain.types import Terrain
 from hopsim.version import code_version
@@ -74,16 +75,10 @@ def load(key: str) -> mujoco.MjModel | None:
 
 def store(key: str, model: mujoco.MjModel) -> None:
     """Save ``model`` under ``key`` (atomic replace), then prune the cache to its budget."""
-    folder = cache_dir()
-    folder.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=folder, prefix=f".{key}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        mujoco.mj_saveModel(model, tmp, None)
-        os.replace(tmp, folder / f"{key}.mjb")
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    buffer = np.zeros(mujoco.mj_sizeModel(model), np.uint8)
+    mujoco.mj_saveModel(model, None, buffer)
+    with atomic_file(cache_dir() / f"{key}.mjb") as f:
+        f.write(buffer.tobytes())
     prune(budget_bytes())
 
 

@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
-import tempfile
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from hopsim.atomic import atomic_file
 from hopsim.planning.bounce import BounceModel
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
@@ -126,9 +125,6 @@ def get_bounce_model(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2: f
     except (OSError, ValueError, KeyError):
         pass
     model = measure_bounce_model(rover, physics, gravity_mps2, roughness_m, roughness_wavelength_m)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
+    with atomic_file(path, "w") as f:
         f.write(json.dumps(model.to_dict()))
-    os.replace(tmp, path)
     return model

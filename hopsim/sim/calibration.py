@@ -9,13 +9,13 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from hopsim.atomic import atomic_file
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.world import HOPPER_XML, World, build_world
@@ -166,12 +166,9 @@ def _load(path: Path) -> Calibration | None:
 
 
 def _save(path: Path, cal: Calibration) -> None:
-    path.parent.mkdir(parents=True, exist_ok=True)
     text = json.dumps({k: getattr(cal, k).tolist() for k in _FIELDS})
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=path.name, suffix=".tmp")
-    with os.fdopen(fd, "w") as f:
+    with atomic_file(path, "w") as f:  # concurrent readers see the old file or the new one
         f.write(text)
-    os.replace(tmp, path)  # atomic: concurrent readers see the old file or the new one
 
 
 def check_physical(cal: Calibration, gravity_mps2: float) -> str | None:

@@ -1,7 +1,7 @@
 """Disk cache of generated terrains, keyed by (generator, parameters, seed, generator version).
 
 Location: ``$HOPSIM_CACHE/terrain`` or ``<repo>/.cache/hopsim/terrain``. Writers save to a unique
-temp file in the same folder and ``os.replace`` it into place, so concurrent writers of the same
+temp file in the same folder and replace it into place (hopsim.atomic), so concurrent writers of the same
 key are safe (last one wins with identical content) and readers never see a partial file.
 """
 
@@ -10,12 +10,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from hopsim.atomic import atomic_file
 from hopsim.paths import CHECKOUT_ROOT
 from hopsim.terrain.config import TerrainConfig
 from hopsim.terrain.types import Rock, Terrain
@@ -62,15 +62,8 @@ def store(terrain: Terrain) -> Path:
         "rock_faces": np.concatenate([r.faces for r in rocks]) if rocks else np.zeros((0, 3), np.int32),
     }
     path = _path(terrain.cache_key)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{terrain.cache_key}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, **arrays)  # heights and rocks only: the texture is rebuilt on load (generators.py)
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_file(path) as f:
+        np.savez(f, **arrays)  # heights and rocks only: the texture is rebuilt on load (generators.py)
     return path
 
 
