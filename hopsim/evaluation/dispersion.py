@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
+from hopsim.numerics import dot, norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import ellipse_scale
 from hopsim.status import NO_SAFE_TARGET
@@ -71,9 +72,9 @@ def _ellipse_frame(start: np.ndarray, target: np.ndarray, point: np.ndarray, maj
     """(along, across, r): offsets of ``point`` from ``target`` along/across the range direction in m,
     and the normalised Mahalanobis radius in units of the 1-σ axes."""
     u = np.asarray(target[:2], float) - np.asarray(start[:2], float)
-    u /= max(np.linalg.norm(u), 1e-9)
+    u /= max(norm(u), 1e-9)
     dlt = np.asarray(point[:2], float) - np.asarray(target[:2], float)
-    along, across = float(dlt @ u), float(-dlt[0] * u[1] + dlt[1] * u[0])
+    along, across = float(dot(dlt, u)), float(-dlt[0] * u[1] + dlt[1] * u[0])
     return along, across, float(np.hypot(along / max(major, 1e-9), across / max(minor, 1e-9)))
 
 

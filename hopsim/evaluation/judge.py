@@ -10,6 +10,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from hopsim.numerics import norm
 from hopsim.terrain.groundtruth import ground_normal
 from hopsim.terrain.types import Terrain
 
@@ -20,6 +21,6 @@ def ground_slope_judge(terrain: Terrain, footprint_radius_m: float) -> Callable[
     def slope(xyz: np.ndarray) -> float:
         n = np.asarray(ground_normal(terrain, float(xyz[0]), float(xyz[1]), 2.0 * footprint_radius_m), float)
         n = n.ravel()
-        return float(np.degrees(np.arccos(np.clip(abs(n[2]) / np.linalg.norm(n), -1.0, 1.0))))
+        return float(np.degrees(np.arccos(np.clip(abs(n[2]) / norm(n), -1.0, 1.0))))
 
     return slope

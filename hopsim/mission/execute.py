@@ -10,6 +10,7 @@ import numpy as np
 
 from hopsim.config import ScenarioConfig
 from hopsim.mission.noise import HopNoise, NoiseStreams
+from hopsim.numerics import matmul
 from hopsim.planning.base import PlanContext, PlanResult, plan_context
 from hopsim.planning.bounce import BounceModel
 from hopsim.planning.launch_geometry import LaunchAttitude
@@ -134,10 +135,10 @@ def flight_inertial(frames: FrameSet, hop: HopResult, aim: Aim, body_at_rest: np
     turned by the same attitude error as "up" (the push is integrated in the IMU's world frame, which
     is tilted by the accelerometer's error; sensor misalignment, ~0.1 deg, is left out).
     """
-    sensed_from_true = body_at_rest @ aim.world_from_body_sensed.T  # world as the IMU knows it
-    up_world_as_sensed = sensed_from_true @ np.array([0.0, 0.0, 1.0])
-    liftoff_dir_as_sensed = sensed_from_true @ np.asarray(hop.launch_direction_actual, float)
-    up = {fr.name: fr.world_from_cam[:3, :3].T @ up_world_as_sensed for fr in frames.frames}
-    liftoff_dir = {fr.name: fr.world_from_cam[:3, :3].T @ liftoff_dir_as_sensed for fr in frames.frames}
+    sensed_from_true = matmul(body_at_rest, aim.world_from_body_sensed.T)  # world as the IMU knows it
+    up_world_as_sensed = matmul(sensed_from_true, np.array([0.0, 0.0, 1.0]))
+    liftoff_dir_as_sensed = matmul(sensed_from_true, np.asarray(hop.launch_direction_actual, float))
+    up = {fr.name: matmul(fr.world_from_cam[:3, :3].T, up_world_as_sensed) for fr in frames.frames}
+    liftoff_dir = {fr.name: matmul(fr.world_from_cam[:3, :3].T, liftoff_dir_as_sensed) for fr in frames.frames}
     return FlightInertial(up, float(hop.liftoff_time_s), float(hop.speed_actual) * (1.0 + speed_error_frac),
                           liftoff_dir, liftoff_dir_as_sensed)

@@ -20,6 +20,7 @@ from hopsim.mission.execute import Execution, MissionWorld, build_mission_world,
 from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import PerceivedHop, perceive_hop
+from hopsim.numerics import norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, Planner, PlanResult
 from hopsim.planning.factory import make_planner
@@ -61,7 +62,7 @@ class GoalAwarePlanners:
 
     def for_goal(self, position: np.ndarray, goal: np.ndarray) -> Planner:
         pc = self.cfg.planner
-        dist = float(np.linalg.norm(goal - position[:2]))
+        dist = norm(goal - position[:2])
         if dist >= pc.d_max_m:
             return self.base
         d_max = round(max(dist, pc.d_min_m + 0.5), 1)  # 0.1 m steps keep the cache small
@@ -123,7 +124,7 @@ def _hop_line(h: dict[str, Any], goal: np.ndarray) -> str:
     rest = np.asarray(h["rest_true"])
     return (f"hop {h['index']:2d} [{h['planner_used']:>10s}] heading {h['heading_deg']:7.1f} deg  "
             f"v {h['speed_commanded']:.2f}->{h['speed_actual']:.2f} m/s  rest ({rest[0]:6.2f}, {rest[1]:6.2f}, "
-            f"{rest[2]:5.2f})  {np.linalg.norm(rest[:2] - goal):5.1f} m to goal  {h['outcome']}")
+            f"{rest[2]:5.2f})  {norm(rest[:2] - goal):5.1f} m to goal  {h['outcome']}")
 
 
 @dataclass
@@ -243,7 +244,7 @@ def _execute_hop(m: _Mission, state: MissionState, index: int, plan: PlanResult,
 
 def _judge(m: _Mission, ex: Execution, perceived: PerceivedHop | None) -> str | None:
     """After a hop that landed: the goal is judged on the truth, whatever the rover now believes."""
-    if np.linalg.norm(ex.hop.rest_true[:2] - m.goal) <= m.cfg.goal.radius_m:
+    if norm(ex.hop.rest_true[:2] - m.goal) <= m.cfg.goal.radius_m:
         return REACHED_GOAL
     if perceived is None or perceived.result.status != "ok":
         return PERCEPTION_FAILED
@@ -274,8 +275,8 @@ def _mission_record(m: _Mission, state: MissionState, start_true: np.ndarray, wa
         code_version=code_version(),  # source + data hash: the regression suite reuses results only of its own
         status=state.status, scenario=cfg.name, planner=cfg.planner.name, perception=cfg.perception.mode,
         seed=cfg.seed, terrain_key=m.mw.terrain.cache_key, goal=goal, goal_radius_m=cfg.goal.radius_m,
-        start=start_true, final_position=final, final_distance_to_goal=float(np.linalg.norm(final[:2] - goal)),
-        progress_m=float(np.linalg.norm(start_true[:2] - goal) - np.linalg.norm(final[:2] - goal)),
+        start=start_true, final_position=final, final_distance_to_goal=norm(final[:2] - goal),
+        progress_m=norm(start_true[:2] - goal) - norm(final[:2] - goal),
         n_hops=len(state.hops), wall_time_s=wall_time_s, hops=state.hops,
     )
 

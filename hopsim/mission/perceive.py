@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from hopsim.mission.noise import HopNoise
+from hopsim.numerics import norm
 from hopsim.perception.oracle import perceive_oracle
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
@@ -58,7 +59,7 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
             return PerceivedHop(res, state.estimate, {"status": res.status, "reason": res.reason})
         estimate = res.landing_estimate + noise.position_error_m
         metrics = dict(res.metrics)
-        metrics["position_error_m"] = float(np.linalg.norm(estimate - hop.rest_true))
+        metrics["position_error_m"] = norm(estimate - hop.rest_true)
         # perceive_oracle anchors the exact cloud on the launch estimate it was handed.
         offset = np.asarray(state.estimate, float) - np.asarray(hop.start_true, float)
         metrics["cloud_frame_offset"] = offset.tolist()
@@ -100,9 +101,9 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
         return PerceivedHop(res, state.estimate, metrics)
     estimate = np.asarray(res.landing_estimate, float)
     launch_corrected = np.asarray(res.metrics.get("launch_corrected", state.estimate), float)
-    metrics["launch_error_before_icp_m"] = float(np.linalg.norm(state.estimate - hop.start_true))
-    metrics["launch_error_after_icp_m"] = float(np.linalg.norm(launch_corrected - hop.start_true))
-    metrics["position_error_m"] = float(np.linalg.norm(estimate - hop.rest_true))
+    metrics["launch_error_before_icp_m"] = norm(state.estimate - hop.start_true)
+    metrics["launch_error_after_icp_m"] = norm(launch_corrected - hop.start_true)
+    metrics["position_error_m"] = norm(estimate - hop.rest_true)
     # The pipeline is translation-equivariant (the cloud is anchored on the launch estimate), so the
     # estimate the rover would have without ICP is the sum of these displacements: the benchmark
     # compares it with the corrected one on the very same hops.

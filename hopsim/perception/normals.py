@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from hopsim.numerics import dot, sym3_eigh
+
 # Fixed-radix voxel keys: 21 bits per axis around the origin (|coordinate| < 2^20 cells: 52 km at 5 cm),
 # so no pass over the whole cloud for its bounds; the keys order voxels lexicographically by (x, y, z)
 # exactly as a bounds-based mixed radix would.
@@ -97,9 +99,9 @@ def estimate_normals(points: np.ndarray, radius_m: float, up: np.ndarray | None 
     cov = np.empty((m, 3, 3))
     for j, (a, b) in enumerate(_PAIRS):
         cov[:, a, b] = cov[:, b, a] = acc[:, 4 + j] / count - mean[:, a] * mean[:, b]
-    _, vecs = np.linalg.eigh(cov)
+    _, vecs = sym3_eigh(cov)
     cell_normals = vecs[:, :, 0]
-    cell_normals *= np.where(cell_normals @ up < 0, -1.0, 1.0)[:, None]
+    cell_normals *= np.where(dot(cell_normals, up) < 0, -1.0, 1.0)[:, None]
     # Too few neighbours for a plane: up-facing would claim "flat"; mark the cell horizontal-normal (unsafe).
     cell_normals[count < 3] = np.array([1.0, 0.0, 0.0])
     return cell_normals[inverse]

@@ -13,6 +13,7 @@ import time
 
 import numpy as np
 
+from hopsim.numerics import transform_points
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig
 from hopsim.perception.normals import estimate_normals, voxel_downsample
@@ -34,7 +35,7 @@ def backproject(depth: np.ndarray, image: np.ndarray | None, K: np.ndarray, worl
     vs, us = vs[ok], us[ok]
     u, v, z = us.astype(float), vs.astype(float), z[ok].astype(float)
     cam = np.stack([(u - K[0, 2]) / K[0, 0] * z, (v - K[1, 2]) / K[1, 1] * z, z], axis=1)
-    pts = cam @ world_from_cam[:3, :3].T + world_from_cam[:3, 3]
+    pts = transform_points(cam, world_from_cam[:3, :3], world_from_cam[:3, 3])
     if image is None:
         return pts, None
     ih, iw = image.shape[:2]
@@ -71,8 +72,8 @@ def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: n
     c, s = np.cos(yaw_offset_rad), np.sin(yaw_offset_rad)
     Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     start, est = np.asarray(start_true, float), np.asarray(launch_estimate, float)
-    cloud = PointCloud((points - start) @ Rz.T + est, normals @ Rz.T, colors)
-    landing = (np.asarray(rest_true, float) - start) @ Rz.T + est
+    cloud = PointCloud(transform_points(points - start, Rz, est), transform_points(normals, Rz), colors)
+    landing = transform_points(np.asarray(rest_true, float) - start, Rz, est)
     return PerceptionResult(
         "ok", cloud, landing,
         metrics={"n_points": len(cloud), "n_frames": len(with_depth)},

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopsim.numerics import matmul, norm
+
 MONOTONE_MARGIN_DEG = 5.0
 N_HEADINGS = 1440  # 0.25° steps: the interpolation error is far below the turn tolerance
 
@@ -36,7 +38,7 @@ class LaunchAttitude:
 
     @staticmethod
     def from_up(up_world: np.ndarray, theta_body_rad: float) -> LaunchAttitude:
-        n = np.asarray(up_world, float) / np.linalg.norm(up_world)
+        n = np.asarray(up_world, float) / norm(up_world)
         # the azimuth turns monotonically with the heading only while the tilt stays below 90° - Θ
         max_tilt = np.pi / 2 - theta_body_rad - np.deg2rad(MONOTONE_MARGIN_DEG)
         if n[2] < np.cos(max_tilt):
@@ -77,7 +79,7 @@ class LaunchAttitude:
 
 def launch_direction(world_from_body: np.ndarray, theta_body_rad: float) -> np.ndarray:
     """World direction of the body-fixed launch axis (body x-z plane at elevation Θ)."""
-    return np.asarray(world_from_body, float) @ np.array([np.cos(theta_body_rad), 0.0, np.sin(theta_body_rad)])
+    return matmul(world_from_body, np.array([np.cos(theta_body_rad), 0.0, np.sin(theta_body_rad)]))
 
 
 def azimuth_elevation(direction: np.ndarray) -> tuple[float, float]:

@@ -14,6 +14,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hopsim.numerics import dot, smallest_principal_axis
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import MapGeometry
@@ -91,9 +92,8 @@ def fit_ground_plane(points: np.ndarray, *, inlier_m: float, iterations: int, sa
     normal, offset = nrm[best], float(offs[best])
     if inl.shape[0] >= 3:
         centroid = inl.mean(axis=0)
-        _, _, vt = np.linalg.svd(inl - centroid, full_matrices=False)
-        normal = vt[-1]
-        offset = -float(normal @ centroid)
+        normal = smallest_principal_axis(inl)
+        offset = -float(dot(normal, centroid))
     if normal[2] < 0:
         normal, offset = -normal, -offset
     return PlaneFit(normal, offset, best_count, m)

@@ -10,6 +10,7 @@ from typing import Any
 
 import numpy as np
 
+from hopsim.numerics import dot
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.clearance import flight_clearance
@@ -134,7 +135,7 @@ class ImagePlanner:
         result.rest_major_m = float(ef.rest_major_m[i])
         result.rest_minor_m = float(ef.rest_minor_m[i])
         f = geom.forward  # deviation: + = counter-clockwise of the goal direction
-        dev = np.degrees(np.arctan2(f[0] * delta[1] - f[1] * delta[0], f @ delta))
+        dev = np.degrees(np.arctan2(f[0] * delta[1] - f[1] * delta[0], dot(f, delta)))
         extras.update({
             "target_pixel": [int(r), int(c)], "distance_m": float(np.hypot(*delta)),
             "deviation_deg": float(dev), "h_m": float(ef.h_m[i]), "score": float(sel.score[r, c]),

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from hopsim.numerics import dot
 from hopsim.planning.base import PlanResult
 from hopsim.records.schema import to_jsonable
 
@@ -33,7 +34,7 @@ def plan_record(result: PlanResult, position: np.ndarray, goal: np.ndarray,
         pos, tgt = np.asarray(position, float), np.asarray(result.target, float)
         delta = tgt[:2] - pos[:2]
         fwd = np.asarray(goal[:2], float) - pos[:2]
-        dev = np.degrees(np.arctan2(fwd[0] * delta[1] - fwd[1] * delta[0], fwd @ delta))
+        dev = np.degrees(np.arctan2(fwd[0] * delta[1] - fwd[1] * delta[0], dot(fwd, delta)))
         rec.update({
             "target": [float(v) for v in tgt],
             "distance_m": float(np.hypot(*delta)),

@@ -25,6 +25,7 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 
+from hopsim.numerics import exp, log
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import PolarGrids
 
@@ -41,7 +42,7 @@ def distance_map(polar: PolarGrids, d_min: float, d_max: float, g_dist: float) -
     """Eq. (5) in the annulus, 0 outside it (not yet normalised)."""
     d = polar.dist_m
     ring = (d >= d_min) & (d <= d_max)
-    return np.where(ring, 1.0 - np.exp(-g_dist * (d - d_min) / (d_max - d_min)), 0.0)
+    return np.where(ring, 1.0 - exp(-g_dist * (d - d_min) / (d_max - d_min)), 0.0)
 
 
 def safety_image(safe: np.ndarray) -> np.ndarray:
@@ -99,15 +100,21 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
             elif f"wlog_{name}" in static:  # precomputed for the hop-independent maps
                 log_terms[name] = static[f"wlog_{name}"]
             else:
-                log_terms[name] = np.float32(weights[name]) * np.log(maps[name])
+                log_terms[name] = _weighted_log(weights[name], maps[name])
     # The geometric mean only on safe pixels: elsewhere the score is 0 by definition.
     score = np.zeros(safe.shape, np.float32)
-    score[safe] = np.exp(sum(t[safe] for t in log_terms.values()))
+    score[safe] = exp(sum(t[safe].astype(np.float64) for t in log_terms.values())).astype(np.float32)
     flat_idx = int(np.argmax(score))  # first maximum in row-major order: deterministic ties
     pixel = None
     if score.flat[flat_idx] > 0:
         pixel = divmod(flat_idx, safe.shape[1])
     return Selection(maps, log_terms, score, pixel)
+
+
+def _weighted_log(weight: float, term: np.ndarray) -> np.ndarray:
+    """w·log t as float32, computed in float64 by :func:`hopsim.numerics.log`: numpy's float32 log is
+    dispatched by processor (AVX2 and baseline results differ in the last bit, which moved the score)."""
+    return (weight * log(term.astype(np.float64))).astype(np.float32)
 
 
 def _weights(cfg: PlannerConfig) -> dict[str, float]:
@@ -123,6 +130,5 @@ def static_terms(polar: PolarGrids, cfg: PlannerConfig) -> dict[str, np.ndarray]
            "distance": _normalise(distance_map(polar, cfg.d_min_m, cfg.d_max_m, cfg.g_dist))}
     weights = _weights(cfg)
     with np.errstate(divide="ignore"):
-        out.update({f"wlog_{k}": np.float32(weights[k]) * np.log(out[k])
-                    for k in ("angular", "distance") if weights[k] > 0})
+        out.update({f"wlog_{k}": _weighted_log(weights[k], out[k]) for k in ("angular", "distance") if weights[k] > 0})
     return out

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hopsim.numerics import matmul
 from hopsim.render.config import CameraConfig
 from hopsim.render.frames import Frame, FrameSet, PinholeIntrinsics
 from hopsim.robot.constants import CAMERA
@@ -19,7 +20,7 @@ def camera_pose_world(model: mujoco.MjModel, data: mujoco.MjData, camera: str = 
     """4x4 world_from_cam of a named camera in the OpenCV convention (valid after mj_forward)."""
     cid = model.camera(camera).id
     T = np.eye(4)
-    T[:3, :3] = data.cam_xmat[cid].reshape(3, 3) @ _CV_FROM_MJ
+    T[:3, :3] = matmul(data.cam_xmat[cid].reshape(3, 3), _CV_FROM_MJ)
     T[:3, 3] = data.cam_xpos[cid]
     return T
 

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopsim.numerics import dot
+
 
 @dataclass(frozen=True)
 class FixedGeometry:
@@ -69,7 +71,7 @@ def launch_layout(
     d = body_direction(theta_rad, d_elev_rad, d_azim_rad)
     el = theta_rad + d_elev_rad
     up = np.array([-np.sin(el) * np.cos(d_azim_rad), -np.sin(el) * np.sin(d_azim_rad), np.cos(el)])
-    cog = q + np.dot(-q, d) * d + trim_m * up  # nearest point of the new axis to the nominal CoG, trimmed
+    cog = q + dot(-q, d) * d + trim_m * up  # nearest point of the new axis to the nominal CoG, trimmed
     # The joint anchor (foot origin) sits at Q on the line: MuJoCo applies the slide force along a line
     # through the child's origin, and an anchor off the line makes the spring pitch the shell at release.
     foot_com = q

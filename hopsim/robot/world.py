@@ -12,6 +12,7 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
+from hopsim.numerics import matmul, rigid_inverse
 from hopsim.paths import data_dir
 from hopsim.render.config import CameraConfig
 from hopsim.robot import cache as world_cache
@@ -334,4 +335,4 @@ def cog_pose_world(world: World) -> np.ndarray:
 
 def cog_from_cam(world: World) -> np.ndarray:
     """4×4 camera pose (OpenCV convention) in the CoG frame; constant while the foot is latched."""
-    return np.linalg.inv(cog_pose_world(world)) @ camera_pose_world(world)
+    return matmul(rigid_inverse(cog_pose_world(world)), camera_pose_world(world))

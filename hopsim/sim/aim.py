@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopsim.numerics import dot, matmul
 from hopsim.planning.ballistics import launch_speed
 from hopsim.planning.launch_geometry import LaunchAttitude, azimuth_elevation, launch_direction
 from hopsim.robot.world import World
@@ -62,7 +63,7 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
     # The wheel pivots the rover about its foot, so the CoG moves a few cm as it turns: dead-reckon it
     # from the foot's place (fixed on the ground) and the sensed attitude before and after.
     foot_from_cog = world.layout.contact - world.layout.cog  # body frame
-    foot = np.asarray(position_est, float) + estimator.attitude_at_rest(world) @ foot_from_cog
+    foot = np.asarray(position_est, float) + matmul(estimator.attitude_at_rest(world), foot_from_cog)
     delta = np.asarray(target[:2], float) - np.asarray(position_est[:2], float)
     distance, azimuth = float(np.hypot(*delta)), float(np.arctan2(delta[1], delta[0]))
     tol = np.deg2rad(world.physics.aim_tolerance_deg)
@@ -82,7 +83,7 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
     else:
         R = estimator.attitude_at_rest(world)
         az, el = azimuth_elevation(launch_direction(R, world.theta_rad))
-    position_est = foot - R @ foot_from_cog
+    position_est = foot - matmul(R, foot_from_cog)
     h = float(position_est[2]) - standing_cog_height_m - float(target[2])
     # any residual azimuth error cannot be removed without turning again; the along-range distance
     # to the target is what the speed can still serve
@@ -95,8 +96,8 @@ def aim_and_turn(world: World, estimator: AttitudeEstimator, position_est: np.nd
     for _ in range(2):  # the flight starts where the push leaves the CoG (calibration), not at rest
         if not np.isfinite(v):
             break
-        off = R @ cal.liftoff_offset_body(cal.compression_for_speed(v))
-        v = float(launch_speed(along - float(off[:2] @ u), el, world.gravity_mps2, h + float(off[2])))
+        off = matmul(R, cal.liftoff_offset_body(cal.compression_for_speed(v)))
+        v = float(launch_speed(along - float(dot(off[:2], u)), el, world.gravity_mps2, h + float(off[2])))
     reachable = bool(np.isfinite(v) and v <= max_speed_mps)
     if not np.isfinite(v):  # below the ascending branch's reach: hop as far as the flat range allows
         v = float(launch_speed(distance, el, world.gravity_mps2, 0.0))

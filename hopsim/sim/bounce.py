@@ -19,6 +19,7 @@ import mujoco
 import numpy as np
 
 from hopsim.atomic import atomic_file
+from hopsim.numerics import dot
 from hopsim.planning.bounce import BounceModel
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
@@ -107,7 +108,7 @@ def measure_bounce_model(rover: RoverConfig, physics: PhysicsConfig, gravity_mps
                     continue
                 u = np.array([np.cos(psi), np.sin(psi)])
                 dlt = res[2:] - res[:2]
-                along.append(float(dlt @ u))
+                along.append(float(dot(dlt, u)))
                 across.append(float(-dlt[0] * u[1] + dlt[1] * u[0]))
             mean_a[i, j] = np.mean(along) if along else 0.0
             std_a[i, j] = np.std(along) if along else 0.0

@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from hopsim.atomic import atomic_file
+from hopsim.numerics import dot, line_fit_slope, matmul, norm
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.world import HOPPER_XML, World, build_world
@@ -72,7 +73,7 @@ class Calibration:
     @property
     def mean_slope(self) -> float:
         """dv/dc (1/s) of a straight-line fit over the whole table (the curve is nearly linear)."""
-        return float(np.polyfit(self.compressions, self.speeds, 1)[0])
+        return line_fit_slope(self.compressions, self.speeds)
 
     @property
     def max_speed(self) -> float:
@@ -120,13 +121,13 @@ def measure_calibration(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2
         place_rover(world, 0.0, 0.0, 0.0)
         rest = world.cog_position()
         lo = push(world, c, arm(world, c, NO_ERRORS, trim))
-        return lo.velocity, float((body_rotation(world).T @ body_angular_velocity(world))[1]), lo.cog - rest
+        return lo.velocity, float(matmul(body_rotation(world).T, body_angular_velocity(world))[1]), lo.cog - rest
 
     for c in cs:
         place_rover(world, 0.0, 0.0, 0.0)
         i_pitch = _pitch_inertia(world)
         v, w0, _ = launch(float(c), 0.0)
-        speed = float(np.linalg.norm(v))
+        speed = norm(v)
         speeds.append(speed)
         elev.append(float(np.degrees(np.arctan2(v[2], np.hypot(v[0], v[1])))))
         # first guess from the angular impulse J·trim = I ω, then one secant step on the measured rate
@@ -150,10 +151,10 @@ def _pitch_inertia(world: World) -> float:
         if m.body_rootid[b] != world.ids.rover_body:
             continue
         R = d.ximat[b].reshape(3, 3)
-        a_local = R.T @ axis
+        a_local = matmul(R.T, axis)
         r = d.xipos[b] - com
-        r_perp = r - np.dot(r, axis) * axis
-        total += float(a_local @ (m.body_inertia[b] * a_local)) + m.body_mass[b] * float(r_perp @ r_perp)
+        r_perp = r - dot(r, axis) * axis
+        total += float(dot(a_local, m.body_inertia[b] * a_local)) + m.body_mass[b] * float(dot(r_perp, r_perp))
     return total
 
 

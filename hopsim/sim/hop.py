@@ -13,6 +13,7 @@ from dataclasses import dataclass, field
 import mujoco
 import numpy as np
 
+from hopsim.numerics import matmul, norm
 from hopsim.robot.world import World, cog_from_cam
 from hopsim.sim import outcomes
 from hopsim.sim import readouts as ro
@@ -110,7 +111,7 @@ class _RockContacts:
             return
         R = d.xmat[ids.rover_body].reshape(3, 3)
         origin = d.xpos[ids.rover_body]
-        w = R @ self.v_prev[3:6]  # the free joint's angular velocity is body-local
+        w = matmul(R, self.v_prev[3:6])  # the free joint's angular velocity is body-local
         p = d.contact.pos[hit[face]]
         v_point = self.v_prev[:3] + np.cross(w, p - origin)
         speed = float(np.max(np.abs(np.sum(v_point * normals[face], axis=1))))
@@ -128,7 +129,7 @@ def _support(world: World) -> tuple[bool, float]:
     on_rock = any(int(a) in ids.rock_geoms or int(b) in ids.rock_geoms for a, b in zip(g1, g2, strict=True))
     normal = d.contact.frame[:n, :3] * np.sign(d.contact.frame[:n, 2:3] + 1e-12)  # orient all upwards
     m = normal.mean(axis=0)
-    return on_rock, float(np.degrees(np.arccos(np.clip(m[2] / np.linalg.norm(m), -1.0, 1.0))))
+    return on_rock, float(np.degrees(np.arccos(np.clip(m[2] / norm(m), -1.0, 1.0))))
 
 
 @dataclass(frozen=True)
@@ -243,7 +244,7 @@ def _fly(run: _Run, frame_interval_s: float, on_frame: Callable[[int, float], No
         n = FLIGHT_CHUNK
         if on_frame is not None:
             n = min(n, max(1, round((n_frames * frame_interval_s - t) / dt)))
-        speed = float(np.linalg.norm(qvel[q0v : q0v + 3]))
+        speed = norm(qvel[q0v : q0v + 3])
         if n > 1 and ro.clear_of_ground(world, qpos[q0 : q0 + 3], speed * n * dt):
             m.opt.disableflags = flags | no_contact
             mujoco.mj_step(m, d, nstep=n)
@@ -305,7 +306,7 @@ def _rest(world: World, out_of_bounds: bool, ground_slope_deg: Callable[[np.ndar
 def _result(launch: _Launch, run: _Run, rest: _Rest, speed_mps: float, outcome: str, launched: bool) -> HopResult:
     lo = launch.liftoff
     v = lo.velocity
-    speed = float(np.linalg.norm(v))
+    speed = norm(v)
     return HopResult(
         start_true=launch.start,
         heading_actual_rad=float(np.arctan2(v[1], v[0])),
@@ -364,7 +365,7 @@ def execute_hop(
     _settle(run)
     rest = _rest(world, run.out_of_bounds, ground_slope_deg)
     lo = launch.liftoff
-    launched = bool(lo.ok and float(np.linalg.norm(lo.velocity)) >= STUCK_SPEED_FRACTION * speed_mps)
+    launched = bool(lo.ok and norm(lo.velocity) >= STUCK_SPEED_FRACTION * speed_mps)
     outcome = outcomes.classify(
         physics_error=run.physics_error, out_of_bounds=run.out_of_bounds, time_limit=run.time_limit,
         stuck=not launched, collision=run.rocks.worst_speed > p.rock_impact_speed_mps,

@@ -10,6 +10,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from hopsim.numerics import matmul
 from hopsim.robot.world import World
 from hopsim.terrain.types import Terrain
 
@@ -29,7 +30,7 @@ def body_rotation(world: World) -> np.ndarray:
 def body_angular_velocity(world: World) -> np.ndarray:
     """Angular velocity of the shell in the world frame, rad/s (free joint's qvel is body-local)."""
     dof = world.ids.free_dof
-    return body_rotation(world) @ world.data.qvel[dof + 3 : dof + 6]
+    return matmul(body_rotation(world), world.data.qvel[dof + 3 : dof + 6])
 
 
 def tilt_deg(world: World) -> float:

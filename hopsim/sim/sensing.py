@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hopsim.numerics import dot, matmul, norm
 from hopsim.robot import constants as names
 from hopsim.robot.world import World
 from hopsim.sim import readouts as ro
@@ -31,9 +32,9 @@ def accelerometer_up(world: World) -> np.ndarray:
     a = d.sensordata[m.sensor_adr[sid] : m.sensor_adr[sid] + 3].astype(float)
     site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, names.IMU_SITE)
     # the accelerometer reads in its site frame; express it in the rover body frame
-    body_from_site = world.data.xmat[world.ids.rover_body].reshape(3, 3).T @ d.site_xmat[site].reshape(3, 3)
-    up = body_from_site @ a
-    return up / np.linalg.norm(up)
+    body_from_site = matmul(world.data.xmat[world.ids.rover_body].reshape(3, 3).T, d.site_xmat[site].reshape(3, 3))
+    up = matmul(body_from_site, a)
+    return up / norm(up)
 
 
 def rotation_from_up_and_heading(up_body: np.ndarray, heading_rad: float) -> np.ndarray:
@@ -42,20 +43,20 @@ def rotation_from_up_and_heading(up_body: np.ndarray, heading_rad: float) -> np.
     The minimal rotation taking ``up_body`` to world z fixes roll and pitch; a rotation about world z
     then puts the horizontal projection of body x on the heading.
     """
-    u = np.asarray(up_body, float) / np.linalg.norm(up_body)
+    u = np.asarray(up_body, float) / norm(up_body)
     z = np.array([0.0, 0.0, 1.0])
     axis = np.cross(u, z)
-    s, c = np.linalg.norm(axis), float(u @ z)
+    s, c = norm(axis), float(dot(u, z))
     if s < 1e-12:
         tilt = np.eye(3) if c > 0 else np.diag([1.0, -1.0, -1.0])
     else:
         k = axis / s
         K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        tilt = np.eye(3) + s * K + (1 - c) * K @ K
+        tilt = np.eye(3) + s * K + (1 - c) * matmul(K, K)
     x = tilt[:, 0]
     psi = heading_rad - np.arctan2(x[1], x[0])
     cz, sz = np.cos(psi), np.sin(psi)
-    return np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]]) @ tilt
+    return matmul(np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]]), tilt)
 
 
 @dataclass
@@ -109,4 +110,4 @@ class AttitudeEstimator:
         e = self.rng.normal(size=2) * self.tilt_sigma_rad  # small rotation about body x and y
         ex = np.array([[1, 0, 0], [0, np.cos(e[0]), -np.sin(e[0])], [0, np.sin(e[0]), np.cos(e[0])]])
         ey = np.array([[np.cos(e[1]), 0, np.sin(e[1])], [0, 1, 0], [-np.sin(e[1]), 0, np.cos(e[1])]])
-        return rotation_from_up_and_heading(ex @ ey @ up, self.yaw_est_rad)
+        return rotation_from_up_and_heading(matmul(matmul(ex, ey), up), self.yaw_est_rad)

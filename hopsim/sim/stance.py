@@ -8,6 +8,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hopsim.numerics import norm, plane_through_3_points, transform_points
 from hopsim.robot import constants as names
 from hopsim.robot.world import World
 from hopsim.sim import readouts as ro
@@ -27,10 +28,10 @@ WHEEL_YAW_SIGN = -1.0
 
 def _yaw_quat(heading: float, normal: np.ndarray) -> np.ndarray:
     """Orientation with body z along ``normal`` and body x as close as possible to ``heading``."""
-    z = normal / np.linalg.norm(normal)
+    z = normal / norm(normal)
     # body x: azimuth ``heading`` (of its horizontal projection, as readouts.heading_rad) in the plane ⟂ z
     x = np.array([np.cos(heading), np.sin(heading), -(np.cos(heading) * z[0] + np.sin(heading) * z[1]) / z[2]])
-    x /= np.linalg.norm(x)
+    x /= norm(x)
     y = np.cross(z, x)
     q = np.zeros(4)
     mujoco.mju_mat2Quat(q, np.column_stack([x, y, z]).ravel())
@@ -65,12 +66,13 @@ def place_rover(world: World, x: float, y: float, heading_rad: float) -> None:
     xyz = np.array([[x + p[0], y + p[1], ro.surface_height_ray(world, x + p[0], y + p[1])] for p in pts])
     if not np.isfinite(xyz[:, 2]).all():
         xyz[:, 2] = ro.terrain_height(world.terrain, x, y)
-    A = np.column_stack([xyz[:, 0] - x, xyz[:, 1] - y, np.ones(len(xyz))])
-    (gx, gy, _), *_ = np.linalg.lstsq(A, xyz[:, 2], rcond=None)
+    gx, gy, _ = plane_through_3_points(xyz - [x, y, 0.0])  # the ground plane under the three supports
+    if not (np.isfinite(gx) and np.isfinite(gy)):
+        gx, gy = 0.0, 0.0
     quat = _yaw_quat(heading_rad, np.array([-gx, -gy, 1.0]))
     R = np.zeros(9)
     mujoco.mju_quat2Mat(R, quat)
-    offsets = supports @ R.reshape(3, 3).T
+    offsets = transform_points(supports, R.reshape(3, 3))
     # lift so that the lowest support clears the ground by PLACE_GAP_M
     z = float(np.max(xyz[:, 2] - offsets[:, 2])) + PLACE_GAP_M
     d.qpos[q0 : q0 + 3] = [x, y, z]

@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 from scipy.spatial import ConvexHull
 
+from hopsim.numerics import dot
 from hopsim.terrain.types import Rock, Terrain
 
 _NO_ROCK = -np.inf
@@ -164,8 +165,8 @@ def _disc_plane_normal(height, x: np.ndarray, y: np.ndarray, footprint_m: float)
     y = np.asarray(y, dtype=np.float64)
     dx, dy = _disc_pattern(footprint_m / 2)
     z = height(x[..., None] + dx, y[..., None] + dy)
-    a = z @ dx / np.sum(dx * dx)  # dz/dx
-    b = z @ dy / np.sum(dy * dy)
+    a = dot(z, dx) / np.sum(dx * dx)  # dz/dx
+    b = dot(z, dy) / np.sum(dy * dy)
     n = np.stack([-a, -b, np.ones_like(a)], axis=-1)
     return n / np.linalg.norm(n, axis=-1, keepdims=True)
 

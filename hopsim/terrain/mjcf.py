@@ -5,6 +5,7 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from hopsim.numerics import matmul
 from hopsim.robot import constants
 from hopsim.sim import mjlog
 from hopsim.terrain.noise import STREAM_ROCK_TEXTURE, stream
@@ -35,7 +36,7 @@ def _rock_texcoords(local: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Planar texture coordinates along two random axes, so every rock shows grain at some scale."""
     axes = rng.standard_normal((2, 3))
     axes /= np.linalg.norm(axes, axis=1, keepdims=True)
-    return (local @ axes.T) / ROCK_TEXTURE_SCALE_M + rng.random(2)
+    return matmul(local, axes.T) / ROCK_TEXTURE_SCALE_M + rng.random(2)
 
 
 def add_terrain_to_spec(

@@ -7,7 +7,9 @@ from functools import lru_cache
 
 import numpy as np
 import trimesh
+from scipy.spatial import ConvexHull
 
+from hopsim.numerics import dot, matmul, norm, norms
 from hopsim.terrain.config import RockConfig
 from hopsim.terrain.types import Rock
 
@@ -35,11 +37,36 @@ def expected_mean_radius(cfg: RockConfig) -> float:
 
 @lru_cache(maxsize=1)
 def _unit_sphere() -> np.ndarray:
-    return np.asarray(trimesh.creation.icosphere(subdivisions=2).vertices, dtype=np.float64)
+    """The vertices of trimesh's 2-fold subdivided icosphere, pushed out to radius 1 by fixed-order sums.
+
+    ``trimesh.creation.icosphere`` normalises with ``np.dot`` (BLAS), so its vertices differed in the
+    last bit between OpenBLAS kernels; the topology (integers) and the midpoints (means) are exact."""
+    ico = trimesh.creation.icosahedron()
+    vertices, faces = np.asarray(ico.vertices, np.float64), np.asarray(ico.faces)
+    for _ in range(2):
+        vertices, faces = trimesh.remesh.subdivide(vertices, faces)
+        scalar = norms(vertices)
+        vertices = vertices + vertices / scalar[:, None] * (1.0 - scalar)[:, None]
+    return vertices
+
+
+def _convex_hull(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, outward-wound triangles) of the convex hull of points (N, 3).
+
+    Qhull (scipy) gives the facets and their outward planes; each triangle is wound so that its normal
+    points along its plane's (trimesh's ``convex_hull`` did the same through BLAS products)."""
+    hull = ConvexHull(points)
+    tri = hull.simplices.copy()
+    p = points[tri]
+    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    flip = dot(normal, hull.equations[:, :3]) < 0.0
+    tri[flip] = tri[flip][:, ::-1]
+    used, faces = np.unique(tri, return_inverse=True)
+    return np.array(points[used], dtype=np.float64), faces.reshape(-1, 3).astype(np.int64)
 
 
 def _quat_matrix(q: np.ndarray) -> np.ndarray:
-    w, x, y, z = q / np.linalg.norm(q)
+    w, x, y, z = q / norm(q)
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
@@ -53,16 +80,16 @@ def _rock_shape(rng: np.random.Generator, radius: float, cfg: RockConfig) -> np.
     """Local vertices (centred near 0) of a noisy, flattened, randomly rotated sphere."""
     dirs = _unit_sphere()
     centres = rng.standard_normal((_N_BUMPS, 3))
-    centres /= np.linalg.norm(centres, axis=1, keepdims=True)
+    centres /= norms(centres)[:, None]
     weights = rng.uniform(-1.0, 1.0, _N_BUMPS)
     widths = rng.uniform(0.3, 0.8, _N_BUMPS)
-    bumps = np.exp((dirs @ centres.T - 1.0) / widths**2) @ weights
+    bumps = matmul(np.exp((matmul(dirs, centres.T) - 1.0) / widths**2), weights)
     bumps /= max(float(np.max(np.abs(bumps))), 1e-9)
     jitter = rng.uniform(-0.25, 0.25, len(dirs))  # facet-scale angularity
     r = radius * (1.0 + cfg.roughness * (bumps + jitter) / 1.25)
     axes = np.array([1.0, *(1.0 - cfg.flattening * rng.random(2))])
     pts = dirs * r[:, None] * axes
-    return pts @ _quat_matrix(rng.standard_normal(4)).T
+    return matmul(pts, _quat_matrix(rng.standard_normal(4)).T)
 
 
 def _rock_rgb(rng: np.random.Generator) -> tuple[float, float, float]:
@@ -90,21 +117,20 @@ def make_rocks(cfg: RockConfig, size_m: float, rng: np.random.Generator, ground:
         horizontal = float(np.max(np.hypot(local[:, 0], local[:, 1])))
         if np.hypot(*xy[i]) < cfg.start_clear_radius_m + horizontal:
             continue
-        hull = trimesh.convex.convex_hull(local)
-        verts = np.asarray(hull.vertices, dtype=np.float64)
+        verts, hull_faces = _convex_hull(local)
         verts[:, :2] += xy[i]
         g = ground(verts[:, 0], verts[:, 1])
         rel = verts[:, 2] - g
         extent = float(np.ptp(local[:, 2]))
         depth = min(cfg.burial_fraction * radii[i], 0.7 * extent)
         verts[:, 2] += -depth - float(np.min(rel))
-        tri = trimesh.Trimesh(verts, np.asarray(hull.faces), process=False)
+        tri = trimesh.Trimesh(verts, hull_faces, process=False)
         rocks.append(
             Rock(
                 center=np.asarray(tri.centroid, dtype=np.float64),
                 radius=float(radii[i]),
                 vertices=verts,
-                faces=np.asarray(hull.faces, dtype=np.int32),
+                faces=hull_faces.astype(np.int32),
                 rgb=rgb,
             )
         )

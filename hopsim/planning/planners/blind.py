@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from hopsim.numerics import norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.ballistics import launch_speed
 from hopsim.planning.base import PLANNERS, PlanContext, PlanResult
@@ -25,7 +26,7 @@ class BlindPlanner:
              attitude: LaunchAttitude | None = None, distance: float | None = None) -> PlanResult:
         delta = np.asarray(goal[:2], float) - np.asarray(position[:2], float)
         heading = float(np.arctan2(delta[1], delta[0]))
-        d = float(np.clip(np.linalg.norm(delta), self.cfg.d_min_m, self.cfg.d_max_m)) if distance is None else distance
+        d = float(np.clip(norm(delta), self.cfg.d_min_m, self.cfg.d_max_m)) if distance is None else distance
         g = self.ctx.gravity_mps2
         th = self.ctx.launch_angle_rad if attitude is None else float(attitude.elevation_for_azimuth(heading))
         v = float(launch_speed(d, th, g, 0.0))

@@ -1,0 +1,210 @@
+"""Small linear algebra whose bits do not depend on the machine's BLAS/LAPACK kernels.
+
+numpy hands ``@``, ``np.dot``, a 1-D ``np.linalg.norm`` and every ``np.linalg`` solver to OpenBLAS,
+which picks its kernels at run time from the processor (or from ``OPENBLAS_CORETYPE``): an FMA kernel
+rounds ``a·b + c`` once, an SSE3 one twice, and a multi-threaded one splits sums differently. The
+last-bit difference is harmless by itself, but contact dynamics amplify it: under
+``OPENBLAS_CORETYPE=Prescott`` the first, blind hop of a mission came to rest 0.6 m from where it
+rests under the default kernel (issue 28). Everything the simulated mission computes (terrain, rocks,
+world, calibration, aim, oracle perception, planning) therefore uses the helpers below instead.
+
+They are built only from numpy's element-wise ``+ - * /`` and ``sqrt`` (each exactly rounded by IEEE
+754, SIMD or not, and never fused into an FMA by numpy) and from ``np.sum`` reductions (numpy's own
+pairwise summation, compiled once into the wheel, not dispatched by processor). The products and sums
+run in a fixed order, so the result is the same on every x86-64 machine with the same numpy wheel.
+The matrices here are tiny (3×3, 4×4, N×3 by 3×3), so the loops cost nothing measurable.
+
+numpy's element-wise ``exp`` and ``log`` are dispatched by processor as well (float32: AVX2/FMA3 and
+AVX-512 versions that differ in the last bit from the baseline one; float64: AVX-512F versions), so
+:func:`exp` and :func:`log` below are polynomial forms made of the same exactly rounded operations.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+_LN2_HI, _LN2_LO = 6.93147180369123816490e-01, 1.90821492927058770002e-10  # ln 2 split (fdlibm): k·hi is exact
+_INV_LN2 = 1.44269504088896338700e00
+_SQRT_HALF = 0.70710678118654752440
+_LOG_COEFFS = tuple(1.0 / (2 * k + 1) for k in range(11))  # 2·atanh(s) = 2 Σ s^(2k+1)/(2k+1), |s| <= 0.172
+_EXP_COEFFS = tuple(1.0 / float(np.prod(np.arange(1, n + 1))) for n in range(14))  # Σ r^n/n!, |r| <= 0.347
+_JACOBI_SWEEPS = 8  # cyclic sweeps of a 3x3 symmetric Jacobi solve: converged to the last bit after ~4
+_PAIRS_3 = ((0, 1), (0, 2), (1, 2))
+
+
+def log(x: np.ndarray) -> np.ndarray:
+    """Natural log, float64, within ~2 ulp of libm: x = m·2^e with m in [√½, √2), log m = 2·atanh((m−1)/(m+1)).
+
+    0 gives −inf, a negative number or NaN gives NaN, +inf gives +inf (as ``np.log``, without warnings)."""
+    x = np.asarray(x, float)
+    m, e = np.frexp(x)  # exact: x = m·2^e, m in [0.5, 1)
+    low = m < _SQRT_HALF
+    m = np.where(low, m * 2.0, m)
+    e = np.where(low, e - 1, e).astype(float)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        s = (m - 1.0) / (m + 1.0)
+        s2 = s * s
+        p = np.full_like(s, _LOG_COEFFS[-1])
+        for c in _LOG_COEFFS[-2::-1]:
+            p = p * s2 + c
+        out = e * _LN2_HI + (2.0 * s * p + e * _LN2_LO)
+    out = np.where(x == 0.0, -np.inf, out)
+    out = np.where(np.isposinf(x), np.inf, out)
+    return np.where((x < 0.0) | np.isnan(x), np.nan, out)
+
+
+def exp(x: np.ndarray) -> np.ndarray:
+    """e^x, float64, within ~2 ulp of libm: x = k·ln2 + r, |r| <= ln2/2, a degree-13 Taylor sum, times 2^k
+    (``np.ldexp``, exact). −inf gives 0, +inf gives +inf, NaN gives NaN."""
+    x = np.asarray(x, float)
+    xc = np.clip(np.nan_to_num(x, nan=0.0), -1100.0, 1100.0)  # past ±745 the result is 0 or inf anyway
+    k = np.rint(xc * _INV_LN2)
+    r = (xc - k * _LN2_HI) - k * _LN2_LO
+    p = np.full_like(r, _EXP_COEFFS[-1])
+    for c in _EXP_COEFFS[-2::-1]:
+        p = p * r + c
+    with np.errstate(over="ignore", under="ignore"):
+        out = np.ldexp(p, k.astype(np.int64))
+    return np.where(np.isnan(x), np.nan, out)
+
+
+def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray | float:
+    """Σ_k a[..., k]·b[..., k] over the last axis, accumulated k = 0, 1, … (broadcasts).
+
+    A 1-D pair gives a float (like ``a @ b``); longer vectors (a grid of heights) are summed with
+    ``np.sum`` of the products, which is pairwise and fixed-order too.
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    n = max(a.shape[-1], b.shape[-1])
+    if n > 16:
+        out = np.sum(a * b, axis=-1)
+    else:
+        out = a[..., 0] * b[..., 0]
+        for k in range(1, n):
+            out = out + a[..., k] * b[..., k]
+    return float(out) if np.ndim(out) == 0 else out
+
+
+def norm(v: np.ndarray) -> float:
+    """Euclidean length of a vector (``np.linalg.norm(v)`` goes through BLAS ``ddot``)."""
+    v = np.asarray(v, float).ravel()
+    return float(np.sqrt(dot(v, v)))
+
+
+def norms(v: np.ndarray) -> np.ndarray:
+    """Euclidean length of each row of ``v`` (…, k) over its last axis."""
+    v = np.asarray(v, float)
+    return np.sqrt(dot(v, v))
+
+
+def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a @ b`` for small inner dimensions: (…, m, k) @ (…, k, n), (…, m, k) @ (k,), (k,) @ (k, n).
+
+    The sum over k runs in a fixed order; stacked operands broadcast as numpy's matmul does.
+    """
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    if b.ndim == 1:  # matrix (or stack) times vector
+        return np.asarray(dot(a, b))
+    if a.ndim == 1:  # row vector times matrix
+        out = a[0] * b[..., 0, :]
+        for k in range(1, a.shape[0]):
+            out = out + a[k] * b[..., k, :]
+        return out
+    if a.shape[-1] != b.shape[-2]:
+        raise ValueError(f"matmul: inner dimensions differ: {a.shape} @ {b.shape}")
+    out = a[..., :, 0:1] * b[..., 0:1, :]
+    for k in range(1, a.shape[-1]):
+        out = out + a[..., :, k : k + 1] * b[..., k : k + 1, :]
+    return out
+
+
+def transform_points(points: np.ndarray, rotation: np.ndarray, translation: np.ndarray | None = None) -> np.ndarray:
+    """``points @ rotation.T + translation``: each row of ``points`` (N, 3) rotated, then moved."""
+    out = matmul(np.asarray(points, float), np.asarray(rotation, float).T)
+    return out if translation is None else out + np.asarray(translation, float)
+
+
+def rigid_inverse(T: np.ndarray) -> np.ndarray:
+    """Inverse of a 4×4 rigid transform [R t; 0 1]: [Rᵀ −Rᵀt; 0 1] (exact for a rotation, no LU)."""
+    T = np.asarray(T, float)
+    out = np.eye(4)
+    Rt = T[:3, :3].T
+    out[:3, :3] = Rt
+    out[:3, 3] = -matmul(Rt, T[:3, 3])
+    return out
+
+
+def plane_through_3_points(points: np.ndarray) -> tuple[float, float, float]:
+    """(gx, gy, c) of z = gx·x + gy·y + c through three points (N, 3): the exactly determined least squares.
+
+    NaN when the three points are collinear in plan view (the caller falls back)."""
+    p = np.asarray(points, float)
+    n = np.cross(p[1] - p[0], p[2] - p[0])
+    if n[2] == 0.0:
+        return float("nan"), float("nan"), float("nan")
+    gx, gy = -n[0] / n[2], -n[1] / n[2]
+    return float(gx), float(gy), float(p[0, 2] - gx * p[0, 0] - gy * p[0, 1])
+
+
+def line_fit_slope(x: np.ndarray, y: np.ndarray) -> float:
+    """Least-squares slope of y on x (what ``np.polyfit(x, y, 1)[0]`` gives, without LAPACK)."""
+    x, y = np.asarray(x, float), np.asarray(y, float)
+    dx, dy = x - np.mean(x), y - np.mean(y)
+    return float(np.sum(dx * dy) / np.sum(dx * dx))
+
+
+def sym3_eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and eigenvectors (columns) of symmetric 3×3 matrices (…, 3, 3).
+
+    What ``np.linalg.eigh`` returns (LAPACK ``dsyevd``, kernel-dependent), by a fixed number of cyclic
+    Jacobi sweeps over the stack: only + − × ÷ √, so the bits are the machine's IEEE arithmetic alone.
+    Jacobi is at least as accurate as LAPACK's tridiagonal QR for the small eigenvalue a normal needs.
+    An eigenvector's sign is arbitrary (as LAPACK's).
+    """
+    A = np.array(a, dtype=float, copy=True)
+    V = np.broadcast_to(np.eye(3), A.shape).copy()
+    for _ in range(_JACOBI_SWEEPS):
+        for p, q in _PAIRS_3:
+            _jacobi_rotate(A, V, p, q)
+    w = np.stack([A[..., 0, 0], A[..., 1, 1], A[..., 2, 2]], axis=-1)
+    order = np.argsort(w, axis=-1, kind="stable")
+    w = np.take_along_axis(w, order, axis=-1)
+    V = np.take_along_axis(V, order[..., None, :], axis=-1)
+    return w, V
+
+
+def _jacobi_rotate(A: np.ndarray, V: np.ndarray, p: int, q: int) -> None:
+    """One Jacobi rotation zeroing A[p, q] in place: A ← JᵀAJ, V ← VJ (Golub & Van Loan, Alg. 8.5.1)."""
+    apq = A[..., p, q]
+    active = apq != 0.0
+    safe = np.where(active, apq, 1.0)
+    with np.errstate(over="ignore"):  # |theta| > 1e154 (a negligible A[p, q]): t = 0, no rotation
+        theta = (A[..., q, q] - A[..., p, p]) / (2.0 * safe)
+        t = np.where(theta >= 0.0, 1.0, -1.0) / (np.abs(theta) + np.sqrt(theta * theta + 1.0))
+    t = np.where(active & np.isfinite(theta), t, 0.0)
+    c = 1.0 / np.sqrt(t * t + 1.0)
+    s = t * c
+    c_, s_ = c[..., None], s[..., None]
+    for M in (A, V):  # columns: M J
+        mp, mq = M[..., :, p].copy(), M[..., :, q].copy()
+        M[..., :, p] = c_ * mp - s_ * mq
+        M[..., :, q] = s_ * mp + c_ * mq
+    ap, aq = A[..., p, :].copy(), A[..., q, :].copy()  # rows: Jᵀ (A J)
+    A[..., p, :] = c_ * ap - s_ * aq
+    A[..., q, :] = s_ * ap + c_ * aq
+
+
+def smallest_principal_axis(points: np.ndarray) -> np.ndarray:
+    """Unit direction of least spread of points (N, 3) about their mean: a fitted plane's normal.
+
+    The last right-singular vector of the centred points (``np.linalg.svd``'s ``vt[-1]``), taken as the
+    smallest eigenvector of their scatter matrix with fixed-order sums.
+    """
+    X = np.asarray(points, float)
+    X = X - np.mean(X, axis=0)
+    S = np.empty((3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            S[i, j] = S[j, i] = np.sum(X[:, i] * X[:, j])
+    _, vecs = sym3_eigh(S)
+    return vecs[:, 0]
