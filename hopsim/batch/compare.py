@@ -16,7 +16,9 @@ Every number is computed from the store's mission rows, so compare works on a ha
 from __future__ import annotations
 
 import csv
+import json
 import math
+import sys
 from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -27,6 +29,7 @@ from typing import Any
 from hopsim.batch.stats import McNemarResult, mcnemar_from_outcomes, wilson_interval
 from hopsim.batch.store import open_run
 from hopsim.errors import UserError
+from hopsim.machine import machine_differences
 from hopsim.records.schema import MissionRecord
 from hopsim.status import STATUS_ORDER, SUCCESS
 
@@ -66,6 +69,7 @@ class Comparison:
     rows: list[PlannerStats]
     pairs: list[PairStats]
     statuses: list[str]  # failure statuses present, in canonical order
+    machine_warning: str | None = None  # the records were written on machines whose bits may differ
 
 
 @dataclass
@@ -93,6 +97,7 @@ class RunsComparison:
     pairs: list[ArmPair]
     statuses: list[str]  # failure statuses present, in canonical order
     one_run_only: tuple[list[tuple[str, str]], list[tuple[str, str]]]  # (scenario, planner) in A only, B only
+    machine_warning: str | None = None  # the two runs' records came from machines whose bits may differ
 
     def row(self, scenario: str, planner: str, arm: str) -> PlannerStats:
         return next(r for a, r in self.rows if (r.scenario, r.planner, a) == (scenario, planner, arm))
@@ -137,14 +142,28 @@ def _status_rank(s: str) -> tuple[int, str]:
 Sigs = dict[tuple[Any, Any, Any], str | None]  # (scenario, planner, seed) -> pairing signature
 
 
-def _load(run_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]], Sigs]:
-    """(meta, mission rows, pairing signatures) of a run directory (one-line UserError if it is not one)."""
+def _load(run_dir: str | Path) -> tuple[dict[str, Any], list[dict[str, Any]], Sigs, list[dict[str, Any] | None]]:
+    """(meta, mission rows, pairing signatures, the distinct machine facts of its records) of a run
+    directory (one-line UserError if it is not one)."""
+    sigs: Sigs = {}
+    machines: dict[str, dict[str, Any] | None] = {}
     with open_run(run_dir) as store:
         meta = store.meta()
         missions = store.missions()
         # keyed by the record's own identity: a batch may be adding rows while we read (WAL)
-        sigs = {(rec.scenario, rec.planner, rec.seed): pairing_signature(rec) for rec in store.iter_records()}
-    return meta, missions, sigs
+        for rec in store.iter_records():
+            sigs[(rec.scenario, rec.planner, rec.seed)] = pairing_signature(rec)
+            machines.setdefault(json.dumps(rec.machine, sort_keys=True), rec.machine)
+    return meta, missions, sigs, list(machines.values())
+
+
+def machine_warning(machines: list[dict[str, Any] | None], what: str) -> str | None:
+    """One line when records of differing machines are paired (:func:`hopsim.machine.machine_differences`)."""
+    diffs = sorted({d for a, b in combinations(machines, 2) for d in machine_differences(a, b)})
+    if not diffs:
+        return None
+    return (f"warning: {what} come from {len(machines)} machines differing in {', '.join(diffs)}; a mission's "
+            "outcome can depend on them, so a per-seed pairing mixes machine effects with the planners'")
 
 
 def _present(declared: list[str], missions: list[dict[str, Any]], column: str) -> list[str]:
@@ -173,7 +192,7 @@ def _mismatches(keys: set[tuple[str, int]], sigs_a: Sigs, planner_a: str, sigs_b
 
 def compare_store(run_dir: str | Path) -> Comparison:
     """Compute the comparison of a run directory (no files written)."""
-    meta, missions, sigs = _load(run_dir)
+    meta, missions, sigs, machines = _load(run_dir)
     planners = _present(meta.get("planners", []), missions, "planner")
     scenarios = _present(meta.get("scenarios", []), missions, "scenario")
     rows: list[PlannerStats] = []
@@ -188,7 +207,8 @@ def compare_store(run_dir: str | Path) -> Comparison:
             pairs.append(PairStats(scen, a, b, mcnemar_from_outcomes(outcomes[a], outcomes[b]),
                                    _mismatches(common, sigs, a, sigs, b)))
     statuses = sorted({s for r in rows for s in r.failures}, key=_status_rank)
-    return Comparison(Path(run_dir), planners, scenarios, rows, pairs, statuses)
+    return Comparison(Path(run_dir), planners, scenarios, rows, pairs, statuses,
+                      machine_warning(machines, f"the records of {run_dir}"))
 
 
 def default_labels(run_a: str | Path, run_b: str | Path) -> tuple[str, str]:
@@ -217,8 +237,8 @@ def compare_stores(run_a: str | Path, run_b: str | Path, labels: tuple[str, str]
     if Path(run_a).resolve() == Path(run_b).resolve():
         raise UserError(f"{run_a}: the two run directories are the same")
     la, lb = labels or default_labels(run_a, run_b)
-    meta_a, miss_a, sigs_a = _load(run_a)
-    meta_b, miss_b, sigs_b = _load(run_b)
+    meta_a, miss_a, sigs_a, machines_a = _load(run_a)
+    meta_b, miss_b, sigs_b, machines_b = _load(run_b)
     cells_a = {(m["scenario"], m["planner"]) for m in miss_a}
     cells_b = {(m["scenario"], m["planner"]) for m in miss_b}
     common = cells_a & cells_b
@@ -243,7 +263,8 @@ def compare_stores(run_a: str | Path, run_b: str | Path, labels: tuple[str, str]
                                  len(out_b) - len(both), _mismatches(both, sigs_a, p, sigs_b, p)))
     statuses = sorted({s for _, r in rows for s in r.failures}, key=_status_rank)
     return RunsComparison((Path(run_a), Path(run_b)), (la, lb), (meta_a, meta_b), planners, scenarios, rows,
-                          pairs, statuses, (sorted(cells_a - common), sorted(cells_b - common)))
+                          pairs, statuses, (sorted(cells_a - common), sorted(cells_b - common)),
+                          machine_warning(machines_a + machines_b, f"the records of {run_a} and {run_b}"))
 
 
 # ---- tables (shared by the console, Markdown, HTML and both forms) ---------------------------------
@@ -346,6 +367,8 @@ def _runs_notes(c: RunsComparison) -> list[str]:
     for label, cells in zip(c.labels, c.one_run_only, strict=True):
         if cells:
             notes.append(f"note: in {label} only, left out: " + ", ".join(f"{s}/{p}" for s, p in cells))
+    if c.machine_warning:
+        notes.append(f"note: {c.machine_warning}.")
     return notes
 
 
@@ -421,6 +444,8 @@ def compare_run(run_dir: str | Path, *, out: str | Path | None = None, quiet: bo
     The files go into ``out`` (created if needed), by default RUN_DIR itself.
     """
     c = compare_store(run_dir)
+    if c.machine_warning:
+        print(f"hopsim compare: {c.machine_warning}", file=sys.stderr)
     d = _out_dir(out, Path(run_dir))
     (d / "comparison.md").write_text(format_markdown(c))
     write_csv(c, d / "comparison.csv")
@@ -438,6 +463,8 @@ def compare_runs(run_a: str | Path, run_b: str | Path, *, labels: tuple[str, str
     the arms (default: :func:`default_labels`).
     """
     c = compare_stores(run_a, run_b, labels)
+    if c.machine_warning:
+        print(f"hopsim compare: {c.machine_warning}", file=sys.stderr)
     d = _out_dir(out, Path(run_b))
     (d / f"{RUNS_STEM}.md").write_text(format_runs_markdown(c))
     write_runs_csv(c, d / f"{RUNS_STEM}.csv")

@@ -1,18 +1,28 @@
-"""The success regression: a fixed batch, each seed's reference outcome, and the checks against it.
+"""The success regression: a fixed batch, each seed's reference outcome, and rate tests against it.
 
 Shared by tests/regression/test_success_rates.py and benchmarks/set_thresholds.py, so the suite
-checks exactly the batch the reference was recorded on. Missions are deterministic, so the
-reference is the outcome of every (scenario, planner, seed) of one run of the current code, with the
-code version (:func:`hopsim.version.code_version`) it came from. A check fails when
+checks exactly the batch the reference was recorded on. The reference is the outcome of every
+(scenario, planner, seed) of one run, with the code version (:func:`hopsim.version.code_version`)
+and the machine (:mod:`hopsim.machine`) it came from.
 
-* a (scenario, planner) cell loses ``max_cell_loss`` (2) or more successes against its reference,
-* the whole batch loses ``max_total_loss`` (3) or more (successes gained elsewhere do not offset them),
-* for a scenario in ``difference_checked``, normal − protrusion successes falls ``max_difference_drop``
-  (2) or more below the reference difference (the paper's claim, where a scenario is built to test it),
-* or a cell/seed has no reference (a missing reference fails, never skips).
+The checks are on success *rates*, never on which seeds succeeded: a mission is chaotic, so another
+build of MuJoCo or another code change can turn one seed's success into a failure and another's
+failure into a success at an unchanged rate (on a machine whose OpenBLAS picked other kernels, 55 of
+140 seeds changed outcome with the totals better than the reference's: issue 28). Each test is exact
+and one-sided, conditional on the pooled successes (Fisher's exact test: the successes "now" are
+hypergeometric under "same rate"). A batch fails when
 
-One seed flipping is tolerated: MuJoCo and BLAS builds on other machines may round differently and
-a chaotic bounce can end another way.
+* a (scenario, planner) cell's successes are significantly below its reference's: p < ``cell_alpha``
+  (0.005; with 10 seeds this catches a collapse, e.g. 10 -> 4),
+* the whole batch's successes are significantly below the reference's: p < ``batch_alpha`` (0.01;
+  every cell losing two successes fails it, on the oracle and on the vision batch: tested),
+* for a scenario in ``difference_checked``, normal − protrusion successes fell significantly below the
+  reference's difference: p < ``difference_alpha`` (0.05; the two planners' hypergeometric counts
+  convolved: the paper's claim, where a scenario is built to test it),
+* or a cell/seed has no reference or no result (a missing reference fails, never skips).
+
+With every seed redrawn at unchanged rates the batch fails by chance in under 2 % of runs (simulated
+in tests/test_regression_rules.py); the seeds that changed are listed as information in every message.
 """
 
 from __future__ import annotations
@@ -22,6 +32,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from hopsim.status import SUCCESS
@@ -77,6 +88,34 @@ def _successes(seeds: dict[int, str]) -> int:
     return sum(status == SUCCESS for status in seeds.values())
 
 
+RULE_DEFAULTS = {"cell_alpha": 0.005, "batch_alpha": 0.01, "difference_alpha": 0.05}
+_RETIRED_RULES = {"max_cell_loss": "cell_alpha", "max_total_loss": "batch_alpha",
+                  "max_difference_drop": "difference_alpha"}
+
+
+def rule_alphas(definition: dict[str, Any]) -> dict[str, float]:
+    """The definition's significance levels; a retired per-seed-count key is a one-line error naming its successor."""
+    for old, new in _RETIRED_RULES.items():
+        if old in definition:
+            raise ValueError(f"regression definition: {old!r} was replaced by {new!r} (rules test rates, not seeds)")
+    out = {k: float(definition.get(k, v)) for k, v in RULE_DEFAULTS.items()}
+    bad = [k for k, v in out.items() if not 0.0 < v < 1.0]
+    if bad:
+        raise ValueError(f"regression definition: {bad[0]} must be in (0, 1), got {out[bad[0]]}")
+    return out
+
+
+def fewer_successes_p(reference: int, now: int, n_reference: int, n_now: int) -> float:
+    """Exact one-sided p that ``now`` successes of ``n_now`` come from a lower rate than ``reference`` of
+    ``n_reference`` (Fisher): P(X <= now) for X ~ Hypergeom(pool n_reference + n_now, successes
+    reference + now, draws n_now). 1.0 when nothing was drawn."""
+    from scipy.stats import hypergeom
+
+    if n_now <= 0 or n_reference <= 0:
+        return 1.0
+    return float(min(1.0, hypergeom.cdf(now, n_reference + n_now, reference + now, n_now)))
+
+
 @dataclass(frozen=True)
 class CellCheck:
     """One (scenario, planner) cell against its reference."""
@@ -85,7 +124,8 @@ class CellCheck:
     planner: str
     reference_successes: int
     successes: int
-    lost: list[int] = field(default_factory=list)  # seeds that reached the goal in the reference, not now
+    n: int = 0  # seeds with both a reference and a result
+    lost: list[int] = field(default_factory=list)  # information: reached the goal in the reference, not now
     gained: list[int] = field(default_factory=list)
     missing: list[int] = field(default_factory=list)  # seeds of the batch without a reference or a result
 
@@ -93,10 +133,15 @@ class CellCheck:
     def n_lost(self) -> int:
         return len(self.lost)
 
+    @property
+    def p_fewer(self) -> float:
+        """Exact one-sided p that this cell's rate fell (:func:`fewer_successes_p`)."""
+        return fewer_successes_p(self.reference_successes, self.successes, self.n, self.n)
+
     def line(self) -> str:
-        return (f"{self.scenario}/{self.planner}: {self.successes} successes vs reference {self.reference_successes}"
-                f" (lost seeds {self.lost}, gained {self.gained}" + (f", missing {self.missing})" if self.missing
-                                                                     else ")"))
+        return (f"{self.scenario}/{self.planner}: {self.successes}/{self.n} successes vs reference "
+                f"{self.reference_successes}/{self.n}, p = {self.p_fewer:.4f} (seeds lost {self.lost}, "
+                f"gained {self.gained}" + (f", missing {self.missing})" if self.missing else ")"))
 
 
 def check_cell(scenario: str, planner: str, seeds: list[int], ref: Outcomes, now: Outcomes) -> CellCheck:
@@ -106,36 +151,48 @@ def check_cell(scenario: str, planner: str, seeds: list[int], ref: Outcomes, now
     both = [s for s in seeds if s in r and s in n]
     lost = [s for s in both if r[s] == SUCCESS and n[s] != SUCCESS]
     gained = [s for s in both if r[s] != SUCCESS and n[s] == SUCCESS]
-    return CellCheck(scenario, planner, sum(r.get(s) == SUCCESS for s in seeds),
-                     sum(n.get(s) == SUCCESS for s in seeds), lost, gained, missing)
+    return CellCheck(scenario, planner, sum(r[s] == SUCCESS for s in both), sum(n[s] == SUCCESS for s in both),
+                     len(both), lost, gained, missing)
 
 
 def cell_failures(cells: list[CellCheck], definition: dict[str, Any]) -> list[str]:
     """Why the batch fails against its reference (empty: it passes)."""
-    max_cell = int(definition.get("max_cell_loss", 2))
-    max_total = int(definition.get("max_total_loss", 3))
+    alpha = rule_alphas(definition)
     out = [f"no reference or result for {c.line()}" for c in cells if c.missing]
-    out += [f"lost {c.n_lost} >= {max_cell}: {c.line()}" for c in cells if c.n_lost >= max_cell]
-    total = sum(c.n_lost for c in cells)
-    if total >= max_total:
-        out.append(f"the batch lost {total} >= {max_total} successes: "
-                   + "; ".join(c.line() for c in cells if c.n_lost))
+    out += [f"cell rate fell (p < cell_alpha {alpha['cell_alpha']}): {c.line()}" for c in cells
+            if c.p_fewer < alpha["cell_alpha"]]
+    ref_total, now_total, n_total = (sum(c.reference_successes for c in cells), sum(c.successes for c in cells),
+                                     sum(c.n for c in cells))
+    p = fewer_successes_p(ref_total, now_total, n_total, n_total)
+    if p < alpha["batch_alpha"]:
+        out.append(f"the batch's rate fell: {now_total}/{n_total} successes vs reference {ref_total}/{n_total}, "
+                   f"p = {p:.2g} < batch_alpha {alpha['batch_alpha']}; "
+                   + "; ".join(c.line() for c in cells if c.lost or c.gained))
     return out
+
+
+def _difference_p(ref_a: int, now_a: int, ref_b: int, now_b: int, n: int) -> float:
+    """P(D <= now_a − now_b), D the difference of two independent conditional (hypergeometric) counts."""
+    from scipy.stats import hypergeom
+
+    ks = np.arange(n + 1)
+    pa = hypergeom.pmf(ks, 2 * n, ref_a + now_a, n)
+    pb = hypergeom.pmf(ks, 2 * n, ref_b + now_b, n)
+    joint = pa[:, None] * pb[None, :]
+    return float(min(1.0, joint[(ks[:, None] - ks[None, :]) <= now_a - now_b].sum()))
 
 
 def difference_failure(scenario: str, ref: Outcomes, now: Outcomes, seeds: list[int], definition: dict[str, Any],
                        a: str = "normal", b: str = "protrusion") -> str | None:
-    """Why ``a`` − ``b`` successes on ``scenario`` fell too far below the reference difference (None: fine)."""
-    drop_limit = int(definition.get("max_difference_drop", 2))
-
-    def diff(o: Outcomes) -> int:
-        ca, cb = o.get(scenario, {}).get(a, {}), o.get(scenario, {}).get(b, {})
-        return _successes({s: ca.get(s, "") for s in seeds}) - _successes({s: cb.get(s, "") for s in seeds})
-
-    d_ref, d_now = diff(ref), diff(now)
-    if d_ref - d_now >= drop_limit:
+    """Why ``a`` − ``b`` successes on ``scenario`` fell significantly below the reference difference (None: fine)."""
+    alpha = rule_alphas(definition)["difference_alpha"]
+    ca, cb = check_cell(scenario, a, seeds, ref, now), check_cell(scenario, b, seeds, ref, now)
+    n = min(ca.n, cb.n)
+    d_ref, d_now = ca.reference_successes - cb.reference_successes, ca.successes - cb.successes
+    p = _difference_p(ca.reference_successes, ca.successes, cb.reference_successes, cb.successes, n)
+    if p < alpha:
         return (f"{scenario}: {a} - {b} successes fell from {d_ref:+d} (reference) to {d_now:+d} "
-                f"(a drop of {d_ref - d_now} >= {drop_limit})")
+                f"(p = {p:.3f} < difference_alpha {alpha})")
     return None
 
 

@@ -20,11 +20,15 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
 
 from hopsim.errors import UserError
+from hopsim.machine import machine_facts
 from hopsim.status import HopRecordOutcome, PerceptionMode, RecordStatus
 
-# 2: this schema (``schema_version``). 1: the pre-schema layout (``record_version`` 1 and no
-# ``schema_version``; every runs/ record written before it), migrated on read.
-SCHEMA_VERSION = 2
+# 3: this schema (``schema_version``): ``machine`` added (hopsim.machine: the facts that can change
+# bits). 2: the same without ``machine``, migrated on read (its machine is unknown). 1: the pre-schema
+# layout (``record_version`` 1 and no ``schema_version``; every runs/ record written before 2),
+# migrated on read. The policy for every change: bump SCHEMA_VERSION, add the migration of the
+# previous version to MIGRATIONS (or leave it out, so that an old record is refused in one line).
+SCHEMA_VERSION = 3
 RECORD_NAME = "record.json"
 
 Vec = list[float | None]  # a position (3,) or a goal (2,); None where a number was not finite
@@ -147,6 +151,7 @@ class MissionRecord(_Record):
     wall_time_s: float | None = None
     hops: list[HopRecord] = []
     error: str | None = None  # a batch mission that produced no record: the traceback or the reason
+    machine: dict[str, Any] | None = None  # hopsim.machine.machine_facts() of the process that wrote it
 
     @field_validator("schema_version")
     @classmethod
@@ -157,22 +162,32 @@ class MissionRecord(_Record):
 
     @classmethod
     def new(cls, **fields: Any) -> MissionRecord:
-        """A record of this version from raw values (numpy arrays and scalars are fine)."""
+        """A record of this version from raw values (numpy arrays and scalars are fine); ``machine``
+        defaults to this process's machine facts."""
+        fields.setdefault("machine", machine_facts())
         return cls.model_validate({"schema_version": SCHEMA_VERSION, "record_version": SCHEMA_VERSION,
                                    **to_jsonable(fields)})
 
 
 def _from_v1(rec: dict[str, Any]) -> dict[str, Any]:
     """Pre-schema layout: the same keys (``code_version`` missing in the oldest), no ``schema_version``."""
-    return {"schema_version": SCHEMA_VERSION, **rec}
+    return {**rec, "schema_version": SCHEMA_VERSION}
 
 
-MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {1: _from_v1}  # found version -> migrate
+def _from_v2(rec: dict[str, Any]) -> dict[str, Any]:
+    """Schema 2: the same keys without ``machine`` (the machine it ran on is unknown)."""
+    return {**rec, "schema_version": SCHEMA_VERSION}
+
+
+# found version -> migration: pre-schema records by ``record_version``, later ones by ``schema_version``
+MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {1: _from_v1}
+SCHEMA_MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {2: _from_v2}
 
 
 def _refused(source: str | Path, key: str, found: Any) -> UserError:
     return UserError(f"{source}: mission record {key} {found!r}, expected schema_version {SCHEMA_VERSION} "
-                     f"(or a pre-schema record_version {', '.join(map(str, MIGRATIONS))}); "
+                     f"(or {', '.join(map(str, SCHEMA_MIGRATIONS))}, or a pre-schema record_version "
+                     f"{', '.join(map(str, MIGRATIONS))}); "
                      "re-run the mission or read it with the hopsim that wrote it")
 
 
@@ -195,6 +210,8 @@ def parse_record(data: Any, source: str | Path) -> MissionRecord:
         if found not in MIGRATIONS:
             raise _refused(source, "record_version", found)
         data = MIGRATIONS[found](data)
+    elif data["schema_version"] in SCHEMA_MIGRATIONS:
+        data = SCHEMA_MIGRATIONS[data["schema_version"]](data)
     elif data["schema_version"] != SCHEMA_VERSION:
         raise _refused(source, "schema_version", data["schema_version"])
     try:

@@ -14,9 +14,9 @@ batch:
   perception: vision
   overrides: []
   timeout_s: 1800
-max_cell_loss: 2
-max_total_loss: 3
-max_difference_drop: 2
+cell_alpha: 0.005
+batch_alpha: 0.01
+difference_alpha: 0.05
 difference_checked: []
 rugged: []
 not_worse_alpha: 0.05

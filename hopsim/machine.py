@@ -1,0 +1,86 @@
+"""The machine facts that can change a mission's bits, recorded with every result.
+
+hopsim's simulated mission is computed so that its bits do not depend on the BLAS kernel or on
+numpy's SIMD dispatch on x86-64 machines without AVX-512 (:mod:`hopsim.numerics`, issue 28). What can
+still move them: numpy's AVX-512 (SVML) float64 kernels for transcendental functions on a processor
+that has them (no machine here has, so that is untested), another glibc libm, other builds of numpy
+or MuJoCo, and, for vision missions, COLMAP's own statically linked OpenBLAS and thread count. Each
+record carries these facts so that a comparison can say when it pairs results of differing machines.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
+# Environment variables that select kernels or thread counts of the libraries a mission uses.
+BIT_ENV = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OPENBLAS_L2_SIZE", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
+           "MKL_CBWR", "NPY_DISABLE_CPU_FEATURES", "NPY_ENABLE_CPU_FEATURES", "OPENCV_CPU_DISABLE")
+# The facts two results must share to be comparable bit for bit (``cpu_model`` and ``n_cpus`` are
+# information: the same kernels run on many models).
+BIT_FACTS = ("arch", "numpy_simd", "blas", "libc", "numpy", "mujoco", "env")
+
+
+def _cpu_model() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.lower().startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
+def _numpy_simd() -> list[str]:
+    """numpy's dispatch targets this process runs (after ``NPY_DISABLE_CPU_FEATURES``), e.g. ['X86_V3']."""
+    core = getattr(np, "_core", None) or np.core  # numpy 2 / 1
+    umath = core._multiarray_umath
+    features = getattr(umath, "__cpu_features__", {})
+    return [f for f in getattr(umath, "__cpu_dispatch__", []) if features.get(f)]
+
+
+def _blas() -> list[dict[str, Any]]:
+    """Each BLAS loaded in this process: library, version, kernel family (core type), threads."""
+    from threadpoolctl import threadpool_info
+
+    out = []
+    for info in threadpool_info():
+        if info.get("user_api") != "blas":
+            continue
+        out.append({"library": info.get("internal_api"), "version": info.get("version"),
+                    "core_type": info.get("architecture"), "threads": info.get("num_threads"),
+                    "file": os.path.basename(str(info.get("filepath", "")))})
+    return sorted(out, key=lambda d: d["file"])
+
+
+@lru_cache(maxsize=1)
+def machine_facts() -> dict[str, Any]:
+    """The facts of this process's machine and libraries (see the module doc); JSON types only."""
+    import mujoco
+    import scipy.linalg  # noqa: F401  # loads scipy's own OpenBLAS, so it is listed with numpy's
+
+    libc, libc_version = platform.libc_ver()
+    return {
+        "cpu_model": _cpu_model(),
+        "arch": platform.machine(),
+        "n_cpus": os.cpu_count(),
+        "numpy_simd": _numpy_simd(),
+        "blas": _blas(),
+        "libc": f"{libc} {libc_version}".strip(),
+        "python": platform.python_version(),
+        "numpy": np.__version__,
+        "mujoco": mujoco.__version__,
+        "env": {k: os.environ[k] for k in BIT_ENV if k in os.environ},
+    }
+
+
+def machine_differences(a: dict[str, Any] | None, b: dict[str, Any] | None) -> list[str]:
+    """The bit-relevant facts in which two records' machines differ (``unknown`` where one lacks them)."""
+    if not a or not b:
+        return [] if a == b else ["machine (not recorded for one side)"]
+    return [k for k in BIT_FACTS if a.get(k) != b.get(k)]
