@@ -29,7 +29,6 @@ _SQRT_HALF = 0.70710678118654752440
 _LOG_COEFFS = tuple(1.0 / (2 * k + 1) for k in range(11))  # 2·atanh(s) = 2 Σ s^(2k+1)/(2k+1), |s| <= 0.172
 _EXP_COEFFS = tuple(1.0 / float(np.prod(np.arange(1, n + 1))) for n in range(14))  # Σ r^n/n!, |r| <= 0.347
 _JACOBI_SWEEPS = 8  # cyclic sweeps of a 3x3 symmetric Jacobi solve: converged to the last bit after ~4
-_PAIRS_3 = ((0, 1), (0, 2), (1, 2))
 
 
 def log(x: np.ndarray) -> np.ndarray:
@@ -118,6 +117,18 @@ def matmul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return out
 
 
+def gram(X: np.ndarray, Y: np.ndarray | None = None) -> np.ndarray:
+    """``X.T @ Y`` (``X.T @ X`` without Y) for tall X (N, k), Y (N, l), small k and l: each entry one
+    fixed-order ``np.sum`` over the N rows."""
+    X = np.asarray(X, float)
+    Y = X if Y is None else np.asarray(Y, float)
+    out = np.empty((X.shape[1], Y.shape[1]))
+    for i in range(X.shape[1]):
+        for j in range(Y.shape[1]):
+            out[i, j] = np.sum(X[:, i] * Y[:, j])
+    return out
+
+
 def transform_points(points: np.ndarray, rotation: np.ndarray, translation: np.ndarray | None = None) -> np.ndarray:
     """``points @ rotation.T + translation``: each row of ``points`` (N, 3) rotated, then moved."""
     out = matmul(np.asarray(points, float), np.asarray(rotation, float).T)
@@ -153,8 +164,8 @@ def line_fit_slope(x: np.ndarray, y: np.ndarray) -> float:
     return float(np.sum(dx * dy) / np.sum(dx * dx))
 
 
-def sym3_eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Eigenvalues (ascending) and eigenvectors (columns) of symmetric 3×3 matrices (…, 3, 3).
+def symmetric_eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Eigenvalues (ascending) and eigenvectors (columns) of symmetric n×n matrices (…, n, n), n small.
 
     What ``np.linalg.eigh`` returns (LAPACK ``dsyevd``, kernel-dependent), by a fixed number of cyclic
     Jacobi sweeps over the stack: only + − × ÷ √, so the bits are the machine's IEEE arithmetic alone.
@@ -162,15 +173,22 @@ def sym3_eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     An eigenvector's sign is arbitrary (as LAPACK's).
     """
     A = np.array(a, dtype=float, copy=True)
-    V = np.broadcast_to(np.eye(3), A.shape).copy()
-    for _ in range(_JACOBI_SWEEPS):
-        for p, q in _PAIRS_3:
+    n = A.shape[-1]
+    V = np.broadcast_to(np.eye(n), A.shape).copy()
+    pairs = [(p, q) for p in range(n) for q in range(p + 1, n)]
+    for _ in range(_JACOBI_SWEEPS + max(0, n - 3) * 2):  # quadratic convergence: a few more sweeps for larger n
+        for p, q in pairs:
             _jacobi_rotate(A, V, p, q)
-    w = np.stack([A[..., 0, 0], A[..., 1, 1], A[..., 2, 2]], axis=-1)
+    w = np.stack([A[..., i, i] for i in range(n)], axis=-1)
     order = np.argsort(w, axis=-1, kind="stable")
     w = np.take_along_axis(w, order, axis=-1)
     V = np.take_along_axis(V, order[..., None, :], axis=-1)
     return w, V
+
+
+def sym3_eigh(a: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`symmetric_eigh` of 3×3 matrices (…, 3, 3): a point neighbourhood's scatter, a normal."""
+    return symmetric_eigh(a)
 
 
 def _jacobi_rotate(A: np.ndarray, V: np.ndarray, p: int, q: int) -> None:
@@ -208,3 +226,110 @@ def smallest_principal_axis(points: np.ndarray) -> np.ndarray:
             S[i, j] = S[j, i] = np.sum(X[:, i] * X[:, j])
     _, vecs = sym3_eigh(S)
     return vecs[:, 0]
+
+
+def inv3(M: np.ndarray) -> np.ndarray:
+    """Inverse of 3×3 matrices (…, 3, 3) by the adjugate (a camera matrix, a homography); singular → inf/NaN."""
+    M = np.asarray(M, float)
+    a, b, c = M[..., 0, 0], M[..., 0, 1], M[..., 0, 2]
+    d, e, f = M[..., 1, 0], M[..., 1, 1], M[..., 1, 2]
+    g, h, i = M[..., 2, 0], M[..., 2, 1], M[..., 2, 2]
+    co = np.stack([np.stack([e * i - f * h, c * h - b * i, b * f - c * e], -1),
+                   np.stack([f * g - d * i, a * i - c * g, c * d - a * f], -1),
+                   np.stack([d * h - e * g, b * g - a * h, a * e - b * d], -1)], -2)
+    det = a * co[..., 0, 0] + b * co[..., 1, 0] + c * co[..., 2, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return co / np.asarray(det)[..., None, None]
+
+
+def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """x with A x = b for one small square A (n, n) and b (n,) or (n, k): Gaussian elimination with
+    partial pivoting (``np.linalg.solve`` is LAPACK ``dgesv``). Raises ``np.linalg.LinAlgError`` when
+    A is singular to working precision, as numpy does."""
+    A = np.array(A, dtype=float, copy=True)
+    x = np.array(b, dtype=float, copy=True)
+    vec = x.ndim == 1
+    if vec:
+        x = x[:, None]
+    n = A.shape[0]
+    scale = float(np.max(np.abs(A))) if A.size else 0.0
+    for k in range(n):
+        piv = k + int(np.argmax(np.abs(A[k:, k])))
+        if not abs(A[piv, k]) > scale * n * np.finfo(float).eps:
+            raise np.linalg.LinAlgError("Singular matrix")
+        if piv != k:
+            A[[k, piv]], x[[k, piv]] = A[[piv, k]], x[[piv, k]]
+        f = A[k + 1:, k] / A[k, k]
+        A[k + 1:, k:] -= f[:, None] * A[k, k:]
+        x[k + 1:] -= f[:, None] * x[k]
+    for k in range(n - 1, -1, -1):
+        acc = x[k].copy()
+        for j in range(k + 1, n):
+            acc = acc - A[k, j] * x[j]
+        x[k] = acc / A[k, k]
+    return x[:, 0] if vec else x
+
+
+def lstsq(A: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Least-squares x of A x ≈ b, A (m, n) of full column rank, m >= n small n: Householder QR with
+    fixed-order sums (``np.linalg.lstsq`` is LAPACK ``dgelsd``). Raises ``np.linalg.LinAlgError`` when
+    A is rank-deficient."""
+    R = np.array(A, dtype=float, copy=True)
+    y = np.array(b, dtype=float, copy=True)
+    vec = y.ndim == 1
+    if vec:
+        y = y[:, None]
+    n = R.shape[1]
+    for k in range(n):
+        v = R[k:, k].copy()
+        alpha = -norm(v) if v[0] >= 0 else norm(v)
+        v[0] -= alpha
+        vv = float(np.sum(v * v))
+        if vv == 0.0:
+            continue
+        R[k:, k:] -= np.outer(v, np.sum(v[:, None] * R[k:, k:], axis=0) * (2.0 / vv))
+        y[k:] -= np.outer(v, np.sum(v[:, None] * y[k:], axis=0) * (2.0 / vv))
+    x = solve_upper(R[:n, :n], y[:n])
+    return x[:, 0] if vec else x
+
+
+def solve_upper(U: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Back substitution with an upper-triangular U (n, n); b (n, k). LinAlgError if a pivot is ~0."""
+    n = U.shape[0]
+    scale = float(np.max(np.abs(U))) if U.size else 0.0
+    x = np.array(b, dtype=float, copy=True)
+    for k in range(n - 1, -1, -1):
+        if not abs(U[k, k]) > scale * n * np.finfo(float).eps:
+            raise np.linalg.LinAlgError("rank-deficient least-squares problem")
+        acc = x[k].copy()
+        for j in range(k + 1, n):
+            acc = acc - U[k, j] * x[j]
+        x[k] = acc / U[k, k]
+    return x
+
+
+def rotation_between(M: np.ndarray) -> tuple[np.ndarray, float]:
+    """The rotation R maximising trace(Rᵀ M) for a 3×3 cross-covariance M = Σ b aᵀ, and that maximum.
+
+    Umeyama/Kabsch (``R = U D Vᵀ`` from ``np.linalg.svd(M)``, the maximum trace(S D)), by Horn's
+    quaternion method instead: the eigenvector of the largest eigenvalue of a symmetric 4×4 matrix
+    (:func:`symmetric_eigh`), and that eigenvalue. Always a proper rotation.
+    """
+    H = np.asarray(M, float).T  # Horn's S = Σ a bᵀ
+    sxx, sxy, sxz = H[0]
+    syx, syy, syz = H[1]
+    szx, szy, szz = H[2]
+    Nm = np.array([[sxx + syy + szz, syz - szy, szx - sxz, sxy - syx],
+                   [syz - szy, sxx - syy - szz, sxy + syx, szx + sxz],
+                   [szx - sxz, sxy + syx, -sxx + syy - szz, syz + szy],
+                   [sxy - syx, szx + sxz, syz + szy, -sxx - syy + szz]])
+    w, V = symmetric_eigh(Nm)
+    return quat_to_matrix(V[:, -1]), float(w[-1])
+
+
+def quat_to_matrix(q: np.ndarray) -> np.ndarray:
+    """Rotation matrix of a quaternion (w, x, y, z) (normalised here)."""
+    w, x, y, z = np.asarray(q, float) / norm(q)
+    return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                     [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                     [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]])

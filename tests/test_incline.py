@@ -62,7 +62,7 @@ def test_ground_truth_height_and_normal_match_plane(slope_deg: float, azimuth_de
     X, Y = np.meshgrid(t.coords, t.coords)
     assert np.max(np.abs(t.heights - plane(slope_deg, azimuth_deg, X, Y))) < 1e-9
     n = ground_normal(t, x, y, 0.25)
-    tilt = np.degrees(np.arccos(n[:, 2]))
+    tilt = np.degrees(np.arccos(np.clip(n[:, 2], -1.0, 1.0)))
     assert np.max(np.abs(tilt - slope_deg)) < 0.01
     downhill = np.degrees(np.arctan2(n[:, 1], n[:, 0]))
     err = (downhill - (azimuth_deg + 180.0) + 180.0) % 360.0 - 180.0

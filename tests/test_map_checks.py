@@ -64,7 +64,7 @@ def test_launch_direction_check_measures_the_turn_between_fit_and_imu() -> None:
     c, s = np.cos(np.radians(5.0)), np.sin(np.radians(5.0))
     yaw5 = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1.0]])  # a trajectory turned 5 deg in yaw
     turned = yaw5 @ v_lo
-    expected = np.degrees(np.arccos(turned @ v_lo / (v_lo @ v_lo)))  # < 5 deg: the launch is steep
+    expected = np.degrees(np.arccos(np.clip(turned @ v_lo / (v_lo @ v_lo), -1.0, 1.0)))  # < 5 deg: the launch is steep
     got = launch_dir_vs_imu_deg(_fit(np.eye(3), yaw5 @ v0), cams, imu, G)
     assert got == pytest.approx(expected, rel=1e-6)
     assert got > VisionConfig().max_launch_dir_vs_imu_deg

@@ -100,14 +100,12 @@ def test_smallest_principal_axis_is_the_plane_normal() -> None:
 
 # ---- the guard: no BLAS/LAPACK-dispatching call in the code a simulated (oracle) mission runs ----------
 # numpy sends these to OpenBLAS, whose kernel (and so the last bit) depends on the processor.
-_LINALG = {"inv", "solve", "lstsq", "eig", "eigh", "eigvals", "eigvalsh", "svd", "det", "qr", "cholesky", "pinv",
+_LINALG = {"inv", "solve", "lstsq", "eig", "eigh", "eigvals", "eigvalsh", "svd", "det", "qr", "cholesky", "pinv", "cond",
            "matrix_rank", "slogdet", "matrix_power", "multi_dot", "tensorsolve", "tensorinv", "norm"}
 _NUMPY = {"np.dot", "np.matmul", "np.inner", "np.vdot", "np.tensordot", "np.polyfit", "np.linalg.lstsq"}
-# Modules that may use BLAS, and why. Vision: COLMAP links its own OpenBLAS, so a vision mission's bits
-# depend on the kernel whatever these modules do (hopsim.machine; the vision regression's rate rules).
+# Modules that may use BLAS, and why (vision is held to the same rule: its BLAS calls were the ones that
+# moved a vision mission's bits; COLMAP's own statically linked OpenBLAS did not).
 ALLOWED = {
-    "perception/checks.py": "vision", "perception/dense.py": "vision", "perception/icp.py": "vision",
-    "perception/metrics.py": "vision evaluation", "perception/scale.py": "vision", "perception/vision.py": "vision",
     "perception/synthetic.py": "test worlds for vision", "batch/fakes.py": "test double (no physics)",
     "report": "figures of finished missions", "numerics.py": "the kernel-independent forms themselves",
 }

@@ -58,7 +58,7 @@ def test_launch_accuracy_on_flat_ground(flat, d: float) -> None:
     t_td = r.liftoff_time_s + r.flight_time_s
     q = r.trajectory[r.trajectory[:, 0] < t_td, 4:8]
     up_z = 1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2)
-    assert np.degrees(np.arccos(up_z.min())) < 2.0
+    assert np.degrees(np.arccos(np.clip(up_z.min(), -1.0, 1.0))) < 2.0
 
 
 @pytest.mark.parametrize("block_m", [-0.8, 0.0, 0.8])
@@ -153,7 +153,7 @@ def test_launch_direction_errors(flat, d_elev_deg: float, d_azim_deg: float) -> 
     expect = np.array([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)])
     nominal = np.array([np.cos(THETA), 0.0, np.sin(THETA)])
     dev = np.degrees(np.arccos(np.clip(r.launch_direction_actual @ nominal, -1, 1)))
-    assert dev == pytest.approx(np.degrees(np.arccos(expect @ nominal)), abs=0.3)
+    assert dev == pytest.approx(np.degrees(np.arccos(np.clip(expect @ nominal, -1.0, 1.0))), abs=0.3)
 
 
 def test_frames_are_current_and_on_the_grid(flat) -> None:

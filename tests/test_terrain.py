@@ -221,7 +221,7 @@ def test_surface_normal_sees_rocks_the_ground_normal_does_not() -> None:
     ang = np.linspace(0, 2 * np.pi, 16, endpoint=False)
     r = 0.7 * big.radius  # on the flank, inside the outline
     x, y = big.center[0] + r * np.cos(ang), big.center[1] + r * np.sin(ang)
-    tilt = lambda n: np.degrees(np.arccos(n[..., 2]))  # noqa: E731
+    tilt = lambda n: np.degrees(np.arccos(np.clip(n[..., 2], -1.0, 1.0)))  # noqa: E731
     assert np.all(tilt(ground_normal(t, x, y, 0.15)) < 1e-6)
     assert np.median(tilt(surface_normal(t, x, y, 0.15))) > 20.0
     pts = np.random.default_rng(0).uniform(-14, 14, (400, 2))
@@ -268,7 +268,7 @@ def test_valley_plateau_geometry() -> None:
         return float(ground_height(t, np.array(x), np.array(y)))
 
     def slope(x: float, y: float) -> float:
-        return float(np.degrees(np.arccos(ground_normal(t, np.array(x), np.array(y), 0.25)[2])))
+        return float(np.degrees(np.arccos(np.clip(ground_normal(t, np.array(x), np.array(y), 0.25)[2], -1.0, 1.0))))
 
     assert abs(h(0, 0)) < 0.1 and slope(0, 0) < 5  # flat valley floor at the start
     assert abs(h(land, 0)) < 0.1 and slope(land, 0) < 8  # ... and where the bootstrap hop lands

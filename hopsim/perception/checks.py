@@ -28,6 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from hopsim.numerics import dot, matmul, norm
 from hopsim.perception.config import VisionConfig
 from hopsim.perception.scale import ScaleResult
 from hopsim.render.frames import FlightInertial
@@ -59,8 +60,8 @@ def _median_angle_in_cameras_deg(fit: ScaleResult, world_from_cam_sfm: dict[str,
         imu_dir = imu_in_camera.get(name)
         if imu_dir is None:
             continue
-        fit_dir = (fit.R_world_from_sfm @ T[:3, :3]).T @ world_dir
-        angles.append(np.degrees(np.arccos(np.clip(float(fit_dir @ imu_dir), -1.0, 1.0))))
+        fit_dir = matmul(matmul(fit.R_world_from_sfm, T[:3, :3]).T, world_dir)
+        angles.append(np.degrees(np.arccos(np.clip(float(dot(fit_dir, imu_dir)), -1.0, 1.0))))
     return float(np.median(angles)) if angles else float("nan")
 
 
@@ -80,7 +81,7 @@ def launch_dir_vs_imu_deg(fit: ScaleResult, world_from_cam_sfm: dict[str, np.nda
                           gravity_mps2: float) -> float:
     """Median angle between the fit's and the IMU's lift-off velocity direction in the registered cameras, deg."""
     v = _fit_liftoff_velocity(fit, inertial, gravity_mps2)
-    speed = float(np.linalg.norm(v))
+    speed = norm(v)
     if speed == 0.0:
         return float("nan")
     return _median_angle_in_cameras_deg(fit, world_from_cam_sfm, v / speed, inertial.liftoff_dir_in_camera)
@@ -91,10 +92,10 @@ def launch_dir_world_vs_imu_deg(fit: ScaleResult, inertial: FlightInertial, grav
     if inertial.liftoff_dir_world is None:
         return float("nan")
     v = _fit_liftoff_velocity(fit, inertial, gravity_mps2)
-    speed = float(np.linalg.norm(v))
+    speed = norm(v)
     if speed == 0.0:
         return float("nan")
-    return float(np.degrees(np.arccos(np.clip(float(v @ inertial.liftoff_dir_world) / speed, -1.0, 1.0))))
+    return float(np.degrees(np.arccos(np.clip(float(dot(v, inertial.liftoff_dir_world)) / speed, -1.0, 1.0))))
 
 
 def liftoff_speed_error(fit: ScaleResult, inertial: FlightInertial, gravity_mps2: float) -> float:
@@ -102,7 +103,7 @@ def liftoff_speed_error(fit: ScaleResult, inertial: FlightInertial, gravity_mps2
     if not (np.isfinite(inertial.liftoff_speed_mps) and inertial.liftoff_speed_mps > 0):
         return float("nan")
     v = _fit_liftoff_velocity(fit, inertial, gravity_mps2)
-    return float(abs(np.linalg.norm(v) / inertial.liftoff_speed_mps - 1.0))
+    return float(abs(norm(v) / inertial.liftoff_speed_mps - 1.0))
 
 
 def reconstruction_checks(

@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from hopsim.numerics import inv3, matmul, rigid_inverse, transform_points
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.normals import estimate_normals, voxel_downsample
@@ -66,7 +67,7 @@ def _fronto_family(depth_range: tuple[float, float], planes: int) -> PlaneFamily
 def _pixel_rays(K: np.ndarray, w: int, h: int) -> np.ndarray:
     """(h, w, 3) rays through the pixel centres (i + 0.5, K's convention), scaled to z = 1."""
     u, v = np.meshgrid(np.arange(w) + 0.5, np.arange(h) + 0.5)
-    return np.stack([u, v, np.ones_like(u)], -1) @ np.linalg.inv(K).T
+    return matmul(np.stack([u, v, np.ones_like(u)], -1), inv3(K).T)
 
 
 def sweep_depth(
@@ -87,12 +88,12 @@ def sweep_depth(
     if families is None:
         families = [_fronto_family(depth_range, cfg.dense_planes)]
     h, w = ref.shape
-    Kinv = np.linalg.inv(K)
+    Kinv = inv3(K)
     rays = _pixel_rays(K, w, h)  # z = 1: depth = d / (n . ray)
     depth = np.zeros((h, w), np.float32)
     score = np.full((h, w), -1.0, np.float32)
     for fam in families:
-        cos = rays @ fam.normal_cam
+        cos = matmul(rays, fam.normal_cam)
         d, s = _sweep_family(ref, srcs, K, Kinv, ref_cam_from_world, src_cam_from_world, fam, cfg)
         with np.errstate(divide="ignore", invalid="ignore"):
             z = np.where((d > 0) & (cos > 1e-3), d / cos, 0.0).astype(np.float32)
@@ -118,10 +119,10 @@ def _sweep_family(
     inv_d = 1.0 / family.offsets_m
     mu_r = _box(ref, k)
     var_r = np.maximum(_box(ref * ref, k) - mu_r**2, 0)
-    rel = [S @ np.linalg.inv(ref_cam_from_world) for S in src_cam_from_world]  # src_from_ref
+    rel = [matmul(S, rigid_inverse(ref_cam_from_world)) for S in src_cam_from_world]  # src_from_ref
     n = family.normal_cam
     to_centre = np.array([[1.0, 0, 0.5], [0, 1, 0.5], [0, 0, 1]])  # OpenCV pixel index -> K's coordinates
-    to_int = np.linalg.inv(to_centre)
+    to_int = inv3(to_centre)
     ones = np.ones((h, w), np.uint8)
     window = np.ones((k, k), np.uint8)
     scores = np.empty((len(inv_d), h, w), np.float32)
@@ -134,7 +135,7 @@ def _sweep_family(
             # Points on the plane n . X = d map by X_src = (R + t n^T / d) X_ref. K puts pixel centres at
             # i + 0.5, OpenCV's warp at i: conjugate by the half-pixel shift (without it the depths came
             # out 0.5 % short with depth planes and 1.2 % with ground planes, on a rendered flat plane).
-            H = to_int @ K @ (T[:3, :3] + np.outer(T[:3, 3], n) * q) @ Kinv @ to_centre
+            H = matmul(matmul(matmul(matmul(to_int, K), T[:3, :3] + np.outer(T[:3, 3], n) * q), Kinv), to_centre)
             # warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would
             # poison boxFilter's running sums along the whole row); a window counts only if all of it
             # is inside (erosion of the mask: the same as its box mean being 1, at a fraction of the cost).
@@ -193,13 +194,14 @@ def consistency_filter(
         k = computed.index(i)
         neighbours = computed[max(0, k - per_side):k] + computed[k + 1:k + 1 + per_side]
         X = rays[valid] * D[valid, None]
-        world = X @ np.linalg.inv(cam_from_world[i])[:3, :3].T + np.linalg.inv(cam_from_world[i])[:3, 3]
+        world_from_cam_i = rigid_inverse(cam_from_world[i])
+        world = transform_points(X, world_from_cam_i[:3, :3], world_from_cam_i[:3, 3])
         agree = np.zeros(len(X), int)
         for j in neighbours:
-            Y = world @ cam_from_world[j][:3, :3].T + cam_from_world[j][:3, 3]
+            Y = transform_points(world, cam_from_world[j][:3, :3], cam_from_world[j][:3, 3])
             z = Y[:, 2]
             with np.errstate(divide="ignore", invalid="ignore"):
-                px = Y @ K.T
+                px = transform_points(Y, K)
                 uj = np.floor(px[:, 0] / z).astype(np.int64)
                 vj = np.floor(px[:, 1] / z).astype(np.int64)
             inside = (z > 0) & (uj >= 0) & (uj < w) & (vj >= 0) & (vj < h)
@@ -318,8 +320,8 @@ def plane_families(
     if vc.dense_sweep in ("fronto", "both"):
         families.append(_fronto_family(depth_range, vc.dense_planes))
     if vc.dense_sweep in ("ground", "both"):
-        down_cam = cam_from_world[:3, :3] @ np.array([0.0, 0.0, -1.0])
-        heights = seen_cam @ down_cam  # camera height above each sparse point
+        down_cam = matmul(cam_from_world[:3, :3], np.array([0.0, 0.0, -1.0]))
+        heights = matmul(seen_cam, down_cam)  # camera height above each sparse point
         heights = heights[heights > 0]
         if len(heights) >= 10:
             lo = max(float(np.percentile(heights, 1)) * 0.7, 0.05)
@@ -350,7 +352,7 @@ def reconstruct_dense(
     size = (di.width, di.height)
     rgb = [cv2.resize(im, size, interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0 for im in images]
     grey = [cv2.cvtColor(c, cv2.COLOR_RGB2GRAY) for c in rgb]
-    cfw = [np.linalg.inv(T) for T in world_from_cam]
+    cfw = [rigid_inverse(T) for T in world_from_cam]
     offsets = neighbour_offsets(vc.dense_baseline_step)
     computed = [i for i in range(n) if i % vc.dense_stride == 0 or i == n - 1]  # frames that get a depth map
     depths: list[np.ndarray] = []
@@ -359,9 +361,9 @@ def reconstruct_dense(
             depths.append(np.zeros(grey[i].shape, np.float32))
             continue
         # Depth range from the sparse points in front of this camera (robust percentiles, padded).
-        Y = sparse_points @ cfw[i][:3, :3].T + cfw[i][:3, 3]
+        Y = transform_points(sparse_points, cfw[i][:3, :3], cfw[i][:3, 3])
         Y = Y[Y[:, 2] > 1e-3]
-        px = Y @ K.T
+        px = transform_points(Y, K)
         inside = (px[:, 0] >= 0) & (px[:, 0] < di.width * px[:, 2])
         inside &= (px[:, 1] >= 0) & (px[:, 1] < di.height * px[:, 2])
         z = Y[inside, 2]  # only points this camera sees bound its depth range

@@ -29,6 +29,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hopsim.numerics import dot, gram, inv3, matmul, norm, solve, symmetric_eigh, transform_points
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import VisionConfig
 
@@ -159,7 +160,7 @@ def rotated_about(pc: PointCloud, yaw_rad: float, pivot: np.ndarray) -> PointClo
     """The cloud turned by ``yaw_rad`` about the vertical through ``pivot`` (normals turned too)."""
     R = yaw_matrix(yaw_rad)
     piv = np.asarray(pivot, float)
-    return PointCloud((pc.points - piv) @ R.T + piv, pc.normals @ R.T, pc.colors)
+    return PointCloud(transform_points(pc.points - piv, R, piv), transform_points(pc.normals, R), pc.colors)
 
 
 def yaw_matrix(yaw_rad: float) -> np.ndarray:
@@ -320,14 +321,15 @@ def _icp_rounds(prev_cloud: PointCloud, start: _Start, cfg: VisionConfig, rounds
             # The colour fix holds x, y where the ground is too smooth to move them (A's x, y entries are
             # the squared slopes); steep, rocky overlap still refines them geometrically.
             W = np.diag(prior * ok.sum())
-            A = n.T @ n + W
-            if np.linalg.cond(A) > 1e6:
+            A = gram(n) + W
+            eig = symmetric_eigh(A)[0]  # A is symmetric positive definite: cond = largest / smallest eigenvalue
+            if not eig[0] > 0 or eig[-1] / eig[0] > 1e6:
                 fit.failure = "flat overlap: the offset is unobservable"
                 return fit
-            step = np.linalg.solve(A, n.T @ res + W @ (t_prior - fit.t))
+            step = solve(A, gram(n, res[:, None])[:, 0] + matmul(W, t_prior - fit.t))
             fit.t = fit.t + step
             fit.n_iter += 1
-            if np.linalg.norm(step) < 1e-5:
+            if norm(step) < 1e-5:
                 break
         d, idx = tree.query(P + fit.t, distance_upper_bound=fit.dist)
         ok = np.isfinite(d)
@@ -350,8 +352,8 @@ def _verdict(fit: _Fit, support: dict[str, float], cfg: VisionConfig) -> str:
         return f"fitness {fit.fitness:.2f} < {cfg.icp_min_fitness}"
     if fit.rmse > cfg.icp_max_rmse_m:
         return f"rmse {fit.rmse:.3f} m > {cfg.icp_max_rmse_m}"
-    if np.linalg.norm(fit.t) > cfg.icp_max_correction_m:
-        return f"correction {np.linalg.norm(fit.t):.2f} m > {cfg.icp_max_correction_m}"
+    if norm(fit.t) > cfg.icp_max_correction_m:
+        return f"correction {norm(fit.t):.2f} m > {cfg.icp_max_correction_m}"
     if support["cost_ratio"] > cfg.icp_max_cost_ratio:
         return f"no better than dead reckoning (cost ratio {support['cost_ratio']:.2f} > {cfg.icp_max_cost_ratio})"
     return ""
@@ -386,12 +388,10 @@ def _support(tree, Q: np.ndarray, N: np.ndarray, P: np.ndarray, t: np.ndarray, d
     res = np.einsum("ij,ij->i", n, Q[idx[ok]] - P[ok] - t)
     sigma = np.full(3, np.inf)
     if ok.sum() > 3:
-        try:
-            cov = np.linalg.inv(n.T @ n) * float(res @ res) / max(int(ok.sum()) - 3, 1)
+        cov = inv3(gram(n)) * float(dot(res, res)) / max(int(ok.sum()) - 3, 1)
+        if np.isfinite(cov).all():  # a singular design leaves the offset unconstrained (sigma inf)
             sigma = np.sqrt(np.clip(np.diag(cov), 0, None))
-        except np.linalg.LinAlgError:
-            pass
     floor = SUPPORT_NOISE_M**2  # below the cloud's noise two hypotheses explain the data equally well
     return {"cost_ratio": (c_icp + floor) / (c_dr + floor), "dr_fitness": fit_dr,
             "sigma_x_m": float(sigma[0]), "sigma_y_m": float(sigma[1]), "sigma_z_m": float(sigma[2]),
-            "correction_m": float(np.linalg.norm(t))}
+            "correction_m": norm(t)}

@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from hopsim.numerics import dot, gram, matmul, norm, rotation_between
 from hopsim.perception.types import PerceptionResult
 from hopsim.perception.vision import load_estimated_poses
 from hopsim.render.frames import FrameSet
@@ -25,13 +26,9 @@ def _umeyama(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray, np.nd
     """Similarity dst ~ s R src + t (least squares)."""
     ms, md = src.mean(0), dst.mean(0)
     a, b = src - ms, dst - md
-    U, S, Vt = np.linalg.svd(b.T @ a / len(src))
-    D = np.eye(3)
-    if np.linalg.det(U) * np.linalg.det(Vt) < 0:
-        D[2, 2] = -1
-    R = U @ D @ Vt
-    s = float(np.trace(np.diag(S) @ D) / ((a**2).sum() / len(src)))
-    return s, R, md - s * R @ ms
+    R, trace_sd = rotation_between(gram(b, a) / len(src))  # Umeyama's U D Vᵀ and trace(S D), by Horn's method
+    s = float(trace_sd / ((a**2).sum() / len(src)))
+    return s, R, md - s * matmul(R, ms)
 
 
 def _normals_from_height(height: HeightFn, footprint_m: float) -> NormalFn:
@@ -86,12 +83,12 @@ def vision_metrics(
     C_true = np.array([f.world_from_cam[:3, 3] for f in fr])
     s, R, _ = _umeyama(C_est, C_true)
     m["scale_error_pct"] = 100.0 * abs(1.0 / s - 1.0)
-    m["gravity_error_deg"] = float(np.degrees(np.arccos(np.clip((R @ [0, 0, 1.0])[2], -1, 1))))
+    m["gravity_error_deg"] = float(np.degrees(np.arccos(np.clip(R[2, 2], -1, 1))))
     yaw = np.arctan2(R[1, 0], R[0, 0])
     m["heading_error_deg"] = float(np.degrees(abs(yaw)))
     m["camera_rmse_m"] = float(np.sqrt(((C_est - C_true) ** 2).sum(1).mean()))
     rot_err = [
-        np.degrees(np.arccos(np.clip((np.trace(est[f.name][:3, :3].T @ f.world_from_cam[:3, :3]) - 1) / 2, -1, 1)))
+        np.degrees(np.arccos(np.clip((np.sum(est[f.name][:3, :3] * f.world_from_cam[:3, :3]) - 1) / 2, -1, 1)))
         for f in fr
     ]
     m["camera_rot_error_deg"] = float(np.mean(rot_err))
@@ -131,14 +128,14 @@ def vision_metrics(
         tl = np.asarray(true_landing, float)
         before = np.asarray(result.metrics.get("landing_before_icp", result.landing_estimate))
         if true_launch is not None:
-            m["launch_error_m"] = float(np.linalg.norm(launch_before - np.asarray(true_launch, float)))
+            m["launch_error_m"] = norm(launch_before - np.asarray(true_launch, float))
             m["launch_error_after_icp_m"] = float(
-                np.linalg.norm(np.asarray(result.metrics["launch_corrected"]) - np.asarray(true_launch, float))
+                norm(np.asarray(result.metrics["launch_corrected"]) - np.asarray(true_launch, float))
             )
-        m["landing_error_m"] = float(np.linalg.norm(before - tl))
-        m["landing_error_xy_m"] = float(np.linalg.norm((before - tl)[:2]))
+        m["landing_error_m"] = norm(before - tl)
+        m["landing_error_xy_m"] = norm((before - tl)[:2])
         if result.landing_estimate is not None:
-            m["landing_error_after_icp_m"] = float(np.linalg.norm(result.landing_estimate - tl))
+            m["landing_error_after_icp_m"] = norm(result.landing_estimate - tl)
     m["timing_s"] = dict(result.timing_s)
     return m
 
@@ -152,8 +149,8 @@ def _map_levelling_error(est: dict[str, np.ndarray], fr: list) -> dict:
     distortion (22 deg "tilt" for a map whose camera attitudes were 0.4 deg off and whose cloud lay
     4 cm from the surface). The similarity's scale stays well conditioned (``scale_error_pct``).
     """
-    z = np.array([0.0, 0.0, 1.0])
-    tilt = [np.degrees(np.arccos(np.clip(float((est[f.name][:3, :3].T @ z) @ (f.world_from_cam[:3, :3].T @ z)),
+    # the up direction seen in a camera, R.T @ z, is the third row of its world_from_cam rotation
+    tilt = [np.degrees(np.arccos(np.clip(float(dot(est[f.name][2, :3], f.world_from_cam[2, :3])),
                                          -1.0, 1.0))) for f in fr]
     return {"levelling_error_deg": float(np.median(tilt))}
 

@@ -15,6 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import least_squares
 
+from hopsim.numerics import dot, gram, inv3, lstsq, matmul, norm, transform_points
 from hopsim.perception.config import VisionConfig
 
 
@@ -35,14 +36,13 @@ class ScaleResult:
 
     def points_to_world(self, pts_sfm: np.ndarray) -> np.ndarray:
         assert self.R_world_from_sfm is not None and self.origin_sfm is not None and self.launch_world is not None
-        return self.scale_m_per_unit * (np.asarray(pts_sfm) - self.origin_sfm) @ self.R_world_from_sfm.T + (
-            self.launch_world
-        )
+        moved = transform_points(np.asarray(pts_sfm) - self.origin_sfm, self.R_world_from_sfm)
+        return self.scale_m_per_unit * moved + self.launch_world
 
     def pose_to_world(self, world_from_cam_sfm: np.ndarray) -> np.ndarray:
         assert self.R_world_from_sfm is not None
         T = np.eye(4)
-        T[:3, :3] = self.R_world_from_sfm @ world_from_cam_sfm[:3, :3]
+        T[:3, :3] = matmul(self.R_world_from_sfm, world_from_cam_sfm[:3, :3])
         T[:3, 3] = self.points_to_world(world_from_cam_sfm[:3, 3][None])[0]
         return T
 
@@ -60,10 +60,10 @@ def _world_rotation(g_dir: np.ndarray, b: np.ndarray, heading_rad: float) -> np.
     :func:`fit_trajectory`) or the launch velocity.
     """
     up = -g_dir
-    b_h = b - (b @ up) * up
-    if np.linalg.norm(b_h) < 1e-3 * np.linalg.norm(b):
+    b_h = b - dot(b, up) * up
+    if norm(b_h) < 1e-3 * norm(b):
         return None  # vertical reference: heading unobservable
-    u = b_h / np.linalg.norm(b_h)
+    u = b_h / norm(b_h)
     v = np.cross(up, u)
     ch, sh = np.cos(heading_rad), np.sin(heading_rad)
     ex = ch * u - sh * v
@@ -100,19 +100,22 @@ def fit_trajectory(
     # w_i: the lever arm rotated into the SfM frame, still in metres (divided by s below).
     R_bc = cog_from_cam[:3, :3]
     lever = cog_from_cam[:3, 3]
-    w = np.einsum("nij,j->ni", T[:, :3, :3], R_bc.T @ lever)
+    w = np.einsum("nij,j->ni", T[:, :3, :3], matmul(R_bc.T, lever))
     A = np.stack([np.ones(n), t, t**2], axis=1)
-    extent = float(np.linalg.norm(C.max(0) - C.min(0)))
+    extent = norm(C.max(0) - C.min(0))
     if extent <= 0:
         return ScaleResult(False, "degenerate fit: the camera did not move")
 
     # Initial guess without the lever, then the constrained joint fit (9 parameters).
-    coef0, *_ = np.linalg.lstsq(A, C, rcond=None)
+    try:
+        coef0 = lstsq(A, C)
+    except np.linalg.LinAlgError:
+        return ScaleResult(False, "degenerate fit: singular time design (repeated time stamps?)")
 
     def residual(p: np.ndarray) -> np.ndarray:
         coef = p.reshape(3, 3)
-        k = 2 * np.linalg.norm(coef[2]) / gravity_mps2  # 1 / s, SfM units per metre
-        return (C - A @ coef - k * w).ravel()
+        k = 2 * norm(coef[2]) / gravity_mps2  # 1 / s, SfM units per metre
+        return (C - matmul(A, coef) - k * w).ravel()
 
     sol = least_squares(residual, coef0.ravel(), method="lm", xtol=1e-12, ftol=1e-12)
     coef = sol.x.reshape(3, 3)
@@ -122,11 +125,10 @@ def fit_trajectory(
     dof = max(3 * n - 9, 1)
     sigma2 = float((res**2).sum()) / dof
     # Curvature uncertainty from the (linear) design: var(c_k) = sigma^2 [(A^T A)^-1]_22 per axis.
-    try:
-        var_c = sigma2 * np.linalg.inv(A.T @ A)[2, 2]
-    except np.linalg.LinAlgError:
+    var_c = sigma2 * inv3(gram(A))[2, 2]  # inf/NaN when the design is singular
+    if not np.isfinite(var_c):
         return ScaleResult(False, "degenerate fit: singular time design (repeated time stamps?)")
-    cnorm = float(np.linalg.norm(c))
+    cnorm = norm(c)
     snr = cnorm / np.sqrt(3 * var_c) if var_c > 0 else float("inf")
     if cnorm <= 0 or snr < cfg.min_curvature_snr:
         return ScaleResult(
@@ -146,7 +148,7 @@ def fit_trajectory(
     g_dir = c / cnorm
     ref = b
     if heading_pose_sfm is not None and cfg.heading_reference == "body":
-        ref = np.asarray(heading_pose_sfm, float)[:3, :3] @ R_bc.T @ np.array([1.0, 0.0, 0.0])
+        ref = matmul(matmul(np.asarray(heading_pose_sfm, float)[:3, :3], R_bc.T), np.array([1.0, 0.0, 0.0]))
     R = _world_rotation(g_dir, ref, heading_rad)
     if R is None and ref is not b:
         R = _world_rotation(g_dir, b, heading_rad)  # body axis vertical (cannot happen on a hop): velocity
@@ -160,7 +162,7 @@ def fit_trajectory(
         R_world_from_sfm=R,
         origin_sfm=a,
         launch_world=np.asarray(launch_estimate, float).copy(),
-        v0_world=s * (R @ b),
+        v0_world=s * matmul(R, b),
         rms_residual_m=rms * s,
         curvature_snr=snr,
     )

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hopsim.numerics import matmul, norm, rigid_inverse
 from hopsim.perception.checks import failed_checks_reason, reconstruction_checks
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig, VisionConfig
@@ -136,12 +137,12 @@ def _frame_offsets_m(fit: ScaleResult, world_from_cam: dict[str, np.ndarray], fr
     Also for the frames the fit leaves out (the spring push at t ~ 0, on the parabola's start to < 2 cm),
     whose poses nothing else constrains.
     """
-    cam_from_cog = np.linalg.inv(frames.cog_from_cam)
+    cam_from_cog = rigid_inverse(frames.cog_from_cam)
     out = {}
     for fr in frames.frames:
         if fr.name in world_from_cam:
-            cog = (fit.pose_to_world(world_from_cam[fr.name]) @ cam_from_cog)[:3, 3]
-            out[fr.name] = float(np.linalg.norm(cog - fit.cog_world(max(fr.time_s, 0.0), gravity)[0]))
+            cog = matmul(fit.pose_to_world(world_from_cam[fr.name]), cam_from_cog)[:3, 3]
+            out[fr.name] = norm(cog - fit.cog_world(max(fr.time_s, 0.0), gravity)[0])
     return out
 
 
@@ -206,11 +207,11 @@ def _align_to_previous(hop: _Hop, prev_cloud: PointCloud, cloud: PointCloud, lan
     moved = []
     for T in poses_w:
         M = np.eye(4)
-        M[:3, :3] = R @ T[:3, :3]
-        M[:3, 3] = R @ (T[:3, 3] - launch) + launch + t
+        M[:3, :3] = matmul(R, T[:3, :3])
+        M[:3, 3] = matmul(R, T[:3, 3] - launch) + launch + t
         moved.append(M)
     cloud = rotated_about(cloud, icp.yaw_rad, launch).translated(t)
-    return cloud, R @ (landing - launch) + launch + t, moved, t
+    return cloud, matmul(R, landing - launch) + launch + t, moved, t
 
 
 def _write_outputs(hop: _Hop, cloud: PointCloud, reg: list, poses_w: list[np.ndarray], fit: ScaleResult,
