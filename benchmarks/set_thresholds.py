@@ -31,6 +31,7 @@ from hopsim.batch.regression import (
     run_dir_for,
 )
 from hopsim.batch.stats import one_sided_worse_p
+from hopsim.machine import machine_facts
 from hopsim.version import code_version
 
 
@@ -78,7 +79,7 @@ def _write(args: argparse.Namespace, definition: dict, outcomes: dict, versions:
         return 0
     definition.pop("min_success_rate", None)  # the Wilson thresholds this replaced
     definition["reference"] = {"date": dt.date.today().isoformat(), "code_versions": versions,
-                               "run_dirs": runs, "outcomes": outcomes}
+                               "run_dirs": runs, "machine": machine_facts(), "outcomes": outcomes}
     text = Path(args.file).read_text()
     header = "".join(line for line in text.splitlines(keepends=True) if line.startswith("#"))
     Path(args.file).write_text(header + yaml.safe_dump(definition, sort_keys=False))
