@@ -34,11 +34,38 @@ rugged:
 - crater-field
 not_worse_alpha: 0.05
 reference:
-  date: '2026-12-16'
+  date: '2026-12-18'
   code_versions:
-  - 0f8a078f7277a2c4
+  - 0bfa6320ab204e00
+  - 3651c9970bb25667
+  - 6e1835791717208b
+  - 734ae715c76cc926
+  - 9ebf6c435fb0ce39
+  - f818349bb5941f69
   run_dirs:
-  - runs/final-v1
+  - runs/regression-reference/code-0bfa6320ab204e00
+  machine:
+    cpu_model: AMD EPYC
+    arch: x86_64
+    n_cpus: 2
+    numpy_simd:
+    - X86_V3
+    blas:
+    - library: openblas
+      version: 0.3.30
+      core_type: Haswell
+      threads: 2
+      file: libscipy_openblas-6cdc3b4a.so
+    - library: openblas
+      version: 0.3.31.188.0
+      core_type: Haswell
+      threads: 2
+      file: libscipy_openblas64_-32a4b2a6.so
+    libc: glibc 2.36
+    python: 3.11.7
+    numpy: 2.4.6
+    mujoco: 4.0.1
+    env: {}
   outcomes:
     flat-rocky:
       normal:
@@ -57,35 +84,35 @@ reference:
         1: reached_goal
         2: reached_goal
         3: reached_goal
-        4: no_safe_target
+        4: reached_goal
         5: reached_goal
         6: collision
         7: reached_goal
         8: collision
-        9: no_safe_target
+        9: reached_goal
     rolling-hills:
       normal:
         0: reached_goal
         1: reached_goal
-        2: reached_goal
-        3: no_safe_target
-        4: reached_goal
-        5: unsafe_landing
-        6: no_safe_target
+        2: tipped
+        3: reached_goal
+        4: collision
+        5: tipped
+        6: reached_goal
         7: reached_goal
         8: reached_goal
         9: reached_goal
       protrusion:
         0: reached_goal
-        1: tipped
-        2: reached_goal
-        3: no_safe_target
+        1: max_hops
+        2: tipped
+        3: tipped
         4: reached_goal
-        5: unsafe_landing
+        5: tipped
         6: no_safe_target
-        7: tipped
-        8: collision
-        9: tipped
+        7: unsafe_landing
+        8: no_safe_target
+        9: no_safe_target
     valley-plateau:
       normal:
         0: reached_goal
@@ -104,9 +131,9 @@ reference:
         2: reached_goal
         3: reached_goal
         4: reached_goal
-        5: reached_goal
+        5: unsafe_landing
         6: reached_goal
-        7: reached_goal
+        7: no_safe_target
         8: reached_goal
         9: reached_goal
     crater-field:
@@ -120,15 +147,15 @@ reference:
         6: reached_goal
         7: reached_goal
         8: reached_goal
-        9: no_safe_target
+        9: reached_goal
       protrusion:
         0: reached_goal
         1: no_safe_target
         2: no_safe_target
-        3: no_safe_target
+        3: reached_goal
         4: reached_goal
         5: reached_goal
-        6: no_safe_target
+        6: reached_goal
         7: reached_goal
         8: reached_goal
         9: reached_goal
@@ -138,34 +165,34 @@ reference:
         1: reached_goal
         2: max_hops
         3: reached_goal
-        4: no_safe_target
-        5: max_hops
+        4: reached_goal
+        5: reached_goal
         6: max_hops
         7: reached_goal
-        8: max_hops
-        9: reached_goal
+        8: reached_goal
+        9: tipped
       protrusion:
-        0: max_hops
+        0: no_safe_target
         1: max_hops
-        2: no_safe_target
-        3: no_safe_target
-        4: max_hops
+        2: max_hops
+        3: max_hops
+        4: no_safe_target
         5: no_safe_target
-        6: no_safe_target
+        6: max_hops
         7: unsafe_landing
         8: no_safe_target
         9: no_safe_target
     mars-hirise:
       normal:
-        0: no_safe_target
+        0: reached_goal
         1: reached_goal
         2: no_safe_target
         3: tipped
         4: reached_goal
         5: no_safe_target
         6: reached_goal
-        7: tipped
-        8: reached_goal
+        7: reached_goal
+        8: tipped
         9: reached_goal
       protrusion:
         0: tipped
@@ -173,31 +200,31 @@ reference:
         2: unsafe_landing
         3: reached_goal
         4: unsafe_landing
-        5: unsafe_landing
-        6: unsafe_landing
+        5: tipped
+        6: tipped
         7: unsafe_landing
-        8: tipped
-        9: reached_goal
+        8: collision
+        9: tipped
     apollo15:
       normal:
-        0: unsafe_landing
+        0: tipped
         1: reached_goal
         2: unsafe_landing
         3: no_safe_target
-        4: reached_goal
+        4: out_of_bounds
         5: reached_goal
-        6: tipped
-        7: no_safe_target
-        8: tipped
+        6: collision
+        7: reached_goal
+        8: out_of_bounds
         9: tipped
       protrusion:
-        0: unsafe_landing
-        1: no_safe_target
+        0: reached_goal
+        1: tipped
         2: no_safe_target
-        3: reached_goal
-        4: tipped
-        5: no_safe_target
-        6: no_safe_target
-        7: out_of_bounds
-        8: no_safe_target
+        3: no_safe_target
+        4: reached_goal
+        5: reached_goal
+        6: reached_goal
+        7: collision
+        8: reached_goal
         9: reached_goal
