@@ -25,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hopsim.machine import machine_facts
+
 GRAVITY_BAD_DEG = 3.0
 SCALE_BAD_PCT = 2.0
 ICP_WORSE_M = 0.05
@@ -123,7 +125,7 @@ def main() -> None:
     for k, v in t.items():
         print(f"{k:36s} {v:.4g}" if isinstance(v, float) else f"{k:36s} {v}")
     if args.json:
-        args.json.write_text(json.dumps(t, indent=1))
+        args.json.write_text(json.dumps({"machine": machine_facts(), "table": t}, indent=1))
 
 
 if __name__ == "__main__":

@@ -22,6 +22,7 @@ import numpy as np
 os.environ.setdefault("MUJOCO_GL", "egl")
 
 from hopsim.config import apply_overrides
+from hopsim.machine import machine_facts
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.metrics import vision_metrics
 from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
@@ -146,7 +147,8 @@ def main() -> None:
             summary[f"median_time_{k}_s"] = float(np.median(vals))
     summary["targets"] = {k: {"target": v, "median": summary.get(f"median_{k}")} for k, v in TARGETS.items()}
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "summary.json").write_text(json.dumps({"summary": summary, "hops": rows}, indent=1, default=str))
+    result = {"machine": machine_facts(), "summary": summary, "hops": rows}
+    (args.out / "summary.json").write_text(json.dumps(result, indent=1, default=str))
     print(json.dumps(summary, indent=1))
 
 

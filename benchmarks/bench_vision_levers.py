@@ -21,6 +21,7 @@ import numpy as np
 
 os.environ.setdefault("MUJOCO_GL", "egl")
 
+from hopsim.machine import machine_facts
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.metrics import vision_metrics
 from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
@@ -84,7 +85,8 @@ def main() -> None:
         print(f"{name:10s} " + " ".join(f"{entry[f'{s}_ratio']:16.2f}" for s in STAGES) + " "
               + " ".join(f"{entry[c]:20.4g}" for c in METRICS))
     args.out.mkdir(parents=True, exist_ok=True)
-    (args.out / "levers.json").write_text(json.dumps({"levers": dict(levers), "table": table, "rows": rows}, indent=1))
+    result = {"machine": machine_facts(), "levers": dict(levers), "table": table, "rows": rows}
+    (args.out / "levers.json").write_text(json.dumps(result, indent=1))
 
 
 if __name__ == "__main__":

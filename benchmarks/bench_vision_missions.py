@@ -18,6 +18,8 @@ from typing import Any
 
 import numpy as np
 
+from hopsim.machine import machine_facts
+
 TARGETS = {"scale_error_pct": 0.5, "gravity_error_deg": 0.5, "dense_median_cm": 3.0, "slope_agreement_pct": 95.0}
 STAGES = ("sfm", "scale", "dense_depth_maps", "dense_fusion", "dense_normals", "landing", "icp", "total")
 
@@ -124,5 +126,6 @@ def run_missions(
         if vals:
             print(f"{key:28s} {np.median(vals):9.3f}   (per mission: {', '.join(f'{v:.2f}' for v in vals)})")
     summary = {"medians": table, "missions": missions, "hops": rows}
-    (out / "summary_missions.json").write_text(json.dumps(summary, indent=1, default=float))
+    result = {"machine": machine_facts(), **summary}
+    (out / "summary_missions.json").write_text(json.dumps(result, indent=1, default=float))
     return summary

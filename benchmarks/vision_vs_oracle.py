@@ -17,6 +17,7 @@ from pathlib import Path
 from hopsim.batch.spec import parse_seeds
 from hopsim.batch.stats import mcnemar_exact, wilson_interval
 from hopsim.batch.store import open_run
+from hopsim.machine import machine_facts
 from hopsim.status import REACHED_GOAL
 
 
@@ -68,7 +69,7 @@ def main() -> None:
                 for s, x in seeds)
         print(f"  {label}: normal only {a}, protrusion only {b}, exact McNemar p = {mcnemar_exact(a, b).p_value:.2g}")
     if args.json:
-        args.json.write_text(json.dumps(rows, indent=1))
+        args.json.write_text(json.dumps({"machine": machine_facts(), "rows": rows}, indent=1))
 
 
 if __name__ == "__main__":

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopsim import numerics as N
+from hopsim import numerics as N  # noqa: N812
 
 RNG = np.random.default_rng(20261218)
 HOPSIM = Path(__file__).resolve().parents[1] / "hopsim"
@@ -82,8 +82,8 @@ def test_sym3_eigh_matches_lapack_including_degenerate_matrices() -> None:
         w_ref = np.linalg.eigvalsh(M)
         scale = np.maximum(np.abs(w_ref).max(axis=1, keepdims=True), 1e-300)
         np.testing.assert_allclose(w / scale, w_ref / scale, atol=1e-13)
-        np.testing.assert_allclose(np.einsum("nij,njk->nik", np.swapaxes(V, 1, 2), V), np.broadcast_to(np.eye(3), M.shape),
-                                   atol=1e-13)  # orthonormal
+        VtV = np.einsum("nij,njk->nik", np.swapaxes(V, 1, 2), V)
+        np.testing.assert_allclose(VtV, np.broadcast_to(np.eye(3), M.shape), atol=1e-13)  # orthonormal
         np.testing.assert_allclose(np.einsum("nij,nj->ni", M, V[:, :, 0]), w[:, :1] * V[:, :, 0],
                                    atol=1e-12 * float(scale.max()))  # the smallest pair is an eigenpair
 
@@ -100,8 +100,8 @@ def test_smallest_principal_axis_is_the_plane_normal() -> None:
 
 # ---- the guard: no BLAS/LAPACK-dispatching call in the code a simulated (oracle) mission runs ----------
 # numpy sends these to OpenBLAS, whose kernel (and so the last bit) depends on the processor.
-_LINALG = {"inv", "solve", "lstsq", "eig", "eigh", "eigvals", "eigvalsh", "svd", "det", "qr", "cholesky", "pinv", "cond",
-           "matrix_rank", "slogdet", "matrix_power", "multi_dot", "tensorsolve", "tensorinv", "norm"}
+_LINALG = {"inv", "solve", "lstsq", "eig", "eigh", "eigvals", "eigvalsh", "svd", "det", "qr", "cholesky", "pinv",
+           "cond", "matrix_rank", "slogdet", "matrix_power", "multi_dot", "tensorsolve", "tensorinv", "norm"}
 _NUMPY = {"np.dot", "np.matmul", "np.inner", "np.vdot", "np.tensordot", "np.polyfit", "np.linalg.lstsq"}
 # Modules that may use BLAS, and why (vision is held to the same rule: its BLAS calls were the ones that
 # moved a vision mission's bits; COLMAP's own statically linked OpenBLAS did not).

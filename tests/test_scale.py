@@ -85,7 +85,8 @@ def test_noisy_fit_tolerance() -> None:
     assert fit.ok
     assert abs(fit.scale_m_per_unit / s_true - 1) < 0.01
     g_world = fit.R_world_from_sfm @ fit.gravity_dir_sfm
-    # gravity maps to -z by construction; arctan2 of (sine, cosine) stays exact near 0 where arccos(1 - 1 ulp) is 1e-6 deg
+    # gravity maps to -z by construction; arctan2(sine, cosine) stays exact near 0, where arccos(1 - 1 ulp)
+    # is already 1.2e-6 deg
     assert np.degrees(np.arctan2(np.hypot(g_world[0], g_world[1]), -g_world[2])) < 1e-6
     assert np.linalg.norm(fit.v0_world - v0) < 0.05
 
