@@ -21,17 +21,44 @@ difference_checked: []
 rugged: []
 not_worse_alpha: 0.05
 reference:
-  date: '2026-12-17'
+  date: '2026-12-18'
   code_versions:
-  - c77aea8634c91afd
+  - 3651c9970bb25667
   run_dirs:
-  - runs/vision-reference-v6/code-c77aea8634c91afd
+  - runs/vision-reference/code-3651c9970bb25667
+  machine:
+    cpu_model: AMD EPYC
+    arch: x86_64
+    n_cpus: 2
+    numpy_simd:
+    - X86_V3
+    blas:
+    - library: openblas
+      version: 0.3.15
+      core_type: Zen
+      threads: 2
+      file: libopenblasp-r0-59ffcd50.3.15.so
+    - library: openblas
+      version: 0.3.30
+      core_type: Haswell
+      threads: 2
+      file: libscipy_openblas-6cdc3b4a.so
+    - library: openblas
+      version: 0.3.31.188.0
+      core_type: Haswell
+      threads: 2
+      file: libscipy_openblas64_-32a4b2a6.so
+    libc: glibc 2.36
+    python: 3.11.7
+    numpy: 2.4.6
+    mujoco: 4.0.1
+    env: {}
   outcomes:
     flat-rocky:
       normal:
-        0: reached_goal
-        1: collision
-        2: reached_goal
+        0: collision
+        1: reached_goal
+        2: collision
       protrusion:
         0: reached_goal
         1: collision
@@ -40,7 +67,7 @@ reference:
       normal:
         0: reached_goal
         1: reached_goal
-        2: perception_failed
+        2: reached_goal
       protrusion:
         0: reached_goal
         1: reached_goal
