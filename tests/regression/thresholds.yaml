@@ -36,14 +36,9 @@ not_worse_alpha: 0.05
 reference:
   date: '2026-12-18'
   code_versions:
-  - 0bfa6320ab204e00
-  - 3651c9970bb25667
-  - 6e1835791717208b
-  - 734ae715c76cc926
-  - 9ebf6c435fb0ce39
-  - f818349bb5941f69
+  - e61f3eee964dd318
   run_dirs:
-  - runs/regression-reference/code-0bfa6320ab204e00
+  - runs/regression-reference-2/code-e61f3eee964dd318
   machine:
     cpu_model: AMD EPYC
     arch: x86_64
@@ -51,6 +46,11 @@ reference:
     numpy_simd:
     - X86_V3
     blas:
+    - library: openblas
+      version: 0.3.15
+      core_type: Zen
+      threads: 2
+      file: libopenblasp-r0-59ffcd50.3.15.so
     - library: openblas
       version: 0.3.30
       core_type: Haswell
