@@ -132,6 +132,40 @@ def cmd_dispersion(args: argparse.Namespace) -> int:
     return 0
 
 
+def cmd_config(args: argparse.Namespace) -> int:
+    """The resolved scenario as YAML: what a run with these arguments would use."""
+    from hopsim.config import dump_scenario, load_scenario
+
+    cfg = load_scenario(args.scenario, _scenario_overrides(args))
+    _check_planner(cfg.planner.name)
+    sys.stdout.write(dump_scenario(cfg))
+    return 0
+
+
+def version_text() -> str:
+    """``hopsim --version``: the package version and the code version every record carries."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    from hopsim.version import code_version
+
+    try:
+        package = version("hopsim")
+    except PackageNotFoundError:  # a checkout on sys.path without the installed metadata
+        package = "unknown"
+    return f"hopsim {package} (code version {code_version()})"
+
+
+class _VersionAction(argparse.Action):
+    """``--version``, computed only when asked (the code version hashes the source and data folders)."""
+
+    def __init__(self, option_strings: list[str], dest: str, **kwargs: object) -> None:
+        super().__init__(option_strings, dest, nargs=0, default=argparse.SUPPRESS, help=kwargs.get("help"))
+
+    def __call__(self, parser: argparse.ArgumentParser, *_: object) -> NoReturn:
+        print(version_text())
+        parser.exit()
+
+
 def cmd_scenarios(args: argparse.Namespace) -> int:
     from hopsim.config import SCENARIO_DIR, load_scenario
 
@@ -200,6 +234,8 @@ def _add_terrain_parsers(sub: argparse._SubParsersAction) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     parser = OneLineParser(prog="hopsim", description="Closed-loop hopping-rover simulator")
+    parser.add_argument("--version", action=_VersionAction,
+                        help="print the package version and the code version, then exit")
     sub = parser.add_subparsers(dest="command", required=True)
 
     def common(p: argparse.ArgumentParser) -> None:
@@ -239,6 +275,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("scenarios", help="list the shipped scenarios")
     p.set_defaults(func=cmd_scenarios)
+
+    p = sub.add_parser("config", help="print the resolved scenario as YAML (what a run would use)")
+    p.add_argument("scenario", help="scenario name or path to a YAML file")
+    p.add_argument("--planner", help="planner name")
+    p.add_argument("--seed", type=int, help="mission seed")
+    p.add_argument("--perception", choices=PERCEPTION_MODES, help="perception mode")
+    common(p)
+    p.set_defaults(func=cmd_config)
     _add_terrain_parsers(sub)
 
     from hopsim.batch.cli_args import add_batch_parsers  # a broken batch module must fail loudly

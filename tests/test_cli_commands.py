@@ -56,3 +56,36 @@ def test_broken_command_module_fails_loudly(monkeypatch: pytest.MonkeyPatch, tmp
     assert cli.main(["--help"]) == 1  # not a parser without the batch commands
     err = capsys.readouterr().err
     assert re.search(r"internal error: (ModuleNotFound|Import)Error: .*hopsim\.batch\.cli_args", err), err
+
+
+def test_version_prints_the_package_and_code_version(capsys: pytest.CaptureFixture[str]) -> None:
+    from hopsim.version import code_version
+
+    assert cli.main(["--version"]) == 0
+    out = capsys.readouterr().out.strip()
+    assert re.fullmatch(r"hopsim \S+ \(code version [0-9a-f]{16}\)", out) and code_version() in out
+
+
+def test_config_prints_the_resolved_scenario_that_loads_back(capsys: pytest.CaptureFixture[str]) -> None:
+    import yaml
+
+    from hopsim.config import load_scenario, scenario_from_dict
+
+    assert cli.main(["config", "valley-plateau", "--seed", "7", "--planner", "protrusion",
+                     "--set", "planner.d_max_m=6"]) == 0
+    data = yaml.safe_load(capsys.readouterr().out)
+    cfg = scenario_from_dict(data, "printed")
+    assert (cfg.seed, cfg.planner.name, cfg.planner.d_max_m) == (7, "protrusion", 6.0)
+    expected = load_scenario("valley-plateau", ["seed=7", "planner.name=protrusion", "planner.d_max_m=6"])
+    assert cfg == expected
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["config", "valley-plateau", "--set", "planner.bogus=1"], "planner.bogus: unknown key"),
+    (["config", "nosuch"], "unknown scenario 'nosuch'"),
+    (["config", "valley-plateau", "--planner", "nope"], "nope"),
+])
+def test_config_errors_are_one_line(args: list[str], message: str, capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(args) == 2
+    err = capsys.readouterr().err
+    assert message in err and len(err.strip().splitlines()) == 1, err
