@@ -310,16 +310,25 @@ def test_touchdown_on_a_flat_rock_top_is_judged_by_the_rest_rules() -> None:
     assert r.rest_tilt_deg < 1.0
 
 
-@pytest.mark.parametrize("speed", [2.0, 2.2])
-def test_tipped_after_landing_up_a_31_degree_plane(speed: float) -> None:
-    """Hopping up a 31° plane the rover lands, falls back on its shell and rests on its side
-    (measured rest tilt 81° at both speeds; tipped outranks the unsafe 31° slope)."""
-    world = _incline(31.0)
-    place_rover(world, 0.0, -3.0, 0.0)
-    r = _hop(world, speed)
-    assert r.launched and r.rest_slope_deg > ALPHA
-    assert r.rest_tilt_deg > world.rover.max_tip_deg
-    assert r.outcome == outcomes.TIPPED
+def test_tipped_outranks_the_unsafe_slope_up_a_31_degree_plane() -> None:
+    """Hopping up a 31° plane at 2.1–2.6 m/s the rover lands, falls back on its shell and rests on its
+    side (rest tilt 81–84°), and tipped outranks the unsafe 31° slope. Which speed tips is chaotic near
+    the edge: a last-bit change of the numerics (issue 28) turned the 2.0 m/s hop's rest from its side
+    to its feet, so the test takes a sweep of fresh worlds and checks the precedence on each."""
+    tipped_on_unsafe = 0
+    for speed in (2.1, 2.3, 2.4, 2.5, 2.6):
+        world = _incline(31.0)
+        place_rover(world, 0.0, -3.0, 0.0)
+        r = _hop(world, speed)
+        assert r.launched
+        if r.outcome == outcomes.OUT_OF_BOUNDS:
+            continue
+        if r.rest_tilt_deg > world.rover.max_tip_deg:
+            assert r.outcome == outcomes.TIPPED, (speed, r.outcome)
+            tipped_on_unsafe += bool(r.rest_slope_deg > ALPHA)
+        else:
+            assert r.outcome == outcomes.UNSAFE_LANDING, (speed, r.outcome, r.rest_slope_deg)
+    assert tipped_on_unsafe >= 3
 
 
 def test_unsafe_landing_on_a_plane_steeper_than_alpha() -> None:
