@@ -1,4 +1,4 @@
-"""No function in hopsim/ is longer than MAX_LINES, except the listed ones that are still to be split."""
+"""No function in hopsim/ is longer than MAX_LINES: a longer one is split into named steps."""
 
 from __future__ import annotations
 
@@ -6,17 +6,8 @@ import ast
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-MAX_LINES = 80  # from `def` to the last line, docstring included (the style aims at <= 60)
+MAX_LINES = 60  # from `def` to the last line, docstring included
 
-# "path:qualname" of the functions still over MAX_LINES. Split one, then drop it here (a stale entry fails).
-LONG_FUNCTIONS = frozenset({
-    # over the limit when this test came, not split yet
-    "hopsim/planning/pipeline.py:ImagePlanner.plan",
-    "hopsim/evaluation/dispersion.py:run_dispersion",
-    "hopsim/perception/metrics.py:vision_metrics",
-    "hopsim/perception/scale.py:fit_trajectory",
-    "hopsim/planning/ellipse.py:safe_mask",
-})
 
 
 def _lengths(path: Path) -> dict[str, int]:
@@ -45,14 +36,8 @@ def _all_lengths() -> dict[str, int]:
 def test_no_new_long_functions() -> None:
     lengths = _all_lengths()
     assert len(lengths) > 500  # the walk found the package
-    long = {k: n for k, n in lengths.items() if n > MAX_LINES and k not in LONG_FUNCTIONS}
+    long = {k: n for k, n in lengths.items() if n > MAX_LINES}
     assert not long, f"functions over {MAX_LINES} lines (split them into named steps): {long}"
-
-
-def test_allowlist_is_not_stale() -> None:
-    lengths = _all_lengths()
-    stale = sorted(k for k in LONG_FUNCTIONS if lengths.get(k, 0) <= MAX_LINES)
-    assert not stale, f"no longer over {MAX_LINES} lines (or gone): remove from LONG_FUNCTIONS: {stale}"
 
 
 def test_lengths_count_methods_and_nested_functions(tmp_path: Path) -> None:

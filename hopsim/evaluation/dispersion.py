@@ -29,6 +29,7 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
+from hopsim.machine import machine_facts
 from hopsim.numerics import dot, norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import ellipse_scale
@@ -78,96 +79,121 @@ def _ellipse_frame(start: np.ndarray, target: np.ndarray, point: np.ndarray, maj
     return along, across, float(np.hypot(along / max(major, 1e-9), across / max(minor, 1e-9)))
 
 
+def _place(world: Any, rng: np.random.Generator, half_place: float) -> bool:
+    """Stand the rover at a seeded random position and heading; False when it kept lying on its side."""
+    from hopsim.sim.readouts import tilt_deg
+    from hopsim.sim.stance import place_rover
+
+    for _ in range(PLACEMENT_TRIES):
+        x, y = rng.uniform(-half_place, half_place, 2)
+        place_rover(world, float(x), float(y), float(rng.uniform(-np.pi, np.pi)))
+        if tilt_deg(world) < 30.0:
+            return True
+    return False
+
+
+def _fly_planned_hop(cfg: ScenarioConfig, mw: Any, planner: Any, rng: np.random.Generator,
+                     half_map: float) -> tuple[Any, Any, Any, np.ndarray, np.ndarray, np.ndarray] | None:
+    """Plan from a perfect map and fly it as a mission does: (plan, execution, attitude, true start, CoG
+    estimate, ground estimate), or None when the planner found no target."""
+    from hopsim.mission.execute import execute_plan, start_estimator
+    from hopsim.mission.noise import NoiseStreams
+    from hopsim.sim.aim import sensed_launch_attitude
+    from hopsim.sim.readouts import heading_rad
+
+    world = mw.world
+    streams = NoiseStreams(int(rng.integers(2**31)), cfg.noise)
+    start_true = world.cog_position()
+    noise = streams.draw()
+    estimate = start_true + noise.position_error_m  # off its map by Δs, as after a landing
+    estimator = start_estimator(world, cfg, streams.imu_rng(), heading_rad(world))  # knows its start heading
+    ground = estimate - np.array([0.0, 0.0, world.standing_cog_height])
+    cloud = perfect_map(mw.terrain, start_true[:2], half_map, cfg.perception.normal_radius_m)
+    goal_dir = float(rng.uniform(-np.pi, np.pi))
+    goal = ground[:2] + 30.0 * np.array([np.cos(goal_dir), np.sin(goal_dir)])
+    attitude = sensed_launch_attitude(world, estimator)
+    plan = planner.plan(cloud, ground, goal, attitude)
+    if plan.status != "ok" or plan.target is None:
+        return None
+    ex = execute_plan(world, None, plan, estimate, noise, streams, estimator, attitude, cfg, mw.max_speed_mps,
+                      mw.judge_slope)
+    return plan, ex, attitude, start_true, estimate, ground
+
+
+def _hop_entry(index: int, plan: Any, ex: Any, attitude: Any, start_true: np.ndarray, estimate: np.ndarray,
+               ground: np.ndarray, scale_k: float, footprint_m: float) -> dict[str, Any]:
+    """One flown hop's line of ``dispersion.json``: touchdown and rest in the planned ellipse's frame."""
+    hop = ex.hop
+    target = plan.target  # the map is in the true frame: the target is a true ground point
+    major, minor = plan.ellipse_major_m, plan.ellipse_minor_m
+    td_along, td_across, td_r = _ellipse_frame(ground, target, hop.touchdown_true, major, minor)
+    rs_along, rs_across, _ = _ellipse_frame(ground, target, hop.rest_true, major, minor)
+    # the predicted rest region: the touchdown distribution moved by the mean bounce, widened by its
+    # spread (bounce-aware planner); without the model, the touchdown ellipse itself
+    u = (target[:2] - ground[:2]) / max(float(np.hypot(*(target[:2] - ground[:2]))), 1e-9)
+    rest_centre = np.r_[target[:2] + plan.rest_shift_m * u, target[2]]
+    rest_major, rest_minor = (plan.rest_major_m, plan.rest_minor_m) if plan.rest_major_m > 0 else (major, minor)
+    _, _, rs_r = _ellipse_frame(ground, rest_centre, hop.rest_true, rest_major, rest_minor)
+    return {
+        "index": index, "start": start_true.tolist(), "start_estimate": estimate.tolist(),
+        "target": target.tolist(), "touchdown": hop.touchdown_true.tolist(), "rest": hop.rest_true.tolist(),
+        "distance_m": float(np.hypot(*(target[:2] - ground[:2]))),
+        "launch_elevation_deg": float(np.degrees(ex.aim.launch_elevation_rad)),
+        "launch_elevation_actual_deg": float(np.degrees(hop.launch_angle_actual_rad)),
+        "target_azimuth_deg": float(np.degrees(np.arctan2(*(target[:2] - ground[:2])[::-1]))),
+        "launch_azimuth_est_deg": float(np.degrees(ex.aim.launch_azimuth_rad)),
+        "launch_azimuth_actual_deg": float(np.degrees(hop.heading_actual_rad)),
+        "turn_error_deg": float(ex.aim.turn.heading_error_deg),
+        "start_tilt_deg": float(np.degrees(attitude.tilt_rad)),
+        "ellipse": {"major_m": major, "minor_m": minor, "axes": "1-sigma", "scale": scale_k,
+                    "footprint_m": footprint_m, "rest_shift_m": plan.rest_shift_m,
+                    "rest_major_m": rest_major, "rest_minor_m": rest_minor},
+        "touchdown_along_m": td_along, "touchdown_across_m": td_across, "touchdown_r": td_r,
+        "rest_along_m": rs_along, "rest_across_m": rs_across, "rest_r": rs_r,
+        "rest_minus_touchdown_m": float(np.hypot(*(hop.rest_true[:2] - hop.touchdown_true[:2]))),
+        "outcome": hop.outcome, "launch_attempts": ex.attempts, "launched": hop.launched,
+        "speed_commanded": ex.aim.speed_mps, "speed_actual": hop.speed_actual, "n_bounces": hop.n_bounces,
+        "noise": {"speed_mps": ex.noise.speed_error_mps,
+                  "elevation_deg": float(np.degrees(ex.noise.elevation_error_rad)),
+                  "azimuth_deg": float(np.degrees(ex.noise.azimuth_error_rad)),
+                  "position_m": ex.noise.position_error_m[:2].tolist()},
+        "liftoff_time_s": hop.liftoff_time_s, "compression_m": hop.compression_m,
+    }
+
+
 def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Fly ``n_hops`` independent planned hops; write ``dispersion.json`` and ``dispersion.png``."""
-    from hopsim.mission.execute import build_mission_world, execute_plan, start_estimator
-    from hopsim.mission.noise import NoiseStreams
+    from hopsim.mission.execute import build_mission_world
     from hopsim.planning.factory import make_planner
-    from hopsim.sim.aim import sensed_launch_attitude
-    from hopsim.sim.readouts import heading_rad, tilt_deg
-    from hopsim.sim.stance import place_rover
 
     t0 = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "config.yaml").write_text(dump_scenario(cfg))
     mw = build_mission_world(cfg)
-    terrain, world, ctx, max_speed, judge = mw.terrain, mw.world, mw.ctx, mw.max_speed_mps, mw.judge_slope
-    planner = make_planner(cfg.planner, ctx)
+    planner = make_planner(cfg.planner, mw.ctx)
     half_map = cfg.planner.map_margin * cfg.planner.d_max_m
-    half_place = terrain.size_m / 2 - half_map - 1.0
+    half_place = mw.terrain.size_m / 2 - half_map - 1.0
     if half_place <= 0:
-        raise ValueError(f"terrain.size_m = {terrain.size_m} m is too small for a {2 * half_map:.1f} m map")
+        raise ValueError(f"terrain.size_m = {mw.terrain.size_m} m is too small for a {2 * half_map:.1f} m map")
     hops: list[dict[str, Any]] = []
     skipped = {NO_SAFE_TARGET: 0, "placement": 0}
-    k = cfg.planner.ellipse_scale
     for i in range(n_hops):
         rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4242, i]))
-        for _ in range(PLACEMENT_TRIES):
-            x, y = rng.uniform(-half_place, half_place, 2)
-            place_rover(world, float(x), float(y), float(rng.uniform(-np.pi, np.pi)))
-            if tilt_deg(world) < 30.0:
-                break
-        else:
+        if not _place(mw.world, rng, half_place):
             skipped["placement"] += 1
             continue
-        streams = NoiseStreams(int(rng.integers(2**31)), cfg.noise)
-        start_true = world.cog_position()
-        noise = streams.draw()
-        estimate = start_true + noise.position_error_m  # off its map by Δs, as after a landing
-        estimator = start_estimator(world, cfg, streams.imu_rng(), heading_rad(world))  # knows its start heading
-        ground = estimate - np.array([0.0, 0.0, world.standing_cog_height])
-        cloud = perfect_map(terrain, start_true[:2], half_map, cfg.perception.normal_radius_m)
-        goal_dir = float(rng.uniform(-np.pi, np.pi))
-        goal = ground[:2] + 30.0 * np.array([np.cos(goal_dir), np.sin(goal_dir)])
-        attitude = sensed_launch_attitude(world, estimator)
-        plan = planner.plan(cloud, ground, goal, attitude)
-        if plan.status != "ok" or plan.target is None:
+        flown = _fly_planned_hop(cfg, mw, planner, rng, half_map)
+        if flown is None:
             skipped[NO_SAFE_TARGET] += 1
             continue
-        ex = execute_plan(world, None, plan, estimate, noise, streams, estimator, attitude, cfg, max_speed, judge)
-        hop = ex.hop
-        target = plan.target  # the map is in the true frame: the target is a true ground point
-        major, minor = plan.ellipse_major_m, plan.ellipse_minor_m
-        td_along, td_across, td_r = _ellipse_frame(ground, target, hop.touchdown_true, major, minor)
-        rs_along, rs_across, _ = _ellipse_frame(ground, target, hop.rest_true, major, minor)
-        # the predicted rest region: the touchdown distribution moved by the mean bounce, widened by its
-        # spread (bounce-aware planner); without the model, the touchdown ellipse itself
-        u = (target[:2] - ground[:2]) / max(float(np.hypot(*(target[:2] - ground[:2]))), 1e-9)
-        rest_centre = np.r_[target[:2] + plan.rest_shift_m * u, target[2]]
-        rest_major, rest_minor = (plan.rest_major_m, plan.rest_minor_m) if plan.rest_major_m > 0 else (major, minor)
-        _, _, rs_r = _ellipse_frame(ground, rest_centre, hop.rest_true, rest_major, rest_minor)
-        hops.append({
-            "index": i, "start": start_true.tolist(), "start_estimate": estimate.tolist(),
-            "target": target.tolist(), "touchdown": hop.touchdown_true.tolist(), "rest": hop.rest_true.tolist(),
-            "distance_m": float(np.hypot(*(target[:2] - ground[:2]))),
-            "launch_elevation_deg": float(np.degrees(ex.aim.launch_elevation_rad)),
-            "launch_elevation_actual_deg": float(np.degrees(hop.launch_angle_actual_rad)),
-            "target_azimuth_deg": float(np.degrees(np.arctan2(*(target[:2] - ground[:2])[::-1]))),
-            "launch_azimuth_est_deg": float(np.degrees(ex.aim.launch_azimuth_rad)),
-            "launch_azimuth_actual_deg": float(np.degrees(hop.heading_actual_rad)),
-            "turn_error_deg": float(ex.aim.turn.heading_error_deg),
-            "start_tilt_deg": float(np.degrees(attitude.tilt_rad)),
-            "ellipse": {"major_m": major, "minor_m": minor, "axes": "1-sigma", "scale": k,
-                        "footprint_m": ctx.footprint_radius_m, "rest_shift_m": plan.rest_shift_m,
-                        "rest_major_m": rest_major, "rest_minor_m": rest_minor},
-            "touchdown_along_m": td_along, "touchdown_across_m": td_across, "touchdown_r": td_r,
-            "rest_along_m": rs_along, "rest_across_m": rs_across, "rest_r": rs_r,
-            "rest_minus_touchdown_m": float(np.hypot(*(hop.rest_true[:2] - hop.touchdown_true[:2]))),
-            "outcome": hop.outcome, "launch_attempts": ex.attempts, "launched": hop.launched,
-            "speed_commanded": ex.aim.speed_mps, "speed_actual": hop.speed_actual, "n_bounces": hop.n_bounces,
-            "noise": {"speed_mps": ex.noise.speed_error_mps,
-                      "elevation_deg": float(np.degrees(ex.noise.elevation_error_rad)),
-                      "azimuth_deg": float(np.degrees(ex.noise.azimuth_error_rad)),
-                      "position_m": ex.noise.position_error_m[:2].tolist()},
-            "liftoff_time_s": hop.liftoff_time_s, "compression_m": hop.compression_m,
-        })
+        hops.append(_hop_entry(i, *flown, cfg.planner.ellipse_scale, mw.ctx.footprint_radius_m))
         if progress is not None and (len(hops) % 25 == 0):
             progress(f"{len(hops)} hops flown ({i + 1} tried)")
     summary = summarise(hops, cfg.planner.confidence)
     summary.update({"skipped": skipped, "scenario": cfg.name, "planner": cfg.planner.name, "seed": cfg.seed,
                     "wall_time_s": time.perf_counter() - t0})
-    result = {"summary": summary, "hops": hops}
+    result = {"machine": machine_facts(), "summary": summary, "hops": hops}
     (out_dir / "dispersion.json").write_text(json.dumps(result, indent=1))
     try:
         plot_dispersion(hops, cfg.planner.confidence, out_dir / "dispersion.png")

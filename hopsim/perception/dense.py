@@ -103,6 +103,46 @@ def sweep_depth(
     return depth, score
 
 
+def _view_zncc(ref: np.ndarray, src: np.ndarray, H: np.ndarray, mu_r: np.ndarray, var_r: np.ndarray, k: int,
+               ones: np.ndarray, window: np.ndarray) -> np.ndarray:
+    """ZNCC of ``ref`` against ``src`` warped by the plane's homography (-1 where the window leaves ``src``).
+
+    warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would poison
+    boxFilter's running sums along the whole row); a window counts only if all of it is inside (erosion
+    of the mask: the same as its box mean being 1, at a fraction of the cost)."""
+    h, w = ref.shape
+    warped = cv2.warpPerspective(src, H, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
+    inside = cv2.warpPerspective(ones, H, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
+    outside = cv2.erode(inside, window, borderType=cv2.BORDER_REFLECT) == 0
+    mu_s = _box(warped, k)
+    var_s = _box(warped * warped, k)
+    var_s -= mu_s * mu_s
+    cov = _box(ref * warped, k)
+    cov -= mu_r * mu_s
+    var_s *= var_r
+    np.maximum(var_s, 1e-6, out=var_s)
+    np.sqrt(var_s, out=var_s)
+    cov /= var_s  # the ZNCC
+    cov[outside] = -1.0
+    return cov
+
+
+def _refined_offsets(scores: np.ndarray, inv_d: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(plane offset m per pixel, refined by a parabola through the best plane's neighbours; its score;
+    whether the best plane is an inner one of the sweep)."""
+    h, w = scores.shape[1:]
+    best = scores.argmax(0)
+    rows, cols = np.indices((h, w))
+    s0 = scores[best, rows, cols]
+    inner = (best > 0) & (best < len(inv_d) - 1)
+    bm, bp = np.clip(best - 1, 0, None), np.clip(best + 1, None, len(inv_d) - 1)
+    sm, sp = scores[bm, rows, cols], scores[bp, rows, cols]
+    denom = sm - 2 * s0 + sp
+    off = np.where(inner & (denom < -1e-6), 0.5 * (sm - sp) / np.where(denom < -1e-6, denom, -1.0), 0.0)
+    q = np.interp(best + np.clip(off, -0.5, 0.5), np.arange(len(inv_d)), inv_d)
+    return (1.0 / q).astype(np.float32), s0, inner
+
+
 def _sweep_family(
     ref: np.ndarray,
     srcs: list[np.ndarray],
@@ -136,36 +176,12 @@ def _sweep_family(
             # i + 0.5, OpenCV's warp at i: conjugate by the half-pixel shift (without it the depths came
             # out 0.5 % short with depth planes and 1.2 % with ground planes, on a rendered flat plane).
             H = matmul(matmul(matmul(matmul(to_int, K), T[:3, :3] + np.outer(T[:3, 3], n) * q), Kinv), to_centre)
-            # warped(x) = src(H x). Out-of-image pixels are flagged by a warped mask (NaN borders would
-            # poison boxFilter's running sums along the whole row); a window counts only if all of it
-            # is inside (erosion of the mask: the same as its box mean being 1, at a fraction of the cost).
-            warped = cv2.warpPerspective(src, H, (w, h), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP)
-            inside = cv2.warpPerspective(ones, H, (w, h), flags=cv2.INTER_NEAREST | cv2.WARP_INVERSE_MAP)
-            outside = cv2.erode(inside, window, borderType=cv2.BORDER_REFLECT) == 0
-            mu_s = _box(warped, k)
-            var_s = _box(warped * warped, k)
-            var_s -= mu_s * mu_s
-            cov = _box(ref * warped, k)
-            cov -= mu_r * mu_s
-            var_s *= var_r
-            np.maximum(var_s, 1e-6, out=var_s)
-            np.sqrt(var_s, out=var_s)
-            cov /= var_s  # the ZNCC
-            cov[outside] = -1.0
+            cov = _view_zncc(ref, src, H, mu_r, var_r, k, ones, window)
             np.maximum(best2, np.minimum(best1, cov), out=best2)
             np.maximum(best1, cov, out=best1)
         # Best two views averaged: robust to one occluded / out-of-view neighbour.
         scores[p] = 0.5 * (best1 + best2)
-    best = scores.argmax(0)
-    rows, cols = np.indices((h, w))
-    s0 = scores[best, rows, cols]
-    inner = (best > 0) & (best < len(inv_d) - 1)
-    bm, bp = np.clip(best - 1, 0, None), np.clip(best + 1, None, len(inv_d) - 1)
-    sm, sp = scores[bm, rows, cols], scores[bp, rows, cols]
-    denom = sm - 2 * s0 + sp
-    off = np.where(inner & (denom < -1e-6), 0.5 * (sm - sp) / np.where(denom < -1e-6, denom, -1.0), 0.0)
-    q = np.interp(best + np.clip(off, -0.5, 0.5), np.arange(len(inv_d)), inv_d)
-    offset = (1.0 / q).astype(np.float32)
+    offset, s0, inner = _refined_offsets(scores, inv_d)
     texture = np.sqrt(var_r) >= cfg.min_texture_std / 255.0
     good = inner & (s0 >= cfg.min_zncc) & texture
     offset[~good] = 0.0

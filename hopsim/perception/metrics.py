@@ -79,25 +79,41 @@ def vision_metrics(
     if true_launch is not None:
         corr = corr + launch_before - np.asarray(true_launch, float)
     fr = [f for f in frames.frames if f.name in est]
-    C_est = np.array([est[f.name][:3, 3] - corr for f in fr])  # before ICP: the fit's own accuracy
     C_true = np.array([f.world_from_cam[:3, 3] for f in fr])
+    m.update(_trajectory_errors(est, fr, corr, C_true))
+    m.update(_map_levelling_error(est, fr))
+    P = result.cloud.points - corr
+    m.update(_dense_errors(P, result.cloud.normals, C_true, ground_height,
+                           ground_normal or _normals_from_height(ground_height, normal_footprint_m),
+                           alpha_deg, d_max_m, cell_m))
+    if true_landing is not None:
+        m.update(_odometry_errors(result, launch_before, np.asarray(true_landing, float), true_launch))
+    m["timing_s"] = dict(result.timing_s)
+    return m
+
+
+def _trajectory_errors(est: dict[str, np.ndarray], fr: list, corr: np.ndarray, C_true: np.ndarray) -> dict[str, Any]:
+    """Scale, gravity, heading and rotation errors of the camera track (before ICP: the fit's own accuracy)."""
+    C_est = np.array([est[f.name][:3, 3] - corr for f in fr])
     s, R, _ = _umeyama(C_est, C_true)
-    m["scale_error_pct"] = 100.0 * abs(1.0 / s - 1.0)
-    m["gravity_error_deg"] = float(np.degrees(np.arccos(np.clip(R[2, 2], -1, 1))))
-    yaw = np.arctan2(R[1, 0], R[0, 0])
-    m["heading_error_deg"] = float(np.degrees(abs(yaw)))
-    m["camera_rmse_m"] = float(np.sqrt(((C_est - C_true) ** 2).sum(1).mean()))
     rot_err = [
         np.degrees(np.arccos(np.clip((np.sum(est[f.name][:3, :3] * f.world_from_cam[:3, :3]) - 1) / 2, -1, 1)))
         for f in fr
     ]
-    m["camera_rot_error_deg"] = float(np.mean(rot_err))
-    m.update(_map_levelling_error(est, fr))
+    return {"scale_error_pct": 100.0 * abs(1.0 / s - 1.0),
+            "gravity_error_deg": float(np.degrees(np.arccos(np.clip(R[2, 2], -1, 1)))),
+            "heading_error_deg": float(np.degrees(abs(np.arctan2(R[1, 0], R[0, 0])))),
+            "camera_rmse_m": float(np.sqrt(((C_est - C_true) ** 2).sum(1).mean())),
+            "camera_rot_error_deg": float(np.mean(rot_err))}
 
-    P = result.cloud.points - corr
-    nrm = result.cloud.normals
+
+def _dense_errors(P: np.ndarray, nrm: np.ndarray, C_true: np.ndarray, ground_height: HeightFn,
+                  normal_fn: NormalFn, alpha_deg: float, d_max_m: float, cell_m: float) -> dict[str, Any]:
+    """Distance to the true surface, slope errors and agreement (all points and near the track), completeness."""
+    from scipy.spatial import cKDTree
+
+    m: dict[str, Any] = {}
     h = ground_height(P[:, 0], P[:, 1])
-    normal_fn = ground_normal or _normals_from_height(ground_height, normal_footprint_m)
     n_true = normal_fn(P[:, 0], P[:, 1])
     # Distance to the surface, to first order: vertical offset times the normal's z (exact for planes).
     dist = np.abs((P[:, 2] - h) * n_true[:, 2])
@@ -106,8 +122,6 @@ def vision_metrics(
     agree = (slope_true > alpha_deg) == (slope_est > alpha_deg)
     track = C_true[:, :2]
     seg = np.linspace(track[0], track[-1], 50)
-    from scipy.spatial import cKDTree
-
     near = cKDTree(seg).query(P[:, :2])[0] <= d_max_m
     for suffix, sel in (("", np.ones(len(P), bool)), ("_near", near)):
         if not sel.any():
@@ -124,19 +138,23 @@ def vision_metrics(
     hit = cKDTree(P[:, :2]).query(cells, distance_upper_bound=cell_m / 2)[0] < np.inf
     m["completeness_near"] = float(hit.mean()) if len(cells) else float("nan")
     m["num_points"] = len(P)
-    if true_landing is not None:
-        tl = np.asarray(true_landing, float)
-        before = np.asarray(result.metrics.get("landing_before_icp", result.landing_estimate))
-        if true_launch is not None:
-            m["launch_error_m"] = norm(launch_before - np.asarray(true_launch, float))
-            m["launch_error_after_icp_m"] = float(
-                norm(np.asarray(result.metrics["launch_corrected"]) - np.asarray(true_launch, float))
-            )
-        m["landing_error_m"] = norm(before - tl)
-        m["landing_error_xy_m"] = norm((before - tl)[:2])
-        if result.landing_estimate is not None:
-            m["landing_error_after_icp_m"] = norm(result.landing_estimate - tl)
-    m["timing_s"] = dict(result.timing_s)
+    return m
+
+
+def _odometry_errors(result: PerceptionResult, launch_before: np.ndarray, tl: np.ndarray,
+                     true_launch: np.ndarray | None) -> dict[str, Any]:
+    """Launch and landing position errors against the truth, before and after ICP."""
+    m: dict[str, Any] = {}
+    before = np.asarray(result.metrics.get("landing_before_icp", result.landing_estimate))
+    if true_launch is not None:
+        m["launch_error_m"] = norm(launch_before - np.asarray(true_launch, float))
+        m["launch_error_after_icp_m"] = float(
+            norm(np.asarray(result.metrics["launch_corrected"]) - np.asarray(true_launch, float))
+        )
+    m["landing_error_m"] = norm(before - tl)
+    m["landing_error_xy_m"] = norm((before - tl)[:2])
+    if result.landing_estimate is not None:
+        m["landing_error_after_icp_m"] = norm(result.landing_estimate - tl)
     return m
 
 

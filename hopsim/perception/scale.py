@@ -99,15 +99,25 @@ def fit_trajectory(
     C = T[:, :3, 3]
     # w_i: the lever arm rotated into the SfM frame, still in metres (divided by s below).
     R_bc = cog_from_cam[:3, :3]
-    lever = cog_from_cam[:3, 3]
-    w = np.einsum("nij,j->ni", T[:, :3, :3], matmul(R_bc.T, lever))
+    w = np.einsum("nij,j->ni", T[:, :3, :3], matmul(R_bc.T, cog_from_cam[:3, 3]))
     A = np.stack([np.ones(n), t, t**2], axis=1)
     extent = norm(C.max(0) - C.min(0))
     if extent <= 0:
         return ScaleResult(False, "degenerate fit: the camera did not move")
 
-    # Initial guess without the lever, then the constrained joint fit (9 parameters).
-    try:
+    fit = _constrained_fit(A, C, w, gravity_mps2, extent, cfg)
+    if isinstance(fit, ScaleResult):
+        return fit
+    coef, s, snr, rms = fit
+    return _oriented(coef, s, snr, rms, R_bc, heading_pose_sfm, heading_rad, launch_estimate, cfg)
+
+
+def _constrained_fit(A: np.ndarray, C: np.ndarray, w: np.ndarray, gravity_mps2: float, extent: float,
+                     cfg: VisionConfig) -> tuple[np.ndarray, float, float, float] | ScaleResult:
+    """The 9-parameter parabola fit with the lever arm scaled by the curvature: (coef (3, 3), scale m per
+    SfM unit, curvature SNR, rms residual in SfM units), or the failed result saying why."""
+    n = len(A)
+    try:  # initial guess without the lever
         coef0 = lstsq(A, C)
     except np.linalg.LinAlgError:
         return ScaleResult(False, "degenerate fit: singular time design (repeated time stamps?)")
@@ -119,7 +129,6 @@ def fit_trajectory(
 
     sol = least_squares(residual, coef0.ravel(), method="lm", xtol=1e-12, ftol=1e-12)
     coef = sol.x.reshape(3, 3)
-    a, b, c = coef
     res = sol.fun.reshape(n, 3)
     rms = float(np.sqrt((res**2).sum(1).mean()))
     dof = max(3 * n - 9, 1)
@@ -128,7 +137,7 @@ def fit_trajectory(
     var_c = sigma2 * inv3(gram(A))[2, 2]  # inf/NaN when the design is singular
     if not np.isfinite(var_c):
         return ScaleResult(False, "degenerate fit: singular time design (repeated time stamps?)")
-    cnorm = norm(c)
+    cnorm = norm(coef[2])
     snr = cnorm / np.sqrt(3 * var_c) if var_c > 0 else float("inf")
     if cnorm <= 0 or snr < cfg.min_curvature_snr:
         return ScaleResult(
@@ -145,7 +154,15 @@ def fit_trajectory(
             curvature_snr=snr,
             rms_residual_m=rms * s,
         )
-    g_dir = c / cnorm
+    return coef, s, snr, rms
+
+
+def _oriented(coef: np.ndarray, s: float, snr: float, rms: float, R_bc: np.ndarray,
+              heading_pose_sfm: np.ndarray | None, heading_rad: float, launch_estimate: np.ndarray,
+              cfg: VisionConfig) -> ScaleResult:
+    """The fitted flight turned into the world: gravity to -z, the heading reference to ``heading_rad``."""
+    a, b, c = coef
+    g_dir = c / norm(c)
     ref = b
     if heading_pose_sfm is not None and cfg.heading_reference == "body":
         ref = matmul(matmul(np.asarray(heading_pose_sfm, float)[:3, :3], R_bc.T), np.array([1.0, 0.0, 0.0]))

@@ -11,6 +11,7 @@ import shutil
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -218,6 +219,11 @@ def map_database(
         shutil.rmtree(tried, ignore_errors=True)
     rec.export_PLY(sparse_dir / "points3D.ply")
 
+    return _sfm_result(rec, names, model_dir, seconds)
+
+
+def _sfm_result(rec: Any, names: list[str], model_dir: Path, seconds: float) -> SfmResult:
+    """The mapped model's camera poses (by image name), sparse points and colours."""
     poses: dict[str, np.ndarray] = {}
     # Multi-threaded mapping registers images out of order: always look them up by name.
     for img in rec.images.values():

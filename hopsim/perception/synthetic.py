@@ -139,6 +139,28 @@ def _cog_from_cam(spec: FlightSpec) -> np.ndarray:
     return T
 
 
+def _ballistic_times(terrain: SyntheticTerrain,
+                     spec: FlightSpec) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, float]:
+    """(launch CoG, launch velocity, gravity vector, frame times, flight time) of the flight's parabola;
+    it ends when the CoG comes back down to ``cog_height_m`` above the ground under it."""
+    x0, y0 = spec.start_xy
+    p0 = np.array([x0, y0, float(terrain.height(np.array(x0), np.array(y0))) + spec.cog_height_m])
+    th = np.deg2rad(spec.launch_angle_deg)
+    v0 = spec.speed_mps * np.array(
+        [np.cos(th) * np.cos(spec.heading_rad), np.cos(th) * np.sin(spec.heading_rad), np.sin(th)]
+    )
+    g = np.array([0.0, 0.0, -spec.gravity_mps2])
+    ts = np.arange(0.0, 20.0, 0.005)
+    traj = p0 + np.outer(ts, v0) + 0.5 * np.outer(ts**2, g)
+    clearance = traj[:, 2] - terrain.height(traj[:, 0], traj[:, 1]) - spec.cog_height_m
+    down = np.nonzero((clearance < 0) & (ts > 0.2))[0]
+    t_end = float(ts[down[0]]) if len(down) else float(ts[-1])
+    times = np.arange(0.0, t_end, spec.frame_interval_s)
+    if spec.max_frames:
+        times = times[: spec.max_frames]
+    return p0, v0, g, times, t_end
+
+
 def render_flight(
     terrain: SyntheticTerrain, spec: FlightSpec, *, seed: int = 0, with_depth: bool = True
 ) -> tuple[FrameSet, np.ndarray, float]:
@@ -150,23 +172,7 @@ def render_flight(
 
     mjlog.install()
 
-    x0, y0 = spec.start_xy
-    p0 = np.array([x0, y0, float(terrain.height(np.array(x0), np.array(y0))) + spec.cog_height_m])
-    th = np.deg2rad(spec.launch_angle_deg)
-    v0 = spec.speed_mps * np.array(
-        [np.cos(th) * np.cos(spec.heading_rad), np.cos(th) * np.sin(spec.heading_rad), np.sin(th)]
-    )
-    g = np.array([0.0, 0.0, -spec.gravity_mps2])
-    # Flight ends when the CoG comes back down to cog_height above the ground under it.
-    ts = np.arange(0.0, 20.0, 0.005)
-    traj = p0 + np.outer(ts, v0) + 0.5 * np.outer(ts**2, g)
-    clearance = traj[:, 2] - terrain.height(traj[:, 0], traj[:, 1]) - spec.cog_height_m
-    down = np.nonzero((clearance < 0) & (ts > 0.2))[0]
-    t_end = float(ts[down[0]]) if len(down) else float(ts[-1])
-    times = np.arange(0.0, t_end, spec.frame_interval_s)
-    if spec.max_frames:
-        times = times[: spec.max_frames]
-
+    p0, v0, g, times, t_end = _ballistic_times(terrain, spec)
     cog_from_cam = _cog_from_cam(spec)
     R0 = Rotation.from_euler("z", spec.heading_rad)
     omega = np.deg2rad(np.array(spec.spin_dps))

@@ -336,9 +336,25 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     if max(int(a.max()), int(b.max())) >= 1 << 12:  # the packed kernel key below has 12 bits per axis
         raise ValueError("ellipse semi-axis >= 4096 steps: lower ellipse_max_m or raise ellipse_axis_step_px")
     reach = int(np.ceil(max(int(a.max()), int(b.max())) * step)) + 1
-    # Chamfer transform of the candidates' rows plus every kernel's reach (rows farther away cannot
-    # be covered); pixels beyond the window's edge count as flat, and the map's outside enters via
-    # the exact distance to the border.
+    lower, upper = _distance_bracket(flat, cidx, reach)
+    hi = np.maximum(a, b).astype(np.float32) * np.float32(step)
+    lo = np.minimum(a, b).astype(np.float32) * np.float32(step)
+    sure = lower > hi
+    safe[cidx[sure]] = True
+    rest = np.flatnonzero(~sure & (upper >= lo))
+    stats = {"candidates": int(cidx.size), "bins": 0, "band": int(rest.size)}
+    if rest.size:
+        stats["bins"] = _check_band(safe, flat, ef, keep[rest], cidx[rest], lower[rest], reach, chunk)
+    return SafeMask(safe.reshape(n, n), stats)
+
+
+def _distance_bracket(flat: np.ndarray, cidx: np.ndarray, reach: int) -> tuple[np.ndarray, np.ndarray]:
+    """(lower, upper) bounds of each candidate's distance to the nearest unsafe pixel, px.
+
+    Chamfer transform of the candidates' rows plus every kernel's reach (rows farther away cannot be
+    covered); pixels beyond the window's edge count as flat, and the map's outside enters via the
+    exact distance to the border."""
+    n = flat.shape[0]
     w0, w1 = max(int(cidx[0] // n) - reach, 0), min(int(cidx[-1] // n) + reach + 1, n)
     dist = cv2.distanceTransform(np.ascontiguousarray(flat[w0:w1]).view(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_5)
     d = dist.ravel()[cidx - w0 * n]
@@ -349,37 +365,33 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     with np.errstate(over="ignore"):
         lower = np.minimum(d * np.float32(1.0 / CHAMFER_HI), border) - eps
         upper = np.minimum(d * np.float32(1.0 / CHAMFER_LO), border) + eps
-    hi = np.maximum(a, b).astype(np.float32) * np.float32(step)
-    lo = np.minimum(a, b).astype(np.float32) * np.float32(step)
-    sure = lower > hi
-    safe[cidx[sure]] = True
-    rest = np.flatnonzero(~sure & (upper >= lo))
-    stats = {"candidates": int(cidx.size), "bins": 0, "band": int(rest.size)}
-    if rest.size == 0:
-        return SafeMask(safe.reshape(n, n), stats)
+    return lower, upper
 
-    # Step 2, fully vectorised: every (pixel, kernel offset with |o| >= lower) pair is gathered at
-    # once. The kernels' offsets are concatenated (each sorted by |o|²), so a pixel's pairs are one
-    # contiguous slice [start, end) found with a single searchsorted.
-    kr = keep[rest]
+
+def _check_band(safe: np.ndarray, flat: np.ndarray, ef: EllipseField, kr: np.ndarray, band: np.ndarray,
+                lower: np.ndarray, reach: int, chunk: int) -> int:
+    """Step 2 of :func:`safe_mask` on the band pixels (marks the safe ones in ``safe``); the kernel count.
+
+    Fully vectorised: every (pixel, kernel offset with |o| >= lower) pair is gathered at once. The
+    kernels' offsets are concatenated (each sorted by |o|²), so a pixel's pairs are one contiguous
+    slice [start, end) found with a single searchsorted."""
+    n, step = flat.shape[0], ef.axis_step_px
     key = (ef.a_q[kr].astype(np.int64) << 24) | (ef.b_q[kr].astype(np.int64) << 12) | ef.o_q[kr]
     uk, kid = np.unique(key, return_inverse=True)
     kernels = _kernels_for_keys(uk.tolist(), step, ef.n_orient)
-    stats["bins"] = len(kernels)
     lens = np.array([k.r2.size for k in kernels], np.int64)
     seg0 = np.cumsum(lens) - lens
     dy = np.concatenate([k.dy for k in kernels]).astype(np.int64)  # int16 * row width would overflow
     dx = np.concatenate([k.dx for k in kernels]).astype(np.int64)
     big = int(reach * reach * 4 + 8)  # > any |o|²: makes (kernel, |o|²) one sortable key
     comb = np.repeat(np.arange(len(kernels), dtype=np.int64), lens) * big + np.concatenate([k.r2 for k in kernels])
-    low = np.maximum(lower[rest], 0.0).astype(np.float64)
+    low = np.maximum(lower, 0.0).astype(np.float64)
     start = np.searchsorted(comb, kid * big + np.floor(low * low).astype(np.int64))
     end = seg0[kid] + lens[kid]
     count = np.maximum(end - start, 0)
     pad = reach
     wp = n + 2 * pad
     unsafe_pad = np.pad(~flat, pad, constant_values=True).ravel()
-    band = cidx[rest]
     rows, cols = np.divmod(band, n)
     p_flat = (rows + pad) * wp + (cols + pad)
     bounds = np.searchsorted(np.cumsum(count), np.arange(0, int(count.sum()), chunk), side="right")
@@ -393,7 +405,7 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
         hit = unsafe_pad[p_flat[i0:i1][pix] + dy[off] * wp + dx[off]]
         hits = np.bincount(pix, weights=hit, minlength=i1 - i0)
         safe[band[i0:i1][hits == 0]] = True
-    return SafeMask(safe.reshape(n, n), stats)
+    return len(kernels)
 
 
 def safe_mask_naive(flat: np.ndarray, ef: EllipseField, *, cached_kernels: bool = True) -> np.ndarray:

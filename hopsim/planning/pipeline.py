@@ -6,6 +6,7 @@ Only the flat-mask stage differs between ``normal`` and ``protrusion``; subclass
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -15,13 +16,41 @@ from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.clearance import flight_clearance
 from hopsim.planning.config import PlannerConfig
-from hopsim.planning.ellipse import ellipse_field, ring_geometry, safe_mask
+from hopsim.planning.ellipse import EllipseField, SafeMask, ellipse_field, ring_geometry, safe_mask
 from hopsim.planning.geometry import MapGeometry, polar_grids
 from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.planning.masks import FlatMask
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
-from hopsim.planning.selection import TERMS, select, static_terms
+from hopsim.planning.selection import TERMS, Selection, select, static_terms
 from hopsim.status import NO_SAFE_TARGET
+
+
+class _StageClock:
+    """Wall and process-CPU seconds per named stage (CPU time is less sensitive to other jobs on the host)."""
+
+    def __init__(self) -> None:
+        self.timing: dict[str, float] = {}
+        self.cpu: dict[str, float] = {}
+        self._t, self._c = time.perf_counter(), time.process_time()
+
+    def lap(self, name: str) -> None:
+        t, c = time.perf_counter(), time.process_time()
+        self.timing[name], self.cpu[name] = t - self._t, c - self._c
+        self._t, self._c = t, c
+
+
+@dataclass
+class _Stages:
+    """What one plan's stages produced, handed from :meth:`ImagePlanner._stages` to the result."""
+
+    geom: MapGeometry
+    pyr: PyramidImage
+    fm: FlatMask
+    ef: EllipseField
+    sm: SafeMask
+    safe: np.ndarray
+    path_stats: dict[str, int]
+    sel: Selection
 
 
 class ImagePlanner:
@@ -50,24 +79,31 @@ class ImagePlanner:
              attitude: LaunchAttitude | None = None) -> PlanResult:
         """Plan the next landing; ``attitude`` (the rover's sensed resting attitude) gives the launch
         elevation toward every pixel, default level ground (Θ everywhere)."""
-        cfg, ctx = self.cfg, self.ctx
         position = np.asarray(position, float)
-        timing: dict[str, float] = {}
-        cpu: dict[str, float] = {}  # process CPU time: less sensitive to other jobs on a shared host
-        t0, c0 = time.perf_counter(), time.process_time()
+        clock = _StageClock()
+        st = self._stages(cloud, position, goal, attitude, clock)
+        result = self._result(cloud, st, clock)
+        if st.sel.pixel is None:
+            result.reason = ("no safe pixel" if not st.sm.safe.any()
+                             else "no safe pixel the flight reaches over the ground on its way" if not st.safe.any()
+                             else "no safe pixel within 90° of the goal direction")
+            if len(cloud) == 0:
+                result.reason = "empty cloud"
+        else:
+            self._fill_target(result, st, position)
+        clock.lap("target")
+        return result
 
-        def lap(name: str) -> None:
-            nonlocal t0, c0
-            t1, c1 = time.perf_counter(), time.process_time()
-            timing[name], cpu[name] = t1 - t0, c1 - c0
-            t0, c0 = t1, c1
-
+    def _stages(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray, attitude: LaunchAttitude | None,
+                clock: _StageClock) -> _Stages:
+        """Pyramid -> flat mask -> ellipse field -> safe mask (-> flight path) -> selection, each timed."""
+        cfg, ctx = self.cfg, self.ctx
         geom = self.geometry(position, goal)
         # Colour is only for the figures: built on demand (figures.plan_colour), not per hop.
         pyr = build_pyramid(cloud, geom, cfg.pyramid_levels, GEOMETRY_CHANNELS)
-        lap("pyramid")
+        clock.lap("pyramid")
         fm = self.flat_mask(cloud, pyr, geom, position)
-        lap("flat_mask")
+        clock.lap("flat_mask")
         z_launch = float(position[2]) - ctx.ground_offset_m
         theta = None
         if attitude is not None:  # pixel azimuth in the world = goal heading - bearing (bearing is clockwise)
@@ -75,9 +111,9 @@ class ImagePlanner:
             theta = attitude.elevation_for_azimuth(geom.goal_heading_rad - bearing)
         ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx, self.ring, theta,
                            pyr.n_v)
-        lap("ellipse")
+        clock.lap("ellipse")
         sm = safe_mask(fm.flat, ef)
-        lap("safe_mask")
+        clock.lap("safe_mask")
         safe = sm.safe
         path_stats: dict[str, int] = {}
         if cfg.check_flight_path:
@@ -85,10 +121,15 @@ class ImagePlanner:
                                   check=sm.safe)
             safe = sm.safe & fc.clear
             path_stats = {"checked": fc.n_checked, "blocked": fc.n_blocked}
-            lap("flight_path")
+            clock.lap("flight_path")
         sel = select(safe, self.polar, cfg, self.static_maps)
-        lap("selection")
+        clock.lap("selection")
+        return _Stages(geom, pyr, fm, ef, sm, safe, path_stats, sel)
 
+    def _result(self, cloud: PointCloud, st: _Stages, clock: _StageClock) -> PlanResult:
+        """The plan without a target yet: every stage's map, the numbers and the figures' sources."""
+        cfg, ctx = self.cfg, self.ctx
+        pyr, fm, ef, sm, safe, sel = st.pyr, st.fm, st.ef, st.sm, st.safe, st.sel
         maps: dict[str, np.ndarray] = {
             "height": pyr.height, "n_v": pyr.n_v, "count": pyr.count,
             "level": pyr.level, "valid": pyr.valid, "flat": fm.flat, "candidate": ef.candidate,
@@ -96,32 +137,27 @@ class ImagePlanner:
             "safe": safe, "landing_site_safe": sm.safe, "selection": sel.score, **sel.maps,
         }
         extras: dict[str, Any] = {
-            "criterion": self.criterion, "timing_s": timing, "cpu_s": cpu,
+            "criterion": self.criterion, "timing_s": clock.timing, "cpu_s": clock.cpu,
             "d_range_m": [cfg.d_min_m, cfg.d_max_m],
             "n_points": len(cloud), "n_points_in_map": pyr.n_points_used,
             "safe_fraction": float(safe.mean()), **fm.info,
-            "safe_mask_stats": sm.stats, "flight_path_stats": path_stats, "weights": dict(zip(
+            "safe_mask_stats": sm.stats, "flight_path_stats": st.path_stats, "weights": dict(zip(
                 TERMS, (cfg.weights.safety, cfg.weights.angular, cfg.weights.distance), strict=True)),
         }
         if fm.plane is not None:
             extras["ground_plane"] = fm.plane.tolist()
-        result = PlanResult(NO_SAFE_TARGET, launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras,
-                            ellipse_scale=cfg.ellipse_scale,
-                            geometry=geom, details={"ellipse_field": ef, "score_terms": sel.log_terms,
-                                     "color_source": (cloud, geom, cfg.pyramid_levels)})
-        if sel.pixel is None:
-            result.reason = ("no safe pixel" if not sm.safe.any()
-                             else "no safe pixel the flight reaches over the ground on its way" if not safe.any()
-                             else "no safe pixel within 90° of the goal direction")
-            if len(cloud) == 0:
-                result.reason = "empty cloud"
-            lap("target")
-            return result
+        return PlanResult(NO_SAFE_TARGET, launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras,
+                          ellipse_scale=cfg.ellipse_scale,
+                          geometry=st.geom, details={"ellipse_field": ef, "score_terms": sel.log_terms,
+                                                     "color_source": (cloud, st.geom, cfg.pyramid_levels)})
 
-        r, c = sel.pixel
+    def _fill_target(self, result: PlanResult, st: _Stages, position: np.ndarray) -> None:
+        """The selected pixel as the target: its launch speed, angle, ellipse and the extras that describe it."""
+        cfg, ctx, ef, geom = self.cfg, self.ctx, st.ef, st.geom
+        assert st.sel.pixel is not None
+        r, c = st.sel.pixel
         x, y = geom.pixel_to_world(c + 0.5, r + 0.5)
-        z = float(pyr.height[r, c])
-        target = np.array([float(x), float(y), z])
+        target = np.array([float(x), float(y), float(st.pyr.height[r, c])])
         delta = target[:2] - position[:2]
         result.status = "ok"
         result.target = target
@@ -136,13 +172,11 @@ class ImagePlanner:
         result.rest_minor_m = float(ef.rest_minor_m[i])
         f = geom.forward  # deviation: + = counter-clockwise of the goal direction
         dev = np.degrees(np.arctan2(f[0] * delta[1] - f[1] * delta[0], dot(f, delta)))
-        extras.update({
+        result.extras.update({
             "target_pixel": [int(r), int(c)], "distance_m": float(np.hypot(*delta)),
-            "deviation_deg": float(dev), "h_m": float(ef.h_m[i]), "score": float(sel.score[r, c]),
+            "deviation_deg": float(dev), "h_m": float(ef.h_m[i]), "score": float(st.sel.score[r, c]),
             "ellipse_axes_px": [float(ef.a_q[i] * ef.axis_step_px), float(ef.b_q[i] * ef.axis_step_px)],
             "ellipse_orientation_bin": int(ef.o_q[i]),
             "ellipse_scale_k": cfg.ellipse_scale, "footprint_radius_m": ctx.footprint_radius_m,
             "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
         })
-        lap("target")
-        return result

@@ -130,6 +130,37 @@ def _bilinear_at(img: np.ndarray, rows: np.ndarray, cols: np.ndarray, n: int) ->
     return top * (1 - wy) + bot * wy
 
 
+def _fill_values(sums: list[np.ndarray], cnt: np.ndarray, missing: np.ndarray, n: int,
+                 side: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """A coarser level's values at the top level's holes: (filled holes, their interpolated channel
+    means and occupancy (last column), the coarse counts at every hole, which holes have support)."""
+    nc = len(sums)
+    occ = cnt > 0
+    # Normalised bilinear interpolation: resize(mean·occ) / resize(occ), so an empty (black)
+    # neighbour does not darken the fill as plain upsampling of a black-background image would.
+    inv_l = 1.0 / np.maximum(cnt, 1.0)
+    img = np.empty((side, side, nc + 1), np.float32)
+    for c, sm in enumerate(sums):
+        np.multiply(sm, inv_l, out=img[:, :, c], casting="same_kind")
+    img[:, :, -1] = occ
+    # Support: the coarse cell containing the top pixel's centre must hold points.
+    if missing.size > n * n // 16:  # many holes: whole-image cv2.resize (SIMD), read at the holes
+        cnt32 = cnt.astype(np.float32)
+        cnt_miss = cv2.resize(cnt32, (n, n), interpolation=cv2.INTER_NEAREST_EXACT).ravel()[missing]
+        support = cnt_miss > 0
+        sel = missing[support]
+        vals = cv2.resize(img, (n, n), interpolation=cv2.INTER_LINEAR).reshape(n * n, -1)[sel]
+    else:  # few holes left: the same interpolation evaluated at the holes only
+        rows, cols = np.divmod(missing, n)
+        cr = np.minimum(((rows + 0.5) * side / n).astype(np.int64), side - 1)
+        cc = np.minimum(((cols + 0.5) * side / n).astype(np.int64), side - 1)
+        cnt_miss = cnt[cr, cc]
+        support = cnt_miss > 0
+        sel = missing[support]
+        vals = _bilinear_at(img, rows[support], cols[support], n)
+    return sel, vals, cnt_miss, support
+
+
 def build_pyramid(cloud: PointCloud, geom: MapGeometry, levels: tuple[int, ...],
                   channels: tuple[str, ...] = CHANNELS) -> PyramidImage:
     """Variable-resolution image of ``cloud`` on ``geom`` (whose n_px must be the largest level)."""
@@ -164,29 +195,7 @@ def build_pyramid(cloud: PointCloud, geom: MapGeometry, levels: tuple[int, ...],
         else:  # a side that divides nothing: bin the cloud again (slower fallback)
             sums, cnt, _ = _bin(cloud, geom, side, channels)
         prev, prev_side = (sums, cnt), side
-        occ = cnt > 0
-        # Normalised bilinear interpolation: resize(mean·occ) / resize(occ), so an empty (black)
-        # neighbour does not darken the fill as plain upsampling of a black-background image would.
-        inv_l = 1.0 / np.maximum(cnt, 1.0)
-        img = np.empty((side, side, nc + 1), np.float32)
-        for c, sm in enumerate(sums):
-            np.multiply(sm, inv_l, out=img[:, :, c], casting="same_kind")
-        img[:, :, -1] = occ
-        # Support: the coarse cell containing the top pixel's centre must hold points.
-        if missing.size > n * n // 16:  # many holes: whole-image cv2.resize (SIMD), read at the holes
-            cnt32 = cnt.astype(np.float32)
-            cnt_miss = cv2.resize(cnt32, (n, n), interpolation=cv2.INTER_NEAREST_EXACT).ravel()[missing]
-            support = cnt_miss > 0
-            sel = missing[support]
-            vals = cv2.resize(img, (n, n), interpolation=cv2.INTER_LINEAR).reshape(n * n, -1)[sel]
-        else:  # few holes left: the same interpolation evaluated at the holes only
-            rows, cols = np.divmod(missing, n)
-            cr = np.minimum(((rows + 0.5) * side / n).astype(np.int64), side - 1)
-            cc = np.minimum(((cols + 0.5) * side / n).astype(np.int64), side - 1)
-            cnt_miss = cnt[cr, cc]
-            support = cnt_miss > 0
-            sel = missing[support]
-            vals = _bilinear_at(img, rows[support], cols[support], n)
+        sel, vals, cnt_miss, support = _fill_values(sums, cnt, missing, n, side)
         if sel.size == 0:
             continue
         w = 1.0 / vals[:, -1]

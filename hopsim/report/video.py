@@ -51,10 +51,8 @@ def _frames_of(record: dict[str, Any], fps: float, speed: float) -> list[tuple[n
     return out
 
 
-def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: float = 30.0,
-               width: int = 640, height: int = 480, speed: float = 1.0) -> Path:
-    """The ``hopsim video`` command; returns the MP4 path (default MISSION_DIR/mission.mp4)."""
-    mdir = Path(mission_dir)
+def _mission_files(mdir: Path, fps: float, speed: float, width: int, height: int) -> tuple[Path, Path]:
+    """(record.json, config.yaml) of a mission directory; one-line UserErrors for bad arguments."""
     rec_path, cfg_path = mdir / "record.json", mdir / "config.yaml"
     if not mdir.is_dir():
         raise UserError(f"{mdir}: no such mission directory")
@@ -62,20 +60,14 @@ def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: f
         raise UserError(f"{mdir}: not a mission directory (needs record.json and config.yaml)")
     if fps <= 0 or speed <= 0 or width < 16 or height < 16:
         raise UserError("video: --fps and --speed must be > 0, --width/--height >= 16")
-    record = read_record(rec_path)
-    frames = _frames_of(record, fps, speed)
-    if not frames:
-        raise UserError(f"{mdir}: the record has no hop trajectories to replay")
+    return rec_path, cfg_path
 
-    from hopsim.render.gl import select_gl_backend
 
-    select_gl_backend()  # must precede the first mujoco import (EGL, else OSMesa)
-    import imageio.v2 as imageio
-    import mujoco
+def _mission_world(cfg_path: Path) -> Any:
+    """The mission's world rebuilt from its ``config.yaml`` (one-line UserError when it is unreadable)."""
     import yaml
 
     from hopsim.config import scenario_from_dict
-    from hopsim.robot.constants import ROVER_FREEJOINT
     from hopsim.robot.world import build_world
     from hopsim.terrain.generators import generate_terrain
 
@@ -87,7 +79,28 @@ def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: f
         raise UserError(f"{cfg_path}: expected a mapping of sections at the top level")
     cfg = scenario_from_dict(raw, str(cfg_path))
     terrain = generate_terrain(cfg.terrain, cfg.seed)
-    world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
+    return build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
+
+
+def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: float = 30.0,
+               width: int = 640, height: int = 480, speed: float = 1.0) -> Path:
+    """The ``hopsim video`` command; returns the MP4 path (default MISSION_DIR/mission.mp4)."""
+    mdir = Path(mission_dir)
+    rec_path, cfg_path = _mission_files(mdir, fps, speed, width, height)
+    record = read_record(rec_path)
+    frames = _frames_of(record, fps, speed)
+    if not frames:
+        raise UserError(f"{mdir}: the record has no hop trajectories to replay")
+
+    from hopsim.render.gl import select_gl_backend
+
+    select_gl_backend()  # must precede the first mujoco import (EGL, else OSMesa)
+    import imageio.v2 as imageio
+    import mujoco
+
+    from hopsim.robot.constants import ROVER_FREEJOINT
+
+    world = _mission_world(cfg_path)
     model, data = world.model, world.data
     # encoders want sizes divisible by 16 (else imageio rescales with a warning)
     width, height = (width // 16) * 16, (height // 16) * 16

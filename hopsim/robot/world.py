@@ -187,6 +187,27 @@ def build_world(
     layout = launch_layout(fixed, theta, masses)
 
     solref = contact_solref(rover, physics.timestep_s)
+    _set_contacts(spec, rover, solref)
+    _set_bodies(spec, rover, fixed, layout, m_shell)
+    _set_camera_and_light(spec, camera)
+    key = world_cache.world_key(terrain, {
+        "rover": rover.model_dump(mode="json"), "camera": camera.model_dump(mode="json"),
+        "physics": physics.model_dump(mode="json"), "gravity_mps2": float(gravity_mps2)}) if cache else None
+    model = _compiled_model(spec, terrain, rover.friction, solref, key)
+    data = mujoco.MjData(model)
+    ids = _lookup_ids(model)
+    world = World(model, data, terrain, rover, camera, physics, gravity_mps2, ids, fixed, masses, layout)
+    if terrain.rocks:
+        world.rock_bounds = np.array([
+            [*r.center[:2], float(r.vertices[:, 2].max()),
+             float(np.linalg.norm(r.vertices[:, :2] - r.center[:2], axis=1).max())] for r in terrain.rocks
+        ])
+    mujoco.mj_forward(model, data)
+    return world
+
+
+def _set_contacts(spec: mujoco.MjSpec, rover: RoverConfig, solref: tuple[float, float]) -> None:
+    """Contact stiffness of the rover's collision geoms and the friction of shell, feet and wheel."""
     for geom in spec.geoms:
         if geom.contype == 2:  # rover collision geoms (class "rover")
             geom.solref = list(solref)
@@ -199,6 +220,10 @@ def build_world(
         spec.geom(name).friction = [rover.foot_friction, 0.005, 0.0001]
     spec.geom(names.WHEEL_GEOM).friction = [rover.wheel_friction, 0.005, 0.0001]
 
+
+def _set_bodies(spec: mujoco.MjSpec, rover: RoverConfig, fixed: FixedGeometry, layout: LaunchLayout,
+                m_shell: float) -> None:
+    """Masses, inertia and the launch layout (foot and slide axis) of this rover."""
     body = spec.body(names.ROVER_BODY)
     body.mass = m_shell
     body.ipos = layout.shell_ipos
@@ -217,11 +242,13 @@ def build_world(
     spec.body(names.WHEEL_BODY).mass = rover.wheel_mass_kg
     spec.geom(names.LEG_GEOM).fromto = [0.0, 0.0, 0.0, *layout.foot_pos]
 
+
+def _set_camera_and_light(spec: mujoco.MjSpec, camera: CameraConfig) -> None:
+    """The body camera, the off-screen buffer size, the headlight and the sun."""
     cam = spec.camera(names.CAMERA)
     cam.fovy = camera.fovy_deg
     cam.quat = _camera_quat(camera.pitch_down_deg)
     cam.alt.type = mujoco.mjtOrientation.mjORIENTATION_QUAT
-
     spec.visual.quality.shadowsize = 0  # no shadow maps: faster offscreen rendering
     depth_height = round(camera.depth_width * camera.height / camera.width)  # the depth image may be larger
     spec.visual.global_.offwidth = max(camera.width, camera.depth_width, 640)
@@ -232,20 +259,6 @@ def build_world(
         name=names.SUN_LIGHT, type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL, pos=[0.0, 0.0, 50.0],
         dir=[0.4, 0.3, -1.0], diffuse=[0.8, 0.8, 0.78], specular=[0.1, 0.1, 0.1], castshadow=False,
     )
-    key = world_cache.world_key(terrain, {
-        "rover": rover.model_dump(mode="json"), "camera": camera.model_dump(mode="json"),
-        "physics": physics.model_dump(mode="json"), "gravity_mps2": float(gravity_mps2)}) if cache else None
-    model = _compiled_model(spec, terrain, rover.friction, solref, key)
-    data = mujoco.MjData(model)
-    ids = _lookup_ids(model)
-    world = World(model, data, terrain, rover, camera, physics, gravity_mps2, ids, fixed, masses, layout)
-    if terrain.rocks:
-        world.rock_bounds = np.array([
-            [*r.center[:2], float(r.vertices[:, 2].max()),
-             float(np.linalg.norm(r.vertices[:, :2] - r.center[:2], axis=1).max())] for r in terrain.rocks
-        ])
-    mujoco.mj_forward(model, data)
-    return world
 
 
 def _compiled_model(spec: mujoco.MjSpec, terrain: Terrain, friction: float, solref: tuple[float, float],
