@@ -20,7 +20,8 @@ REDUCED = ["camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3
 
 
 def _strip(rec: dict) -> dict:
-    return {**{k: v for k, v in rec.items() if k not in ("wall_time_s", "error")},
+    # the machine facts name each process's BLAS threads and environment, which differ between executors
+    return {**{k: v for k, v in rec.items() if k not in ("wall_time_s", "error", "machine")},
             "hops": [{k: v for k, v in h.items() if k != "timing_s"} for h in rec.get("hops", [])]}
 
 

@@ -51,8 +51,10 @@ def test_record_round_trips_exactly(run_dir: Path) -> None:
         rec = store.record(MissionKey("valley-plateau", "normal", 0))
     cfg = load_scenario("valley-plateau", ["seed=0", "planner.name=normal"])
     expect = fakes.fake_record(cfg)
-    assert {k: v for k, v in rec.items() if k != "wall_time_s"} == \
-        {k: v for k, v in expect.items() if k != "wall_time_s"}
+    volatile = ("wall_time_s", "machine")  # the worker's machine facts name its own thread settings
+    assert {k: v for k, v in rec.items() if k not in volatile} == \
+        {k: v for k, v in expect.items() if k not in volatile}
+    assert rec["machine"]["env"].get("OPENBLAS_NUM_THREADS") == "1"  # one BLAS thread per worker
 
 
 @pytest.mark.parametrize("fmt", ["csv", "parquet"])
