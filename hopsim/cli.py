@@ -19,7 +19,7 @@ from typing import NoReturn
 import numpy as np
 
 from hopsim.errors import UserError, check_out_dir
-from hopsim.status import PERCEPTION_MODES
+from hopsim.status import OK, PERCEPTION_MODES
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -100,7 +100,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
     out = check_out_dir(args.out)
     result = run_plan(Path(args.cloud), position, goal, cfg, out)
     print(f"status: {result['status']}", end="")
-    if result["status"] == "ok":
+    if result["status"] == OK:
         print(f" | target {np.round(result['target'], 2).tolist()} | {result['distance_m']:.2f} m, "
               f"deviation {result['deviation_deg']:.1f} deg, speed {result['launch_speed']:.3f} m/s", end="")
     print(f"\noutputs: {args.out}/plan.json")

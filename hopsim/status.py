@@ -1,4 +1,5 @@
-"""The one vocabulary of outcome words: hop outcomes, mission statuses, batch infra statuses, perception modes.
+"""The one vocabulary of outcome words: hop outcomes, mission statuses, batch infra statuses, perception modes,
+the statuses of a plan and of a perception result, the built-in planners' names and the batch executors.
 
 Every other module imports these names; ``tests/test_status_vocabulary.py`` fails on a status word
 spelled as a string literal anywhere else in ``hopsim/``. It sits below every stage (it imports
@@ -23,8 +24,11 @@ HopOutcome = Literal["landed", "collision", "tipped", "unsafe_landing", "out_of_
                      "time_limit", "stuck"]
 HOP_OUTCOMES: tuple[str, ...] = HopOutcome.__args__  # type: ignore[attr-defined]
 
-# ---- plan statuses (a planner found a target, or none) -------------------------------------------
+# ---- stage statuses: a plan (a target, or none) and a perception result (a map, or none) ----------
+OK = "ok"  # a plan with a target; a perception result with a map
+FAILED = "failed"  # a perception result without a map (its reason says why)
 PlanStatus = Literal["ok", "no_safe_target"]
+PerceptionStatus = Literal["ok", "failed"]
 
 # ---- mission statuses (the record's ``status``) ---------------------------------------------------
 REACHED_GOAL = "reached_goal"
@@ -63,3 +67,14 @@ ORACLE = "oracle"
 VISION = "vision"
 PerceptionMode = Literal["oracle", "vision"]
 PERCEPTION_MODES: tuple[str, ...] = PerceptionMode.__args__  # type: ignore[attr-defined]
+
+# ---- built-in planners (their registered names; a user planner keeps its own) ----------------------
+NORMAL_PLANNER = "normal"  # the paper's normal-based flat mask
+PROTRUSION_PLANNER = "protrusion"  # the RANSAC ground plane and protrusion threshold baseline
+BLIND_PLANNER = "blind"  # the bootstrap hop toward the goal, without a map
+BUILTIN_PLANNERS: tuple[str, ...] = (NORMAL_PLANNER, PROTRUSION_PLANNER, BLIND_PLANNER)
+
+# ---- batch executors ------------------------------------------------------------------------------
+LOCAL_EXECUTOR = "local"  # one process per mission on this machine
+RAY_EXECUTOR = "ray"  # missions as Ray tasks (hopsim[ray])
+EXECUTORS: tuple[str, ...] = (LOCAL_EXECUTOR, RAY_EXECUTOR)

@@ -1,5 +1,6 @@
-"""One status vocabulary: outside hopsim/status.py no module of hopsim spells a status, outcome or
-perception-mode word as a string literal (docstrings aside), so a new copy of the list fails here."""
+"""One vocabulary: outside hopsim/status.py no module of hopsim spells a status, outcome, perception-mode,
+stage-status, built-in planner or executor word as a string literal (docstrings aside), so a new copy of
+a list fails here."""
 
 from __future__ import annotations
 
@@ -9,10 +10,12 @@ from pathlib import Path
 from hopsim import status
 
 ROOT = Path(__file__).resolve().parents[1] / "hopsim"
-WORDS = {*status.HOP_OUTCOMES, *status.MISSION_STATUSES, *status.INFRA_STATUSES, *status.PERCEPTION_MODES}
-# Files another session is changing while this test lands; each word here is a copy still to remove.
+WORDS = {*status.HOP_OUTCOMES, *status.MISSION_STATUSES, *status.INFRA_STATUSES, *status.PERCEPTION_MODES,
+         status.OK, status.FAILED, *status.BUILTIN_PLANNERS, *status.EXECUTORS}
+# The same spelling meaning something else, with the reason.
 PENDING: dict[str, set[str]] = {
     "mission/perceive.py": {status.VISION},  # VISION_DIR: "vision" names the hop's folder, not the mode
+    "batch/store.py": {status.OK},  # SQLite's own answer to PRAGMA integrity_check
 }
 
 
@@ -58,6 +61,17 @@ def test_vocabulary_is_consistent() -> None:
     assert set(status.FATAL_HOP_OUTCOMES.values()) <= set(status.MISSION_STATUSES)
     assert set(status.HopRecordOutcome.__args__) == {*status.HOP_OUTCOMES, status.NO_SAFE_TARGET}
     assert status.NO_SAFE_TARGET in status.PlanStatus.__args__
+    assert set(status.PlanStatus.__args__) == {status.OK, status.NO_SAFE_TARGET}
+    assert set(status.PerceptionStatus.__args__) == {status.OK, status.FAILED}
+
+
+def test_builtin_planners_and_executors_are_the_registered_ones() -> None:
+    from hopsim.planning.factory import planner_names
+
+    assert set(status.BUILTIN_PLANNERS) <= set(planner_names())
+    from hopsim.batch.spec import EXECUTORS
+
+    assert EXECUTORS == status.EXECUTORS
     assert set(status.PERCEPTION_MODES) == {status.ORACLE, status.VISION}
     assert not set(status.INFRA_STATUSES) & set(status.MISSION_STATUSES)
 

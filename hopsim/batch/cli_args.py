@@ -12,7 +12,7 @@ from typing import Any
 
 from hopsim.batch.spec import DEFAULT_TIMEOUT_S
 from hopsim.errors import UserError, check_out_dir, check_out_file
-from hopsim.status import ORACLE, PERCEPTION_MODES
+from hopsim.status import EXECUTORS, LOCAL_EXECUTOR, ORACLE, PERCEPTION_MODES
 
 
 def _batch(args: argparse.Namespace) -> int:
@@ -76,7 +76,7 @@ def add_batch_parsers(subparsers: Any) -> None:
     p.add_argument("--seeds", default="0-9", help="seeds: N, A-B (inclusive) or a comma list of those")
     p.add_argument("--perception", default=ORACLE, help=" | ".join(PERCEPTION_MODES))
     p.add_argument("--workers", type=int, default=1, help="missions run in parallel (Ray: missions in flight)")
-    p.add_argument("--executor", default="local", help="local | ray")
+    p.add_argument("--executor", default=LOCAL_EXECUTOR, help=" | ".join(EXECUTORS))
     p.add_argument("--address", default=None, help="Ray cluster address (default: start a local Ray)")
     p.add_argument("--timeout", type=float, default=DEFAULT_TIMEOUT_S, metavar="S",
                    help="wall-time limit of one mission, s (killed and recorded as timeout)")

@@ -31,7 +31,7 @@ from hopsim.batch.store import open_run
 from hopsim.errors import UserError
 from hopsim.machine import machine_differences
 from hopsim.records.schema import MissionRecord
-from hopsim.status import STATUS_ORDER, SUCCESS
+from hopsim.status import OK, STATUS_ORDER, SUCCESS
 
 ALL = "ALL"  # pooled over scenarios (pairs are then (scenario, seed))
 RUNS_STEM = "comparison_runs"  # file stem of the two-run form (the one-run form writes comparison.*)
@@ -284,7 +284,7 @@ def _stats_cells(r: PlannerStats, statuses: list[str]) -> list[str]:
 
 def _mcnemar_cells(res: McNemarResult, mismatches: int) -> list[str]:
     return [str(res.n_pairs), str(res.a_only), str(res.b_only), f"{res.p_value:.4g}",
-            "ok" if not mismatches else f"{mismatches} MISMATCHED"]
+            OK if not mismatches else f"{mismatches} MISMATCHED"]
 
 
 def table_rows(c: Comparison) -> tuple[list[str], list[list[str]]]:

@@ -26,6 +26,7 @@ from hopsim.batch.worker import (
     child_main,
     failure_record,
 )
+from hopsim.status import OK
 
 OnDone = Callable[[MissionOutcome], None]
 
@@ -143,7 +144,7 @@ def _poll(r: _Running) -> MissionOutcome | None:
         r.proc.join(10.0)
         if r.proc.is_alive():
             _kill(r.proc)
-        if kind == "ok":
+        if kind == OK:
             return MissionOutcome(r.task.key, payload, None, wall)
         if kind == "error":
             return MissionOutcome(r.task.key, failure_record(r.task, CRASHED, payload, wall), payload, wall)

@@ -23,10 +23,21 @@ import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
 from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
-from hopsim.status import COLLISION, LANDED, MAX_HOPS, NO_SAFE_TARGET, REACHED_GOAL, TIPPED, UNSAFE_LANDING
+from hopsim.status import (
+    BLIND_PLANNER,
+    COLLISION,
+    LANDED,
+    MAX_HOPS,
+    NO_SAFE_TARGET,
+    NORMAL_PLANNER,
+    PROTRUSION_PLANNER,
+    REACHED_GOAL,
+    TIPPED,
+    UNSAFE_LANDING,
+)
 
 # Per-planner success probability of the fake (so compare/McNemar see a real difference).
-FAKE_SKILL = {"normal": 0.8, "protrusion": 0.5, "blind": 0.3}
+FAKE_SKILL = {NORMAL_PLANNER: 0.8, PROTRUSION_PLANNER: 0.5, BLIND_PLANNER: 0.3}
 FAKE_FAILURES = (COLLISION, UNSAFE_LANDING, TIPPED, NO_SAFE_TARGET, MAX_HOPS)  # mission statuses
 
 

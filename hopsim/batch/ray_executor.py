@@ -18,6 +18,7 @@ from typing import Any
 from hopsim.batch.executors import OnDone, worker_env
 from hopsim.batch.worker import CRASHED, TIMEOUT, MissionFn, MissionOutcome, MissionTask, execute_task, failure_record
 from hopsim.errors import UserError
+from hopsim.status import OK
 
 INSTALL_HINT = "--executor ray needs Ray, which is not installed; install it with: pip install 'hopsim[ray]'"
 
@@ -90,6 +91,6 @@ def _collect(ray: Any, ref: Any, task: MissionTask, wall: float) -> MissionOutco
     except Exception as exc:  # worker died (segfault, OOM kill): Ray raises instead of returning
         msg = f"mission worker died: {type(exc).__name__}: {exc}"
         return MissionOutcome(task.key, failure_record(task, CRASHED, msg, wall), msg, wall)
-    if kind == "ok":
+    if kind == OK:
         return MissionOutcome(task.key, payload, None, wall)
     return MissionOutcome(task.key, failure_record(task, CRASHED, payload, wall), payload, wall)

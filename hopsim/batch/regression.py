@@ -35,7 +35,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from hopsim.status import SUCCESS
+from hopsim.status import NORMAL_PLANNER, PROTRUSION_PLANNER, SUCCESS
 
 DEFAULT_FILE = Path(__file__).resolve().parents[2] / "tests" / "regression" / "thresholds.yaml"
 
@@ -183,7 +183,7 @@ def _difference_p(ref_a: int, now_a: int, ref_b: int, now_b: int, n: int) -> flo
 
 
 def difference_failure(scenario: str, ref: Outcomes, now: Outcomes, seeds: list[int], definition: dict[str, Any],
-                       a: str = "normal", b: str = "protrusion") -> str | None:
+                       a: str = NORMAL_PLANNER, b: str = PROTRUSION_PLANNER) -> str | None:
     """Why ``a`` − ``b`` successes on ``scenario`` fell significantly below the reference difference (None: fine)."""
     alpha = rule_alphas(definition)["difference_alpha"]
     ca, cb = check_cell(scenario, a, seeds, ref, now), check_cell(scenario, b, seeds, ref, now)

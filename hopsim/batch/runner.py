@@ -18,7 +18,7 @@ from hopsim.batch.spec import DEFAULT_TIMEOUT_S, BatchSpec, MissionKey, make_spe
 from hopsim.batch.store import SUCCESS, Store
 from hopsim.batch.worker import MissionFn, MissionOutcome, MissionTask
 from hopsim.errors import check_out_dir
-from hopsim.status import ORACLE
+from hopsim.status import LOCAL_EXECUTOR, ORACLE, RAY_EXECUTOR
 
 DEFAULT_PRELOAD = ("hopsim.mission.loop",)  # imported once in the forkserver, not once per mission
 
@@ -99,7 +99,7 @@ def build_tasks(spec: BatchSpec, done: set[MissionKey]) -> list[MissionTask]:
 def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progress: bool = True,
                  threads_per_worker: int = 1) -> BatchSummary:
     """Run (or resume) a validated batch."""
-    if spec.executor == "ray":
+    if spec.executor == RAY_EXECUTOR:
         from hopsim.batch.ray_executor import require_ray
 
         require_ray()  # fail with the install hint before touching the run directory
@@ -132,7 +132,7 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
         try:
             if not tasks:
                 pass
-            elif spec.executor == "ray":
+            elif spec.executor == RAY_EXECUTOR:
                 from hopsim.batch.ray_executor import run_ray
 
                 run_ray(tasks, mission_fn, workers=spec.workers, timeout_s=spec.timeout_s, on_done=on_done,
@@ -149,7 +149,7 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
 
 def run_batch(scenarios: Sequence[str], planners: str | Sequence[str] = "normal,protrusion",
               seeds: str | Sequence[int] = "0-9", *, perception: str = ORACLE, workers: int = 1,
-              executor: str = "local", timeout_s: float = DEFAULT_TIMEOUT_S, out: str | Path | None = None,
+              executor: str = LOCAL_EXECUTOR, timeout_s: float = DEFAULT_TIMEOUT_S, out: str | Path | None = None,
               overrides: Sequence[str] = (), address: str | None = None, retry_failed: bool = False,
               save_artifacts: bool = True, progress: bool = True, mission_fn: MissionFn | None = None,
               valid_planners: Sequence[str] | None = None, threads_per_worker: int = 1) -> BatchSummary:

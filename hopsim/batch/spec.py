@@ -13,10 +13,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from hopsim.errors import UserError
-from hopsim.status import ORACLE, PERCEPTION_MODES
+from hopsim.status import EXECUTORS, LOCAL_EXECUTOR, ORACLE, PERCEPTION_MODES
 
 __all__ = ["PERCEPTION_MODES"]  # re-exported from hopsim.status, the one vocabulary
-EXECUTORS: tuple[str, ...] = ("local", "ray")
 DEFAULT_TIMEOUT_S = 1800.0  # one mission; a vision mission of 12 hops takes minutes, not half an hour
 
 _RANGE = re.compile(r"^(\d+)\s*-\s*(\d+)$")
@@ -133,7 +132,7 @@ class BatchSpec:
     perception: str = ORACLE
     overrides: tuple[str, ...] = ()  # --set k=v, applied before seed/planner/perception
     workers: int = 1
-    executor: str = "local"
+    executor: str = LOCAL_EXECUTOR
     timeout_s: float = DEFAULT_TIMEOUT_S  # wall-time limit of one mission, s
     address: str | None = None  # Ray cluster address (None: start a local instance)
     run_dir: Path = field(default_factory=lambda: Path("runs"))
@@ -152,7 +151,7 @@ class BatchSpec:
 
 def make_spec(scenarios: Sequence[str], planners: str | Sequence[str], seeds: str | Sequence[int], *,
               perception: str = ORACLE, overrides: Sequence[str] = (), workers: int = 1,
-              executor: str = "local", timeout_s: float = DEFAULT_TIMEOUT_S, address: str | None = None,
+              executor: str = LOCAL_EXECUTOR, timeout_s: float = DEFAULT_TIMEOUT_S, address: str | None = None,
               run_dir: str | Path | None = None, save_artifacts: bool = True, retry_failed: bool = False,
               valid_planners: Sequence[str] | None = None) -> BatchSpec:
     """Validate plain CLI-style arguments into a :class:`BatchSpec` (raises UserError)."""

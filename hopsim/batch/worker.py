@@ -23,7 +23,7 @@ from typing import Any
 
 from hopsim.batch.spec import MissionKey
 from hopsim.records.schema import MissionRecord
-from hopsim.status import CRASHED, INFRA_STATUSES, TIMEOUT
+from hopsim.status import CRASHED, INFRA_STATUSES, OK, TIMEOUT
 
 MissionFn = Callable[..., dict[str, Any]]  # run_mission(cfg, out_dir, *, save_artifacts) -> record
 
@@ -92,7 +92,7 @@ def execute_task(task: MissionTask, mission_fn: MissionFn | None) -> tuple[str, 
         record = fn(task.cfg, out, save_artifacts=task.save_artifacts)
         if not isinstance(record, dict) or "status" not in record:
             return "error", f"mission returned {type(record).__name__} without a status"
-        return "ok", record
+        return OK, record
     except BaseException:
         return "error", traceback.format_exc()
 

@@ -33,7 +33,7 @@ from hopsim.machine import machine_facts
 from hopsim.numerics import dot, norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import ellipse_scale
-from hopsim.status import NO_SAFE_TARGET
+from hopsim.status import NO_SAFE_TARGET, OK
 
 COVERAGE_LEVELS = (0.3935, 0.5, 0.9, 0.95, 0.99)  # 0.3935 = the paper's 1-σ ellipse
 MAP_SPACING_M = 0.04  # grid of the perfect map (the planner's top level is ~2 cm; levels fill the rest)
@@ -113,7 +113,7 @@ def _fly_planned_hop(cfg: ScenarioConfig, mw: Any, planner: Any, rng: np.random.
     goal = ground[:2] + 30.0 * np.array([np.cos(goal_dir), np.sin(goal_dir)])
     attitude = sensed_launch_attitude(world, estimator)
     plan = planner.plan(cloud, ground, goal, attitude)
-    if plan.status != "ok" or plan.target is None:
+    if plan.status != OK or plan.target is None:
         return None
     ex = execute_plan(world, None, plan, estimate, noise, streams, estimator, attitude, cfg, mw.max_speed_mps,
                       mw.judge_slope)

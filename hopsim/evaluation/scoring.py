@@ -22,6 +22,7 @@ import numpy as np
 
 from hopsim.planning.base import PlanResult
 from hopsim.planning.geometry import MapGeometry, polar_grids
+from hopsim.status import OK
 from hopsim.terrain.groundtruth import safety_map
 
 
@@ -110,7 +111,7 @@ def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None 
     # the landing-site mask (before the flight-path check, which the truth's site safety cannot judge)
     safe = _rates(result.maps.get("landing_site_safe", result.maps["safe"]), truth, region)
     out: dict[str, Any] = {**flat, "safe_mask": safe, "annulus_px": int(region.sum()), "status": result.status}
-    if result.status == "ok":
+    if result.status == OK:
         r, c = result.extras["target_pixel"]
         a = result.ellipse_scale * result.ellipse_major_m / geom.px_m
         b = result.ellipse_scale * result.ellipse_minor_m / geom.px_m

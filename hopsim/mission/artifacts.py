@@ -11,6 +11,7 @@ from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanResult
 from hopsim.planning.plan_record import write_plan_json
 from hopsim.render.frames import FrameSet
+from hopsim.status import NORMAL_PLANNER, PROTRUSION_PLANNER
 from hopsim.terrain.types import Terrain
 
 
@@ -36,7 +37,7 @@ def save_hop_artifacts(hop_dir: Path, *, plan: PlanResult, cloud: PointCloud | N
         from hopsim.planning.figures import write_comparison_figure
 
         scenario, ctx, planned_on, position, goal = comparison
-        cfgs = [scenario.planner.model_copy(update={"name": name}) for name in ("protrusion", "normal")]
+        cfgs = [scenario.planner.model_copy(update={"name": name}) for name in (PROTRUSION_PLANNER, NORMAL_PLANNER)]
         write_comparison_figure(planned_on, position, goal, cfgs, hop_dir / "plan" / "fig15_comparison.png", ctx)
 
 

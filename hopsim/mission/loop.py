@@ -29,7 +29,7 @@ from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
 from hopsim.render.camera import BodyCamera
 from hopsim.sim.sensing import AttitudeEstimator
-from hopsim.status import MAX_HOPS, NO_SAFE_TARGET, ORACLE, PERCEPTION_FAILED, REACHED_GOAL
+from hopsim.status import BLIND_PLANNER, MAX_HOPS, NO_SAFE_TARGET, OK, ORACLE, PERCEPTION_FAILED, REACHED_GOAL
 from hopsim.version import code_version
 
 
@@ -171,7 +171,7 @@ def _plan(m: _Mission, state: MissionState, index: int, ground: np.ndarray, atti
     if index == 0 or not m.planners.base.needs_cloud:
         distance = m.cfg.bootstrap_distance_m if index == 0 else None
         plan = m.blind.plan(PointCloud.empty(), ground, m.goal, attitude=attitude, distance=distance)
-        plan.extras["planner"] = "blind"
+        plan.extras["planner"] = BLIND_PLANNER
     else:
         plan = m.planners.for_goal(ground, m.goal).plan(state.cloud, ground, m.goal, attitude)
         plan.extras["planner"] = m.cfg.planner.name
@@ -195,7 +195,7 @@ def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
         plan_score = score_hop_plan(plan, m.mw.terrain, m.cfg, world.footprint_radius_m, state.cloud_frame_offset)
         timing["score"] = time.perf_counter() - t0
     hop_dir = m.out_dir / f"hop_{index:02d}"
-    if plan.status != "ok":
+    if plan.status != OK:
         state.hops.append({"index": index, "planner_used": plan.extras["planner"], "outcome": NO_SAFE_TARGET,
                            "start_estimate": state.estimate, "reason": plan.reason, "plan_score": plan_score,
                            "plan": _plan_numbers(plan), "timing_s": timing})
@@ -246,7 +246,7 @@ def _judge(m: _Mission, ex: Execution, perceived: PerceivedHop | None) -> str | 
     """After a hop that landed: the goal is judged on the truth, whatever the rover now believes."""
     if norm(ex.hop.rest_true[:2] - m.goal) <= m.cfg.goal.radius_m:
         return REACHED_GOAL
-    if perceived is None or perceived.result.status != "ok":
+    if perceived is None or perceived.result.status != OK:
         return PERCEPTION_FAILED
     return None
 

@@ -13,7 +13,7 @@ from hopsim.numerics import norm
 from hopsim.perception.oracle import perceive_oracle
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
-from hopsim.status import ORACLE
+from hopsim.status import OK, ORACLE
 from hopsim.terrain.types import Terrain
 
 if TYPE_CHECKING:
@@ -55,7 +55,7 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
     if cfg.perception.mode == ORACLE:
         res = perceive_oracle(frames, hop.start_true, state.estimate, hop.rest_true, cfg.perception,
                               stride=cfg.perception.oracle_stride, yaw_offset_rad=yaw_error_rad)
-        if res.status != "ok" or res.landing_estimate is None:
+        if res.status != OK or res.landing_estimate is None:
             return PerceivedHop(res, state.estimate, {"status": res.status, "reason": res.reason})
         estimate = res.landing_estimate + noise.position_error_m
         metrics = dict(res.metrics)
@@ -96,7 +96,7 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
     except Exception as exc:  # evaluation must never cost the mission its results
         metrics["metrics_error"] = f"{type(exc).__name__}: {exc}"
     metrics["status"] = res.status
-    if res.status != "ok" or res.landing_estimate is None:
+    if res.status != OK or res.landing_estimate is None:
         metrics["reason"] = res.reason
         return PerceivedHop(res, state.estimate, metrics)
     estimate = np.asarray(res.landing_estimate, float)

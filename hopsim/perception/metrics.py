@@ -17,6 +17,7 @@ from hopsim.numerics import dot, gram, matmul, norm, rotation_between
 from hopsim.perception.types import PerceptionResult
 from hopsim.perception.vision import load_estimated_poses
 from hopsim.render.frames import FrameSet
+from hopsim.status import OK
 
 HeightFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
 NormalFn = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -69,7 +70,7 @@ def vision_metrics(
         "num_registered": result.metrics.get("num_registered", 0),
         "mean_reproj_error_px": result.metrics.get("mean_reproj_error_px", float("nan")),
     }
-    if result.status != "ok":
+    if result.status != OK:
         return m
     est = load_estimated_poses(work_dir)
     launch_before = np.asarray(result.metrics.get("launch_before_icp", [0, 0, 0]), float)

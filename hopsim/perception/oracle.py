@@ -19,6 +19,7 @@ from hopsim.perception.config import PerceptionConfig
 from hopsim.perception.normals import estimate_normals, voxel_downsample
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
+from hopsim.status import FAILED, OK
 
 
 def backproject(depth: np.ndarray, image: np.ndarray | None, K: np.ndarray, world_from_cam: np.ndarray,
@@ -57,7 +58,7 @@ def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: n
     t0 = time.perf_counter()
     with_depth = [f for f in frames.frames if f.depth is not None]
     if not with_depth:
-        return PerceptionResult("failed", PointCloud.empty(), None, "no depth frames")
+        return PerceptionResult(FAILED, PointCloud.empty(), None, "no depth frames")
     K = frames.depth_matrix
     pts, cols = zip(*(backproject(f.depth, f.image if frames.has_rgb else None, K, f.world_from_cam, stride,
                                   cfg.max_range_m) for f in with_depth), strict=True)
@@ -75,7 +76,7 @@ def perceive_oracle(frames: FrameSet, start_true: np.ndarray, launch_estimate: n
     cloud = PointCloud(transform_points(points - start, Rz, est), transform_points(normals, Rz), colors)
     landing = transform_points(np.asarray(rest_true, float) - start, Rz, est)
     return PerceptionResult(
-        "ok", cloud, landing,
+        OK, cloud, landing,
         metrics={"n_points": len(cloud), "n_frames": len(with_depth)},
         timing_s={"backproject": t1 - t0, "normals": t2 - t1},
     )

@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 
 from hopsim.perception.cloud import PointCloud
+from hopsim.status import PerceptionStatus
 
 
 @dataclass
@@ -18,7 +19,7 @@ class PerceptionResult:
     parabola fit, or None when the stage cannot tell); ``metrics`` go into the hop's record.
     """
 
-    status: Literal["ok", "failed"]
+    status: PerceptionStatus
     cloud: PointCloud
     landing_estimate: np.ndarray | None = None  # (3,) m, world
     reason: str = ""

@@ -30,6 +30,7 @@ from hopsim.perception.scale import ScaleResult, fit_trajectory, predict_landing
 from hopsim.perception.sfm import SfmResult, map_database, run_sfm
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
+from hopsim.status import FAILED, OK
 
 POSES_FILE = "vision_poses.json"
 
@@ -252,7 +253,7 @@ def perceive_vision(
 
     def failed(reason: str) -> PerceptionResult:
         hop.timing["total"] = time.perf_counter() - t_start
-        return PerceptionResult("failed", PointCloud.empty(), None, reason, hop.metrics, hop.timing)
+        return PerceptionResult(FAILED, PointCloud.empty(), None, reason, hop.metrics, hop.timing)
 
     names = _write_images(frames, hop.work_dir / "images")
     hop.metrics["num_images"] = len(names)
@@ -286,7 +287,7 @@ def perceive_vision(
     _write_outputs(hop, cloud, reg, poses_w, fit, correction)
     hop.metrics["num_points"] = len(cloud)
     hop.timing["total"] = time.perf_counter() - t_start
-    return PerceptionResult("ok", cloud, landing, "", hop.metrics, hop.timing)
+    return PerceptionResult(OK, cloud, landing, "", hop.metrics, hop.timing)
 
 
 def load_estimated_poses(work_dir: Path) -> dict[str, np.ndarray]:

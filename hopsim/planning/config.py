@@ -6,6 +6,7 @@ import numpy as np
 from pydantic import model_validator
 
 from hopsim.configbase import MAX_SEED, Section, param
+from hopsim.status import NORMAL_PLANNER
 
 
 class SelectionWeights(Section):
@@ -24,7 +25,7 @@ def ellipse_scale(confidence: float) -> float:
 class PlannerConfig(Section):
     """Landing-point selection (paper Section III)."""
 
-    name: str = param("normal", unit="name",
+    name: str = param(NORMAL_PLANNER, unit="name",
                       doc="planner: normal, protrusion, blind, one an installed package declares in the "
                           "hopsim.planners entry points, or module:Class (docs/planners.md)", min_length=1)
     options: dict[str, float | int | bool | str] = param(

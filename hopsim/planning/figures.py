@@ -16,6 +16,7 @@ from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.factory import make_planner
 from hopsim.planning.pyramid import COLOR_CHANNELS, build_pyramid
+from hopsim.status import OK
 
 FIGURES = {
     "fig07_variable_resolution.png": "variable-resolution image",
@@ -87,7 +88,7 @@ def _overlay(base: np.ndarray, mask: np.ndarray, colour: tuple[int, int, int], a
 
 
 def _draw_target(img: np.ndarray, result: PlanResult) -> np.ndarray:
-    if result.status != "ok":
+    if result.status != OK:
         return _label(img, f"no safe target: {result.reason}", 1)
     r, c = result.extras["target_pixel"]
     a_px, b_px = result.extras["ellipse_axes_px"]
@@ -102,7 +103,7 @@ def _draw_target(img: np.ndarray, result: PlanResult) -> np.ndarray:
 
 
 def target_caption(result: PlanResult) -> str:
-    if result.status != "ok":
+    if result.status != OK:
         return "no safe target"
     e = result.extras
     return f"{e['distance_m']:.1f} m, {e['deviation_deg']:+.0f} deg, v={result.launch_speed_mps:.2f} m/s"

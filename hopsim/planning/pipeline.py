@@ -22,7 +22,7 @@ from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.planning.masks import FlatMask
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
 from hopsim.planning.selection import TERMS, Selection, select, static_terms
-from hopsim.status import NO_SAFE_TARGET
+from hopsim.status import NO_SAFE_TARGET, OK
 
 
 class _StageClock:
@@ -159,7 +159,7 @@ class ImagePlanner:
         x, y = geom.pixel_to_world(c + 0.5, r + 0.5)
         target = np.array([float(x), float(y), float(st.pyr.height[r, c])])
         delta = target[:2] - position[:2]
-        result.status = "ok"
+        result.status = OK
         result.target = target
         result.heading_rad = float(np.arctan2(delta[1], delta[0]))
         i = ef.at(r, c)

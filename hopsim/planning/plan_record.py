@@ -16,6 +16,7 @@ import numpy as np
 from hopsim.numerics import dot
 from hopsim.planning.base import PlanResult
 from hopsim.records.schema import to_jsonable
+from hopsim.status import BLIND_PLANNER
 
 PLAN_JSON = "plan.json"
 EXTRA_KEYS = ("timing_s", "safe_fraction", "flat_fraction", "n_points", "n_points_in_map", "ground_plane")
@@ -26,7 +27,7 @@ def plan_record(result: PlanResult, position: np.ndarray, goal: np.ndarray,
     """The JSON-able summary of a plan made at ``position`` (3,) toward ``goal`` (2,)."""
     rec: dict[str, Any] = {
         "status": result.status, "reason": result.reason,
-        "planner": result.extras.get("planner", result.extras.get("criterion", "blind")),
+        "planner": result.extras.get("planner", result.extras.get("criterion", BLIND_PLANNER)),
         "target": None, "distance_m": None, "deviation_deg": None, "heading_deg": None,
         "launch_angle_deg": None, "launch_speed": None, "ellipse": None,
     }

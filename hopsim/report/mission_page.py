@@ -23,6 +23,7 @@ from hopsim.report.htmlparts import data_uri, document, figure, table
 from hopsim.report.mission_plots import mission_trajectory_plot
 from hopsim.report.plots import load_terrain
 from hopsim.report.video import read_record
+from hopsim.status import BLIND_PLANNER
 
 PAGE_NAME = "report.html"
 FIG_MAX_PX = 720  # embedded figures are downscaled to this width; the link opens the full-size PNG
@@ -163,7 +164,7 @@ def _hop_section(h: dict[str, Any], hop_dir: Path, page: Path) -> str:
             parts.append(f'<h3>{html.escape(title)}</h3><div class="row">{figs}</div>')
             shown += len(present)
     if not shown:
-        why = "a blind hop: no map to plan on" if h.get("planner_used") == "blind" else "no plan figures written"
+        why = "a blind hop: no map to plan on" if h.get("planner_used") == BLIND_PLANNER else "no plan figures written"
         parts.append(f"<p>Plan figures: none ({why}).</p>")
     parts.append(_frames_strip(hop_dir, page))
     parts.append("<h3>Perception metrics</h3>")

@@ -11,9 +11,10 @@ from hopsim.planning.base import PLANNERS, PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import landing_sigma_axes
 from hopsim.planning.launch_geometry import LaunchAttitude
+from hopsim.status import BLIND_PLANNER, OK
 
 
-@PLANNERS.register("blind")
+@PLANNERS.register(BLIND_PLANNER)
 class BlindPlanner:
     """Hops toward the goal assuming flat ground (h = 0); used for the bootstrap hop too."""
 
@@ -32,5 +33,5 @@ class BlindPlanner:
         v = float(launch_speed(d, th, g, 0.0))
         major, minor = landing_sigma_axes(np.asarray(d), np.asarray(v), th, g, np.asarray(0.0), self.ctx)
         target = np.array([position[0] + d * np.cos(heading), position[1] + d * np.sin(heading), position[2]])
-        return PlanResult("ok", target, heading, v, th, float(major), float(minor),
+        return PlanResult(OK, target, heading, v, th, float(major), float(minor),
                           ellipse_scale=self.cfg.ellipse_scale)

@@ -10,13 +10,14 @@ from hopsim.planning.geometry import MapGeometry
 from hopsim.planning.masks import FlatMask, normal_flat_mask
 from hopsim.planning.pipeline import ImagePlanner
 from hopsim.planning.pyramid import PyramidImage
+from hopsim.status import NORMAL_PLANNER
 
 
-@PLANNERS.register("normal")
+@PLANNERS.register(NORMAL_PLANNER)
 class NormalPlanner(ImagePlanner):
     """Landing-site selection on the vertical normal component (Sec. III)."""
 
-    criterion = "normal"
+    criterion = NORMAL_PLANNER
 
     def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry,
                   position: np.ndarray) -> FlatMask:

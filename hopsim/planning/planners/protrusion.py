@@ -10,13 +10,14 @@ from hopsim.planning.geometry import MapGeometry
 from hopsim.planning.masks import FlatMask, protrusion_flat_mask
 from hopsim.planning.pipeline import ImagePlanner
 from hopsim.planning.pyramid import PyramidImage
+from hopsim.status import PROTRUSION_PLANNER
 
 
-@PLANNERS.register("protrusion")
+@PLANNERS.register(PROTRUSION_PLANNER)
 class ProtrusionPlanner(ImagePlanner):
     """Landing-site selection on the distance from one ground plane fitted within R of the rover."""
 
-    criterion = "protrusion"
+    criterion = PROTRUSION_PLANNER
 
     def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry,
                   position: np.ndarray) -> FlatMask:
