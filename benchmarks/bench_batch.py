@@ -23,8 +23,8 @@ TARGET_SPEEDUP = 1.8
 
 def run_one(scenario: str, perception: str, workers: int, n: int, overrides: list[str], fake_work: float | None,
             root: Path) -> tuple[float, dict[str, int]]:
-    from hopsim.batch import fakes
     from hopsim.batch.runner import run_batch
+    from hopsim.testing import fakes
 
     fn = functools.partial(fakes.busy_mission, work_s=fake_work) if fake_work else None
     out = root / f"{perception}-w{workers}"

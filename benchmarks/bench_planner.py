@@ -21,7 +21,7 @@ from hopsim.planning.base import PlanContext
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import kernel, safe_mask, safe_mask_naive
 from hopsim.planning.factory import make_planner
-from hopsim.planning.synthetic import rocky_field, terrain_cloud
+from hopsim.testing.clouds import rocky_field, terrain_cloud
 
 CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
 

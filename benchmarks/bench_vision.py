@@ -25,8 +25,8 @@ from hopsim.config import apply_overrides
 from hopsim.machine import machine_facts
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.metrics import vision_metrics
-from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
 from hopsim.perception.vision import perceive_vision
+from hopsim.testing.vision_scenes import FlightSpec, make_terrain, render_flight
 
 TARGETS = {"scale_error_pct": 0.5, "gravity_error_deg": 0.5, "dense_median_m_near": 0.03, "slope_agreement_near": 0.95}
 COLS = (

@@ -3,7 +3,7 @@
     .venv/bin/python benchmarks/bench_vision_levers.py --flights 4 --out runs/bench_vision_levers \
         --lever base= --lever feat2048=sift_max_features=2048 --lever planes32=dense_planes=32
 
-Each synthetic flight (hopsim.perception.synthetic, exact truth, 640x480) is perceived once per lever,
+Each synthetic flight (hopsim.testing.vision_scenes, exact truth, 640x480) is perceived once per lever,
 the lever order rotated from flight to flight so that a drifting machine load favours none. Times
 are reported as the median ratio to the first lever (valid on a loaded machine; absolute seconds are
 only meaningful on an idle one); accuracy as medians of the same metrics as bench_vision.py.
@@ -24,8 +24,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 from hopsim.machine import machine_facts
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.metrics import vision_metrics
-from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
 from hopsim.perception.vision import perceive_vision
+from hopsim.testing.vision_scenes import FlightSpec, make_terrain, render_flight
 
 METRICS = ("scale_error_pct", "gravity_error_deg", "dense_median_m_near", "slope_agreement_near", "completeness_near")
 STAGES = ("sfm", "dense_depth_maps", "dense_fusion", "dense_normals", "total")

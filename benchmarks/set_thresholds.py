@@ -7,7 +7,7 @@
 batch's cells on the current code) instead of running the batch; every cell of the batch must be in one
 of them, and the reference lists every code version they came from.
 
-Re-record after a deliberate change of behaviour (the suite's rules: hopsim.batch.regression). The run
+Re-record after a deliberate change of behaviour (the suite's rules: hopsim.testing.regression). The run
 is resumable (same --out) but only for the same code version: results go to RUN_DIR/code-<version>.
 Also prints the comparison and the paired "normal not significantly worse than protrusion" test on
 the rugged scenarios (exact one-sided McNemar, not_worse_alpha).
@@ -22,7 +22,9 @@ from pathlib import Path
 import yaml
 
 from hopsim.batch.compare import compare_store, format_text
-from hopsim.batch.regression import (
+from hopsim.batch.stats import one_sided_worse_p
+from hopsim.machine import machine_facts
+from hopsim.testing.regression import (
     DEFAULT_FILE,
     load_definition,
     outcomes_from_run,
@@ -30,8 +32,6 @@ from hopsim.batch.regression import (
     run_definition,
     run_dir_for,
 )
-from hopsim.batch.stats import one_sided_worse_p
-from hopsim.machine import machine_facts
 from hopsim.version import code_version
 
 

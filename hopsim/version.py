@@ -1,6 +1,7 @@
 """The code version every record carries: a hash of what decides a mission's outcome.
 
-The package source (``hopsim/**/*.py``) and its data folders (``models/``, ``scenarios/``,
+The package source (``hopsim/**/*.py``, less the test doubles of ``hopsim/testing``, which the wheel
+leaves out) and its data folders (``models/``, ``scenarios/``,
 ``terrains/``, wherever :mod:`hopsim.paths` finds them) are hashed by relative path and content, so
 the same checkout and the wheel built from it give the same version, and any edit to the code, a
 model, a scenario or a terrain grid gives another. The regression suite reuses earlier results
@@ -21,7 +22,7 @@ _DATA_SUFFIXES = {".xml", ".yaml", ".yml", ".npz", ".obj", ".stl", ".png"}
 
 def _files() -> list[tuple[str, Path]]:
     out = [(f"hopsim/{p.relative_to(_PACKAGE).as_posix()}", p) for p in _PACKAGE.rglob("*.py")
-           if "_data" not in p.relative_to(_PACKAGE).parts]
+           if not {"_data", "testing"} & set(p.relative_to(_PACKAGE).parts)]  # testing: not in the wheel
     for name in ("models", "scenarios", "terrains"):
         root = data_dir(name)  # type: ignore[arg-type]
         if root.is_dir():

@@ -14,10 +14,10 @@ from pathlib import Path
 
 import pytest
 
-from hopsim.batch import fakes
 from hopsim.batch.runner import run_batch
 from hopsim.batch.spec import MissionKey
 from hopsim.batch.store import Store
+from hopsim.testing import fakes
 
 ROOT = Path(__file__).resolve().parent.parent
 PLANNERS = ["normal", "protrusion"]
@@ -102,7 +102,7 @@ def test_results_do_not_depend_on_worker_count(tmp_path: Path) -> None:
 
 _SLOW_BATCH = """
 import functools, sys
-from hopsim.batch import fakes
+from hopsim.testing import fakes
 from hopsim.batch.runner import run_batch
 run_batch(["valley-plateau"], ["normal", "protrusion"], "0-9", workers=2, out=sys.argv[1], progress=False,
           valid_planners=["normal", "protrusion"], mission_fn=functools.partial(fakes.fake_mission, delay_s=0.3))
@@ -150,5 +150,5 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
 def test_partial_mission_fn_preloads_its_module() -> None:
     from hopsim.batch.runner import _module_of
 
-    assert _module_of(functools.partial(fakes.fake_mission, delay_s=1)) == ("hopsim.batch.fakes",)
+    assert _module_of(functools.partial(fakes.fake_mission, delay_s=1)) == ("hopsim.testing.fakes",)
     assert _module_of(None) == ("hopsim.mission.loop",)

@@ -8,7 +8,6 @@ from pathlib import Path
 import pytest
 from scipy.stats import binomtest
 
-from hopsim.batch import fakes
 from hopsim.batch.compare import ALL, compare_run, compare_runs, compare_stores, pairing_signature
 from hopsim.batch.runner import run_batch
 from hopsim.batch.spec import BatchSpec, MissionKey
@@ -17,6 +16,7 @@ from hopsim.batch.store import Store
 from hopsim.batch.worker import MissionOutcome
 from hopsim.cli import main
 from hopsim.records.schema import MissionRecord
+from hopsim.testing import fakes
 
 PLANNERS = ["normal", "protrusion"]
 
@@ -91,7 +91,7 @@ def test_compare_run_writes_tables(tmp_path: Path, capsys: pytest.CaptureFixture
 
 def test_reference_records_every_seed_of_a_run(tmp_path: Path) -> None:
     from hopsim.batch.compare import compare_store
-    from hopsim.batch.regression import outcomes_from_run, reference_from
+    from hopsim.testing.regression import outcomes_from_run, reference_from
 
     out = tmp_path / "r"
     run_batch(["valley-plateau"], PLANNERS, "0-9", out=out, workers=2, mission_fn=fakes.fake_mission,

@@ -98,7 +98,7 @@ def test_cli_unknown_planner_lists_valid_names() -> None:
 
 
 def test_cli_plan_on_a_cloud_file(tmp_path: Path) -> None:
-    from hopsim.planning.synthetic import flat_ground, terrain_cloud
+    from hopsim.testing.clouds import flat_ground, terrain_cloud
 
     cloud = tmp_path / "flat.ply"
     terrain_cloud(flat_ground, 50_000, radius=9.0, seed=0).save_ply(cloud)

@@ -8,7 +8,7 @@ import pytest
 
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.dense import reconstruct_dense, scaled_intrinsics, sweep_depth
-from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
+from hopsim.testing.vision_scenes import FlightSpec, make_terrain, render_flight
 
 
 @pytest.fixture(scope="module")

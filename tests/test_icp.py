@@ -7,7 +7,7 @@ import numpy as np
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import VisionConfig
 from hopsim.perception.icp import coarse_xy, correct_position, overlap_center
-from hopsim.perception.synthetic import make_terrain
+from hopsim.testing.vision_scenes import make_terrain
 
 
 def _cloud(terrain, x0: float, x1: float, noise: float, seed: int) -> PointCloud:

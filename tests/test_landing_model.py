@@ -1,7 +1,7 @@
 """The landing model end to end: noise definition, lift-off, attitude-aware aim, outcome rules,
 rolling resistance, the rover's attitude estimate and the launch geometry on tilted ground.
 
-Each test builds the small world it needs (hopsim.sim.testworlds plus box rocks made here).
+Each test builds the small world it needs (hopsim.testing.worlds plus box rocks made here).
 """
 
 from __future__ import annotations
@@ -30,8 +30,8 @@ from hopsim.sim.hop import HopResult, LaunchErrors, execute_hop, launch_errors, 
 from hopsim.sim.launch import NO_ERRORS
 from hopsim.sim.sensing import AttitudeEstimator, rotation_from_up_and_heading
 from hopsim.sim.stance import settle
-from hopsim.sim.testworlds import _TEXTURE, plane_terrain, with_rocks
 from hopsim.terrain.types import Rock, Terrain
+from hopsim.testing.worlds import _TEXTURE, plane_terrain, with_rocks
 
 G = 1.62
 THETA = np.deg2rad(45.0)

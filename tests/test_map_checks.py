@@ -25,9 +25,9 @@ from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.icp import correct_position
 from hopsim.perception.metrics import annulus_coverage
 from hopsim.perception.scale import ScaleResult
-from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
 from hopsim.perception.vision import perceive_vision
 from hopsim.render.frames import FlightInertial
+from hopsim.testing.vision_scenes import FlightSpec, make_terrain, render_flight
 
 G = 1.62
 

@@ -11,8 +11,14 @@ import pytest
 from hopsim.config import load_scenario
 from hopsim.mission.loop import run_mission
 from hopsim.mission.outcomes import MISSION_STATUSES
-from hopsim.mission.records import strip_timings
 from hopsim.records.schema import SCHEMA_VERSION, HopRecord, load_record, save_record
+
+
+def strip_timings(record: dict) -> dict:
+    """The record without wall-clock fields (and its machine facts), for determinism comparisons."""
+    out = {k: v for k, v in record.items() if k not in ("wall_time_s", "machine")}
+    out["hops"] = [{k: v for k, v in h.items() if k != "timing_s"} for h in record.get("hops", [])]
+    return out
 
 REDUCED = [
     "camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3", "max_hops=3",

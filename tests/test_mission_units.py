@@ -10,8 +10,8 @@ from hopsim.mission.loop import GoalAwarePlanners
 from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import MISSION_STATUSES, status_for_hop_outcome
 from hopsim.planning.base import plan_context
-from hopsim.planning.synthetic import flat_ground, terrain_cloud
 from hopsim.sim.outcomes import ALL_OUTCOMES
+from hopsim.testing.clouds import flat_ground, terrain_cloud
 
 
 def test_noise_streams_are_reproducible_and_independent() -> None:

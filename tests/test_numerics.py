@@ -106,8 +106,8 @@ _NUMPY = {"np.dot", "np.matmul", "np.inner", "np.vdot", "np.tensordot", "np.poly
 # Modules that may use BLAS, and why (vision is held to the same rule: its BLAS calls were the ones that
 # moved a vision mission's bits; COLMAP's own statically linked OpenBLAS did not).
 ALLOWED = {
-    "perception/synthetic.py": "test worlds for vision", "batch/fakes.py": "test double (no physics)",
-    "report": "figures of finished missions", "numerics.py": "the kernel-independent forms themselves",
+    "testing": "test doubles, not installed", "report": "figures of finished missions",
+    "numerics.py": "the kernel-independent forms themselves",
 }
 
 

@@ -37,7 +37,7 @@ def test_blow_up_is_physics_error_at_first_check() -> None:
     from hopsim.robot.world import build_world
     from hopsim.sim.config import PhysicsConfig
     from hopsim.sim.hop import execute_hop, place_rover
-    from hopsim.sim.testworlds import plane_terrain
+    from hopsim.testing.worlds import plane_terrain
 
     world = build_world(plane_terrain(size_m=30.0, n=121), RoverConfig(), CameraConfig(), PhysicsConfig(), 1.62)
     place_rover(world, 0.0, 0.0, 0.0)

@@ -17,7 +17,7 @@ from hopsim.planning.config import PlannerConfig
 from hopsim.planning.factory import make_planner
 from hopsim.planning.figures import FIGURES, write_comparison_figure
 from hopsim.planning.plan_cli import run_plan
-from hopsim.planning.synthetic import flat_ground, plateau, rock, terrain_cloud
+from hopsim.testing.clouds import flat_ground, plateau, rock, terrain_cloud
 
 CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
 POS = np.zeros(3)

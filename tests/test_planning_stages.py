@@ -334,7 +334,7 @@ def test_safety_image_is_the_exact_edt() -> None:
 
 def test_colour_pass_has_the_same_support_as_the_planning_pass() -> None:
     from hopsim.planning.pyramid import COLOR_CHANNELS, GEOMETRY_CHANNELS
-    from hopsim.planning.synthetic import flat_ground, terrain_cloud
+    from hopsim.testing.clouds import flat_ground, terrain_cloud
 
     cloud = terrain_cloud(flat_ground, 20_000, seed=9)
     geom = MapGeometry.facing(np.zeros(3), np.array([5.0, 5.0]), 8.4, 200)

@@ -9,10 +9,10 @@ from pathlib import Path
 import pytest
 from probes import require_module
 
-from hopsim.batch import fakes
 from hopsim.batch.runner import run_batch
 from hopsim.batch.store import Store
 from hopsim.errors import UserError
+from hopsim.testing import fakes
 
 PLANNERS = ["normal", "protrusion"]
 REDUCED = ["camera.width=160", "camera.height=120", "camera.frame_interval_s=0.3", "max_hops=2",

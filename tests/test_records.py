@@ -11,7 +11,6 @@ import numpy as np
 import pytest
 from pydantic import ValidationError
 
-from hopsim.batch import fakes
 from hopsim.batch.spec import MissionKey
 from hopsim.batch.store import Store
 from hopsim.batch.worker import MissionTask, failure_record
@@ -21,9 +20,10 @@ from hopsim.mission.artifacts import save_hop_artifacts
 from hopsim.planning.base import PlanResult, plan_context
 from hopsim.planning.factory import make_planner
 from hopsim.planning.plan_cli import run_plan
-from hopsim.planning.synthetic import rock, terrain_cloud
 from hopsim.records.schema import SCHEMA_VERSION, MissionRecord, load_record, parse_record
 from hopsim.status import CRASHED, HOP_OUTCOMES, MISSION_STATUSES, NO_SAFE_TARGET
+from hopsim.testing import fakes
+from hopsim.testing.clouds import rock, terrain_cloud
 
 V1 = Path(__file__).parent / "data" / "record_v1.json"  # a real runs/ record (trajectories cut to 4 samples)
 

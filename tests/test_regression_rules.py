@@ -8,7 +8,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hopsim.batch.regression import (
+from hopsim.batch.spec import parse_seeds
+from hopsim.testing.regression import (
     cell_failures,
     check_cell,
     difference_failure,
@@ -17,7 +18,6 @@ from hopsim.batch.regression import (
     reference_outcomes,
     rule_alphas,
 )
-from hopsim.batch.spec import parse_seeds
 
 SEEDS = list(range(10))
 DEF = {"cell_alpha": 0.005, "batch_alpha": 0.01, "difference_alpha": 0.05}

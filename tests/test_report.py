@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from hopsim.batch import fakes
 from hopsim.batch.runner import run_batch
 from hopsim.errors import UserError
 from hopsim.report.html import write_report
+from hopsim.testing import fakes
 
 PLANNERS = ["normal", "protrusion"]
 

@@ -21,7 +21,7 @@ from hopsim.robot.world import (
 from hopsim.sim import readouts as ro
 from hopsim.sim.config import PhysicsConfig
 from hopsim.sim.stance import place_rover
-from hopsim.sim.testworlds import plane_terrain
+from hopsim.testing.worlds import plane_terrain
 
 G = 1.62
 

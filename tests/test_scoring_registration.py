@@ -18,9 +18,9 @@ from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.factory import make_planner
-from hopsim.planning.synthetic import terrain_cloud
 from hopsim.terrain.groundtruth import hfield_height, surface_height
 from hopsim.terrain.types import Rock, Terrain
+from hopsim.testing.clouds import terrain_cloud
 
 CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
 OFFSET = np.array([0.3, -0.2, 0.05])  # map = true + OFFSET (0.36 m horizontally, ~6 planner pixels)

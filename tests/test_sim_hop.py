@@ -17,7 +17,7 @@ from hopsim.sim.calibration import cache_dir, compression_std_for_speed_std, get
 from hopsim.sim.config import PhysicsConfig
 from hopsim.sim.hop import HopResult, LaunchErrors, execute_hop, launch_errors, place_rover, turn_to
 from hopsim.sim.launch import NO_ERRORS
-from hopsim.sim.testworlds import plane_terrain, step_terrain
+from hopsim.testing.worlds import plane_terrain, step_terrain
 
 G = 1.62
 THETA = np.deg2rad(45.0)

@@ -13,7 +13,7 @@ from hopsim.robot.world import build_world
 from hopsim.sim import outcomes
 from hopsim.sim.config import PhysicsConfig
 from hopsim.sim.hop import execute_hop, place_rover
-from hopsim.sim.testworlds import make_rock, plane_terrain, with_rocks
+from hopsim.testing.worlds import make_rock, plane_terrain, with_rocks
 
 G = 1.62
 THETA = np.deg2rad(45.0)

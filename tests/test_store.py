@@ -7,7 +7,6 @@ from pathlib import Path
 
 import pytest
 
-from hopsim.batch import fakes
 from hopsim.batch.export import export_run, read_export
 from hopsim.batch.runner import run_batch
 from hopsim.batch.spec import MissionKey
@@ -15,6 +14,7 @@ from hopsim.batch.store import Store, open_run
 from hopsim.batch.worker import MissionOutcome
 from hopsim.config import load_scenario
 from hopsim.errors import UserError
+from hopsim.testing import fakes
 
 PLANNERS = ["normal", "protrusion"]
 

@@ -8,10 +8,10 @@ from pathlib import Path
 
 import pytest
 
-from hopsim.batch import fakes
 from hopsim.batch.runner import run_batch
 from hopsim.batch.store import DB_NAME, Store
 from hopsim.cli import main
+from hopsim.testing import fakes
 
 PLANNERS = ["normal", "protrusion"]
 SCEN = "valley-plateau"

@@ -9,9 +9,9 @@ import pytest
 
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.metrics import vision_metrics
-from hopsim.perception.synthetic import FlightSpec, make_terrain, render_flight
 from hopsim.perception.vision import perceive_vision
 from hopsim.render.frames import Frame, FrameSet
+from hopsim.testing.vision_scenes import FlightSpec, make_terrain, render_flight
 
 G = 1.62
 

@@ -45,6 +45,11 @@ def test_installed_package_finds_its_data(installed: Path, tmp_path: Path) -> No
     module, models, terrains = json.loads(probe.stdout)
     assert module.startswith(str(installed)) and models.startswith(str(installed))
     assert (Path(models) / "hopper" / "hopper.xml").is_file() and (Path(terrains) / "apollo15.npz").is_file()
+    assert not (installed / "hopsim" / "testing").exists(), "the test doubles must not ship in the wheel"
+    same_version = _run(installed, tmp_path, "-c", "from hopsim.version import code_version; print(code_version())")
+    from hopsim.version import code_version
+
+    assert same_version.stdout.strip() == code_version(), "the wheel and its checkout share one code version"
     listing = _run(installed, tmp_path, "-m", "hopsim.cli", "scenarios")
     assert listing.returncode == 0, listing.stderr
     for name in ("valley-plateau", "mars-hirise", "terraced-hill"):

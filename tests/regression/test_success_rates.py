@@ -1,6 +1,6 @@
 """The fixed regression batches keep each seed's reference outcome (marker: regression).
 
-One definition file per batch, one mechanism and one pass rule for all (hopsim.batch.regression):
+One definition file per batch, one mechanism and one pass rule for all (hopsim.testing.regression):
 ``thresholds.yaml`` (oracle: procedural, climbing and real terrain) and ``vision.yaml`` (the camera
 pipeline). Runs with the whole suite (``make test``), or alone: ``pytest tests/regression``. Set
 HOPSIM_REGRESSION_RUN_DIR to reuse results between invocations: they are kept under a directory named
@@ -15,7 +15,8 @@ from pathlib import Path
 
 import pytest
 
-from hopsim.batch.regression import (
+from hopsim.batch.spec import parse_seeds
+from hopsim.testing.regression import (
     cell_failures,
     check_cell,
     difference_failure,
@@ -25,7 +26,6 @@ from hopsim.batch.regression import (
     run_definition,
     run_dir_for,
 )
-from hopsim.batch.spec import parse_seeds
 from hopsim.version import code_version
 
 pytestmark = pytest.mark.regression

@@ -1,4 +1,4 @@
-# Success regression (tests/regression/test_success_rates.py; rules in hopsim/batch/regression.py).
+# Success regression (tests/regression/test_success_rates.py; rules in hopsim/testing/regression.py).
 # The batch below is fixed; reference.outcomes (each seed's status) is recorded by
 # benchmarks/set_thresholds.py from one run of the code version it names. The rules test rates, not
 # seeds (exact one-sided Fisher tests): a cell fails when its successes are significantly below its

@@ -1,5 +1,5 @@
 # Vision success regression (tests/regression/test_success_rates.py; the same rules as thresholds.yaml,
-# hopsim/batch/regression.py): the camera pipeline end to end (SfM, parabola scale, dense, ICP, the
+# hopsim/testing/regression.py): the camera pipeline end to end (SfM, parabola scale, dense, ICP, the
 # bad-map checks) on two procedural scenarios. reference.outcomes is recorded by
 # `python benchmarks/set_thresholds.py --file tests/regression/vision.yaml [--from-run RUN_DIR]` from
 # one run of the code version it names.
