@@ -12,6 +12,7 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
+from hopsim import mjlog
 from hopsim.numerics import matmul, rigid_inverse
 from hopsim.paths import data_dir
 from hopsim.render.config import CameraConfig
@@ -19,7 +20,6 @@ from hopsim.robot import cache as world_cache
 from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.geometry import FixedGeometry, LaunchLayout, launch_layout, shell_inertia
-from hopsim.sim import mjlog
 from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.mjcf import add_terrain_to_spec
 from hopsim.terrain.types import Terrain

@@ -168,7 +168,7 @@ def render_flight(
     os.environ.setdefault("MUJOCO_GL", "egl")
     import mujoco
 
-    from hopsim.sim import mjlog
+    from hopsim import mjlog
 
     mjlog.install()
 
