@@ -86,8 +86,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_plan(args: argparse.Namespace) -> int:
+    from hopsim.cli_plan import run_plan
     from hopsim.config import load_scenario
-    from hopsim.planning.plan_cli import run_plan
 
     cfg = load_scenario(args.scenario, _scenario_overrides(args))
     position = _floats(args.position, 3, "--position")
@@ -285,7 +285,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=cmd_config)
     _add_terrain_parsers(sub)
 
-    from hopsim.batch.cli_args import add_batch_parsers  # a broken batch module must fail loudly
+    from hopsim.cli_batch import add_batch_parsers  # a broken batch module must fail loudly
 
     add_batch_parsers(sub)
     return parser

@@ -102,7 +102,7 @@ def test_cli_errors_are_one_line_exit_2(args: list[str], needle: str, tmp_path: 
 def test_cli_args_wiring() -> None:
     import argparse
 
-    from hopsim.batch.cli_args import add_batch_parsers
+    from hopsim.cli_batch import add_batch_parsers
 
     parser = argparse.ArgumentParser()
     add_batch_parsers(parser.add_subparsers(dest="cmd"))

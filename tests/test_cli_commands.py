@@ -49,13 +49,13 @@ def test_every_documented_subcommand_is_in_help(capsys: pytest.CaptureFixture[st
 
 def test_broken_command_module_fails_loudly(monkeypatch: pytest.MonkeyPatch, tmp_path: Path,
                                             capsys: pytest.CaptureFixture[str]) -> None:
-    monkeypatch.setitem(sys.modules, "hopsim.batch.cli_args", None)  # its import raises ImportError
+    monkeypatch.setitem(sys.modules, "hopsim.cli_batch", None)  # its import raises ImportError
     with pytest.raises(ImportError):
         cli.build_parser()
     monkeypatch.setattr(tempfile, "tempdir", str(tmp_path))  # the crash log
     assert cli.main(["--help"]) == 1  # not a parser without the batch commands
     err = capsys.readouterr().err
-    assert re.search(r"internal error: (ModuleNotFound|Import)Error: .*hopsim\.batch\.cli_args", err), err
+    assert re.search(r"internal error: (ModuleNotFound|Import)Error: .*hopsim\.cli_batch", err), err
 
 
 def test_version_prints_the_package_and_code_version(capsys: pytest.CaptureFixture[str]) -> None:

@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from hopsim.cli_plan import run_plan
 from hopsim.config import ScenarioConfig
 from hopsim.errors import UserError
 from hopsim.evaluation.scoring import score_plan
@@ -16,7 +17,6 @@ from hopsim.planning.base import PLANNERS, PlanContext, PlanResult, plan_context
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.factory import make_planner
 from hopsim.planning.figures import FIGURES, write_comparison_figure
-from hopsim.planning.plan_cli import run_plan
 from hopsim.testing.clouds import flat_ground, plateau, rock, terrain_cloud
 
 CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)

@@ -14,12 +14,12 @@ from pydantic import ValidationError
 from hopsim.batch.spec import MissionKey
 from hopsim.batch.store import Store
 from hopsim.batch.worker import MissionTask, failure_record
+from hopsim.cli_plan import run_plan
 from hopsim.config import ScenarioConfig, load_scenario
 from hopsim.errors import UserError
 from hopsim.mission.artifacts import save_hop_artifacts
 from hopsim.planning.base import PlanResult, plan_context
 from hopsim.planning.factory import make_planner
-from hopsim.planning.plan_cli import run_plan
 from hopsim.records.schema import SCHEMA_VERSION, MissionRecord, load_record, parse_record
 from hopsim.status import CRASHED, HOP_OUTCOMES, MISSION_STATUSES, NO_SAFE_TARGET
 from hopsim.testing import fakes
