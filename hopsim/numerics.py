@@ -284,11 +284,7 @@ def solve(A: np.ndarray, b: np.ndarray) -> np.ndarray:
         f = A[k + 1:, k] / A[k, k]
         A[k + 1:, k:] -= f[:, None] * A[k, k:]
         x[k + 1:] -= f[:, None] * x[k]
-    for k in range(n - 1, -1, -1):
-        acc = x[k].copy()
-        for j in range(k + 1, n):
-            acc = acc - A[k, j] * x[j]
-        x[k] = acc / A[k, k]
+    x = _back_substitute(A, x)  # the pivots passed the check above
     return x[:, 0] if vec else x
 
 
@@ -319,10 +315,15 @@ def solve_upper(U: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Back substitution with an upper-triangular U (n, n); b (n, k). LinAlgError if a pivot is ~0."""
     n = U.shape[0]
     scale = float(np.max(np.abs(U))) if U.size else 0.0
-    x = np.array(b, dtype=float, copy=True)
+    if not all(abs(U[k, k]) > scale * n * np.finfo(float).eps for k in range(n)):
+        raise np.linalg.LinAlgError("rank-deficient least-squares problem")
+    return _back_substitute(U, np.array(b, dtype=float, copy=True))
+
+
+def _back_substitute(U: np.ndarray, x: np.ndarray) -> np.ndarray:
+    """x ← U⁻¹x in place for an upper-triangular U (n, n) whose pivots are nonzero; x (n, k)."""
+    n = U.shape[0]
     for k in range(n - 1, -1, -1):
-        if not abs(U[k, k]) > scale * n * np.finfo(float).eps:
-            raise np.linalg.LinAlgError("rank-deficient least-squares problem")
         acc = x[k].copy()
         for j in range(k + 1, n):
             acc = acc - U[k, j] * x[j]
