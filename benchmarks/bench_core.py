@@ -28,8 +28,8 @@ def main() -> None:
     from hopsim.config import load_scenario
     from hopsim.mission.loop import run_mission
     from hopsim.render.camera import BodyCamera
-    from hopsim.robot.world import build_world
     from hopsim.sim.hop import place_rover
+    from hopsim.sim.world import build_world
     from hopsim.terrain.generators import generate_terrain
 
     cfg = load_scenario(args.scenario)

@@ -20,10 +20,10 @@ def main() -> None:
     import numpy as np
 
     from hopsim.config import load_scenario
-    from hopsim.planning.ballistics import launch_speed
-    from hopsim.robot.world import build_world
+    from hopsim.physics.ballistics import launch_speed
     from hopsim.sim.calibration import world_calibration
     from hopsim.sim.hop import execute_hop, place_rover, turn_to
+    from hopsim.sim.world import build_world
     from hopsim.terrain.generators import generate_terrain
 
     cfg = load_scenario(args.scenario)

@@ -108,8 +108,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
 
 
 def cmd_dispersion(args: argparse.Namespace) -> int:
+    from hopsim.batch.dispersion import no_noise_overrides, run_dispersion
     from hopsim.config import load_scenario
-    from hopsim.evaluation.dispersion import no_noise_overrides, run_dispersion
 
     if args.hops < 1:
         raise UserError(f"--hops: must be >= 1, got {args.hops}")

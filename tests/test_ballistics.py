@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from hopsim.planning.ballistics import (
+from hopsim.physics.ballistics import (
     flight_time,
     hop_distance,
     hop_distance_derivatives,

@@ -7,8 +7,8 @@ import json
 import numpy as np
 import pytest
 
+from hopsim.batch.dispersion import no_noise_overrides, summarise
 from hopsim.cli import main
-from hopsim.evaluation.dispersion import no_noise_overrides, summarise
 from hopsim.planning.config import ellipse_scale
 
 pytestmark = pytest.mark.usefixtures("isolated_cache")

@@ -13,14 +13,13 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
+from hopsim import mjcf_names as names
 from hopsim.evaluation.judge import ground_slope_judge
 from hopsim.mission.noise import NoiseStreams
-from hopsim.planning.ballistics import hop_distance_derivatives, launch_speed
-from hopsim.planning.launch_geometry import LaunchAttitude, azimuth_elevation, launch_direction
+from hopsim.physics.ballistics import hop_distance_derivatives, launch_speed
+from hopsim.physics.launch_geometry import LaunchAttitude, azimuth_elevation, launch_direction
 from hopsim.render.config import CameraConfig
-from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
-from hopsim.robot.world import World, build_world
 from hopsim.sim import outcomes
 from hopsim.sim import readouts as ro
 from hopsim.sim.aim import aim_and_turn
@@ -30,6 +29,7 @@ from hopsim.sim.hop import HopResult, LaunchErrors, execute_hop, launch_errors, 
 from hopsim.sim.launch import NO_ERRORS
 from hopsim.sim.sensing import AttitudeEstimator, rotation_from_up_and_heading
 from hopsim.sim.stance import settle
+from hopsim.sim.world import World, build_world
 from hopsim.terrain.types import Rock, Terrain
 from hopsim.testing.worlds import _TEXTURE, plane_terrain, with_rocks
 

@@ -1,7 +1,7 @@
 """The package layers of docs/architecture.md hold: import-linter's ``layers`` contract in pyproject.toml.
 
-A module may import only from the layers below its own (type-checking imports aside); the contract's
-``ignore_imports`` names the back-edges still to move, so a new one fails here.
+A module may import only from the layers below its own (type-checking imports aside); the contract lists
+no exceptions (no ``ignore_imports``), so any upward import fails here.
 """
 
 from __future__ import annotations
@@ -23,6 +23,14 @@ def test_the_layer_contract_is_kept() -> None:
     proc = subprocess.run([*_lint_imports(), "--no-cache"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
     assert "1 kept, 0 broken" in proc.stdout, proc.stdout[-2000:]
+
+
+def test_the_contract_has_no_exceptions() -> None:
+    """Every back-edge was moved (issue 22); a new one is fixed in the code, not listed."""
+    import tomllib
+
+    contracts = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"]
+    assert all(not c.get("ignore_imports") for c in contracts)
 
 
 def test_the_contract_sees_a_new_back_edge(tmp_path: Path) -> None:

@@ -16,7 +16,7 @@ import hopsim
 
 PACKAGE_ROOT = Path(hopsim.__file__).resolve().parent
 GROUNDTRUTH = "hopsim.terrain.groundtruth"
-LOOP_PACKAGES = ("perception", "planning", "sim", "robot", "render")
+LOOP_PACKAGES = ("perception", "planning", "sim", "robot", "render", "physics")
 VISION_MODULES = ("vision", "sfm", "dense", "scale", "icp")
 
 

@@ -15,7 +15,7 @@ from hopsim.errors import UserError
 
 def test_mujoco_warning_goes_to_logging_not_a_file(tmp_path: Path) -> None:
     code = (
-        "import mujoco, hopsim.robot.world\n"
+        "import mujoco, hopsim.sim.world\n"
         "m = mujoco.MjModel.from_xml_string('<mujoco><worldbody><body><freejoint/><geom size=\".1\"/>"
         "</body></worldbody></mujoco>')\n"
         "d = mujoco.MjData(m); d.qvel[0] = float('nan')\n"
@@ -34,9 +34,9 @@ def test_mujoco_warning_goes_to_logging_not_a_file(tmp_path: Path) -> None:
 def test_blow_up_is_physics_error_at_first_check() -> None:
     from hopsim.render.config import CameraConfig
     from hopsim.robot.config import RoverConfig
-    from hopsim.robot.world import build_world
     from hopsim.sim.config import PhysicsConfig
     from hopsim.sim.hop import execute_hop, place_rover
+    from hopsim.sim.world import build_world
     from hopsim.testing.worlds import plane_terrain
 
     world = build_world(plane_terrain(size_m=30.0, n=121), RoverConfig(), CameraConfig(), PhysicsConfig(), 1.62)

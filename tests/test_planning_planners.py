@@ -66,7 +66,7 @@ def test_target_keeps_its_ellipse_clear_of_the_rock(name: str, rock_cloud: Point
 
 
 def test_launch_speed_follows_the_range_equation(rock_cloud: PointCloud) -> None:
-    from hopsim.planning.ballistics import hop_distance
+    from hopsim.physics.ballistics import hop_distance
 
     res = _plan("normal", rock_cloud)
     h = POS[2] - res.target[2]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.ballistics import launch_speed
+from hopsim.physics.ballistics import launch_speed
 from hopsim.planning.base import PlanContext
 from hopsim.planning.config import PlannerConfig, SelectionWeights
 from hopsim.planning.ellipse import (

@@ -8,8 +8,8 @@ import pytest
 
 from hopsim.config import load_scenario
 from hopsim.render.camera import BodyCamera
-from hopsim.robot.world import build_world
 from hopsim.sim.hop import place_rover
+from hopsim.sim.world import build_world
 from hopsim.terrain.generators import build_terrain
 
 

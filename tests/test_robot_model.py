@@ -6,11 +6,14 @@ import mujoco
 import numpy as np
 import pytest
 
+from hopsim import mjcf_names as names
 from hopsim.render.config import CameraConfig
-from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.geometry import launch_layout
-from hopsim.robot.world import (
+from hopsim.sim import readouts as ro
+from hopsim.sim.config import PhysicsConfig
+from hopsim.sim.stance import place_rover
+from hopsim.sim.world import (
     _measured_restitution,
     build_world,
     camera_pose_world,
@@ -18,9 +21,6 @@ from hopsim.robot.world import (
     contact_damping,
     contact_solref,
 )
-from hopsim.sim import readouts as ro
-from hopsim.sim.config import PhysicsConfig
-from hopsim.sim.stance import place_rover
 from hopsim.testing.worlds import plane_terrain
 
 G = 1.62

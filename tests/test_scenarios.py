@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 
 from hopsim.config import SCENARIO_DIR, load_scenario
-from hopsim.planning.ballistics import launch_speed
-from hopsim.robot.world import build_world
+from hopsim.physics.ballistics import launch_speed
 from hopsim.sim import readouts
 from hopsim.sim.hop import execute_hop, place_rover, turn_to
+from hopsim.sim.world import build_world
 from hopsim.terrain.generators import generate_terrain
 
 SCENARIOS = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))

@@ -8,15 +8,15 @@ import mujoco
 import numpy as np
 import pytest
 
-from hopsim.planning.ballistics import hop_distance, launch_speed
+from hopsim.physics.ballistics import hop_distance, launch_speed
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
-from hopsim.robot.world import build_world, camera_pose_world
 from hopsim.sim import readouts as ro
 from hopsim.sim.calibration import cache_dir, compression_std_for_speed_std, get_calibration, world_calibration
 from hopsim.sim.config import PhysicsConfig
 from hopsim.sim.hop import HopResult, LaunchErrors, execute_hop, launch_errors, place_rover, turn_to
 from hopsim.sim.launch import NO_ERRORS
+from hopsim.sim.world import build_world, camera_pose_world
 from hopsim.testing.worlds import plane_terrain, step_terrain
 
 G = 1.62

@@ -6,13 +6,13 @@ import mujoco
 import numpy as np
 import pytest
 
-from hopsim.planning.ballistics import launch_speed
+from hopsim.physics.ballistics import launch_speed
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
-from hopsim.robot.world import build_world
 from hopsim.sim import outcomes
 from hopsim.sim.config import PhysicsConfig
 from hopsim.sim.hop import execute_hop, place_rover
+from hopsim.sim.world import build_world
 from hopsim.testing.worlds import make_rock, plane_terrain, with_rocks
 
 G = 1.62

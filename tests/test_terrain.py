@@ -13,8 +13,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from hopsim import mjcf_names as constants
 from hopsim.config import load_scenario
-from hopsim.robot import constants
 from hopsim.terrain import cache
 from hopsim.terrain.config import RockConfig, TerrainConfig
 from hopsim.terrain.generators import TERRAIN_GENERATORS, build_terrain, generate_terrain

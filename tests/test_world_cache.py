@@ -1,4 +1,4 @@
-"""The compiled-world cache (hopsim.robot.cache): a hit is the same model to the last byte, any input
+"""The compiled-world cache (hopsim.sim.world_cache): a hit is the same model to the last byte, any input
 change misses, textured worlds are not stored, and the cache stays within its budget."""
 
 from __future__ import annotations
@@ -10,10 +10,10 @@ import numpy as np
 import pytest
 
 from hopsim.render.config import CameraConfig
-from hopsim.robot import cache as world_cache
 from hopsim.robot.config import RoverConfig
-from hopsim.robot.world import build_world
+from hopsim.sim import world_cache
 from hopsim.sim.config import PhysicsConfig
+from hopsim.sim.world import build_world
 from hopsim.terrain.config import TerrainConfig
 from hopsim.terrain.generators import generate_terrain
 

@@ -11,16 +11,16 @@ import numpy as np
 from hopsim.config import ScenarioConfig
 from hopsim.mission.noise import HopNoise, NoiseStreams
 from hopsim.numerics import matmul
+from hopsim.physics.bounce import BounceModel
+from hopsim.physics.launch_geometry import LaunchAttitude
 from hopsim.planning.base import PlanContext, PlanResult, plan_context
-from hopsim.planning.bounce import BounceModel
-from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.render.camera import BodyCamera
 from hopsim.render.frames import FlightInertial, FrameSet, PinholeIntrinsics
-from hopsim.robot.world import World
 from hopsim.sim import outcomes
 from hopsim.sim.aim import Aim, aim_and_turn
 from hopsim.sim.hop import HopResult, execute_hop, launch_errors
 from hopsim.sim.sensing import AttitudeEstimator
+from hopsim.sim.world import World
 from hopsim.terrain.types import Terrain
 
 
@@ -50,8 +50,8 @@ def build_mission_world(cfg: ScenarioConfig, *, with_texture: bool = True) -> Mi
     """Terrain, world, calibration, planner context (footprint and top speed from the model).
     ``with_texture`` False: a placeholder ground albedo (nothing renders colour)."""
     from hopsim.evaluation.judge import ground_slope_judge
-    from hopsim.robot.world import build_world
     from hopsim.sim.calibration import world_calibration
+    from hopsim.sim.world import build_world
     from hopsim.terrain.generators import generate_terrain
 
     terrain = generate_terrain(cfg.terrain, cfg.seed, with_texture=with_texture)

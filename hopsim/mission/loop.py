@@ -22,9 +22,9 @@ from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import PerceivedHop, perceive_hop
 from hopsim.numerics import norm
 from hopsim.perception.cloud import PointCloud
+from hopsim.physics.launch_geometry import LaunchAttitude
 from hopsim.planning.base import PlanContext, Planner, PlanResult
 from hopsim.planning.factory import make_planner
-from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
 from hopsim.render.camera import BodyCamera

@@ -8,9 +8,9 @@ from typing import TYPE_CHECKING, Any, Protocol
 import numpy as np
 
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.bounce import BounceModel
+from hopsim.physics.bounce import BounceModel
+from hopsim.physics.launch_geometry import LaunchAttitude
 from hopsim.planning.geometry import MapGeometry
-from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.registry import Registry
 from hopsim.status import PlanStatus
 
@@ -80,7 +80,7 @@ def plan_context(cfg: ScenarioConfig, *, footprint_radius_m: float = 0.0,
     """The planner's physical context from a scenario: launch angle, gravity and the 1-σ errors.
 
     The ellipse uses the same error magnitudes the simulator injects (``noise.*``); the footprint and
-    the spring's top speed come from the model (``hopsim.robot.world.footprint_radius``, the launch
+    the spring's top speed come from the model (``hopsim.sim.world.footprint_radius``, the launch
     calibration) and are passed in by the caller.
     """
     n = cfg.noise

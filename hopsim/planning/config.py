@@ -49,7 +49,7 @@ class PlannerConfig(Section):
     bounce_aware: bool = param(
         False, unit="bool",
         doc="require the predicted rest region (touchdown ellipse moved and widened by the simulator-measured "
-            "bounce, hopsim.planning.bounce) to be safe too, not only the touchdown ellipse (the paper's method)")
+            "bounce, hopsim.physics.bounce) to be safe too, not only the touchdown ellipse (the paper's method)")
     landing_slope: bool = param(
         True, unit="bool",
         doc="scale Eq. (2)'s along-range axis by tanγ/(tanγ + s) for the map's slope s = dz/dr of the landing "

@@ -27,9 +27,9 @@ import cv2
 import numpy as np
 from scipy import ndimage
 
-from hopsim.planning.ballistics import hop_distance_derivatives, landing_branch, launch_speed
+from hopsim.physics.ballistics import hop_distance_derivatives, landing_branch, launch_speed
+from hopsim.physics.bounce import rest_region
 from hopsim.planning.base import PlanContext
-from hopsim.planning.bounce import rest_region
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import PolarGrids
 
@@ -167,10 +167,10 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
 
     ``ring`` (from :func:`ring_geometry`) may be passed to reuse the hop-independent part.
     ``theta_rad`` is the launch elevation toward each ring pixel (shape of ``ring.idx``; from the
-    rover's sensed attitude, :class:`hopsim.planning.launch_geometry.LaunchAttitude`), or one value;
+    rover's sensed attitude, :class:`hopsim.physics.launch_geometry.LaunchAttitude`), or one value;
     default Θ (level ground). A pixel no speed within the spring's range reaches is no candidate.
     With ``planner.bounce_aware`` (and ``ctx.bounce``, ``n_v`` = the map's vertical normal component)
-    the cleared region also holds the predicted rest region (``hopsim.planning.bounce``).
+    the cleared region also holds the predicted rest region (``hopsim.physics.bounce``).
     """
     n = height.shape[0]
     ring = ring or ring_geometry(polar, px_m, cfg, ctx)

@@ -13,12 +13,12 @@ import numpy as np
 
 from hopsim.numerics import dot
 from hopsim.perception.cloud import PointCloud
+from hopsim.physics.launch_geometry import LaunchAttitude
 from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.clearance import flight_clearance
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import EllipseField, SafeMask, ellipse_field, ring_geometry, safe_mask
 from hopsim.planning.geometry import MapGeometry, polar_grids
-from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.planning.masks import FlatMask
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
 from hopsim.planning.selection import TERMS, Selection, select, static_terms

@@ -7,10 +7,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hopsim.mjcf_names import CAMERA
 from hopsim.numerics import matmul
 from hopsim.render.config import CameraConfig
 from hopsim.render.frames import Frame, FrameSet, PinholeIntrinsics
-from hopsim.robot.constants import CAMERA
 
 # MuJoCo cameras look along their local -z with +y up; OpenCV/COLMAP cameras look along +z with +y down.
 _CV_FROM_MJ = np.diag([1.0, -1.0, -1.0])

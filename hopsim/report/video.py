@@ -68,7 +68,7 @@ def _mission_world(cfg_path: Path) -> Any:
     import yaml
 
     from hopsim.config import scenario_from_dict
-    from hopsim.robot.world import build_world
+    from hopsim.sim.world import build_world
     from hopsim.terrain.generators import generate_terrain
 
     try:
@@ -98,7 +98,7 @@ def make_video(mission_dir: str | Path, out: str | Path | None = None, *, fps: f
     import imageio.v2 as imageio
     import mujoco
 
-    from hopsim.robot.constants import ROVER_FREEJOINT
+    from hopsim.mjcf_names import ROVER_FREEJOINT
 
     world = _mission_world(cfg_path)
     model, data = world.model, world.data

@@ -2,7 +2,7 @@
 
 The launch axis is fixed in the body, so on tilted ground it does not point at Θ above the heading.
 The rover senses its attitude at rest (:class:`hopsim.sim.sensing.AttitudeEstimator`), turns to the
-heading whose launch azimuth points at the target (:class:`hopsim.planning.launch_geometry.LaunchAttitude`),
+heading whose launch azimuth points at the target (:class:`hopsim.physics.launch_geometry.LaunchAttitude`),
 senses again after the turn and picks the speed that reaches the target at the elevation the launch
 will actually have (Eq. 1 inverted with that elevation, not the nominal Θ). Only the rover's own
 estimates enter: the target and its position estimate, the IMU attitude and the gyro-integrated yaw.
@@ -15,12 +15,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopsim.numerics import dot, matmul
-from hopsim.planning.ballistics import launch_speed
-from hopsim.planning.launch_geometry import LaunchAttitude, azimuth_elevation, launch_direction
-from hopsim.robot.world import World
+from hopsim.physics.ballistics import launch_speed
+from hopsim.physics.launch_geometry import LaunchAttitude, azimuth_elevation, launch_direction
 from hopsim.sim.calibration import world_calibration
 from hopsim.sim.sensing import AttitudeEstimator
 from hopsim.sim.stance import TurnResult, turn_to
+from hopsim.sim.world import World
 
 AIM_CORRECTIONS = 4  # re-turns after the first turn before the rover launches with what it has
 

@@ -1,4 +1,4 @@
-"""The bounce model, measured on the simulator (``hopsim.planning.bounce`` explains its use).
+"""The bounce model, measured on the simulator (``hopsim.physics.bounce`` explains its use).
 
 Monte Carlo landings: for each impact speed (that of a level 45° hop of 2, 4.5 and 7 m) and ground
 slope (0-20°), the rover arrives level, in its launch attitude, at the ballistic impact velocity on a
@@ -20,13 +20,13 @@ import numpy as np
 
 from hopsim.atomic import atomic_file
 from hopsim.numerics import dot
-from hopsim.planning.bounce import BounceModel
+from hopsim.physics.bounce import BounceModel
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
-from hopsim.robot.world import HOPPER_XML, build_world
 from hopsim.sim import readouts as ro
 from hopsim.sim.calibration import cache_dir
 from hopsim.sim.config import PhysicsConfig
+from hopsim.sim.world import HOPPER_XML, build_world
 
 BOUNCE_VERSION = 1
 HOP_DISTANCES_M = (2.0, 4.5, 7.0)

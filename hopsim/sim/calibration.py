@@ -19,8 +19,8 @@ from hopsim.atomic import atomic_file
 from hopsim.numerics import dot, line_fit_slope, matmul, norm
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
-from hopsim.robot.world import HOPPER_XML, World, build_world
 from hopsim.sim.config import PhysicsConfig
+from hopsim.sim.world import HOPPER_XML, World, build_world
 from hopsim.terrain.types import Terrain
 
 CALIBRATION_VERSION = 7  # bump when the launch procedure changes

@@ -14,12 +14,12 @@ import mujoco
 import numpy as np
 
 from hopsim.numerics import matmul, norm
-from hopsim.robot.world import World, cog_from_cam
 from hopsim.sim import outcomes
 from hopsim.sim import readouts as ro
 from hopsim.sim.calibration import world_calibration
 from hopsim.sim.launch import NO_ERRORS, LaunchErrors, Liftoff, arm, push
 from hopsim.sim.stance import TurnResult, place_rover, turn_to
+from hopsim.sim.world import World, cog_from_cam
 
 __all__ = ["HopResult", "LaunchErrors", "TurnResult", "execute_hop", "launch_errors", "place_rover", "turn_to"]
 

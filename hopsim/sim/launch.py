@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 
 from hopsim.robot.geometry import launch_layout
-from hopsim.robot.world import World, apply_layout
+from hopsim.sim.world import World, apply_layout
 
 ARM_HOLD_S = 0.1  # let the latch take the preload before releasing (same in calibration and hops)
 PUSH_TIMEOUT_S = 0.3  # the foot must leave the ground within this time after release

@@ -11,7 +11,7 @@ import mujoco
 import numpy as np
 
 from hopsim.numerics import matmul
-from hopsim.robot.world import World
+from hopsim.sim.world import World
 from hopsim.terrain.types import Terrain
 
 ROVER_RADIUS_M = 0.15  # lever used to turn angular speed into a point speed for the settle test

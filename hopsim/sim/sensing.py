@@ -16,10 +16,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hopsim import mjcf_names as names
 from hopsim.numerics import dot, matmul, norm
-from hopsim.robot import constants as names
-from hopsim.robot.world import World
 from hopsim.sim import readouts as ro
+from hopsim.sim.world import World
 
 _SECONDS_PER_HOUR = 3600.0
 

@@ -8,10 +8,10 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
+from hopsim import mjcf_names as names
 from hopsim.numerics import norm, plane_through_3_points, transform_points
-from hopsim.robot import constants as names
-from hopsim.robot.world import World
 from hopsim.sim import readouts as ro
+from hopsim.sim.world import World
 
 PLACE_GAP_M = 0.002  # drop height of the supports when placing
 PLACE_MAX_S = 5.0  # settle limit when placing

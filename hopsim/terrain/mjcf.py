@@ -5,9 +5,9 @@ from __future__ import annotations
 import mujoco
 import numpy as np
 
+from hopsim import mjcf_names as constants
 from hopsim import mjlog
 from hopsim.numerics import matmul
-from hopsim.robot import constants
 from hopsim.terrain.noise import STREAM_ROCK_TEXTURE, stream
 from hopsim.terrain.texture import rock_texture
 from hopsim.terrain.types import Terrain

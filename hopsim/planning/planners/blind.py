@@ -6,11 +6,11 @@ import numpy as np
 
 from hopsim.numerics import norm
 from hopsim.perception.cloud import PointCloud
-from hopsim.planning.ballistics import launch_speed
+from hopsim.physics.ballistics import launch_speed
+from hopsim.physics.launch_geometry import LaunchAttitude
 from hopsim.planning.base import PLANNERS, PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import landing_sigma_axes
-from hopsim.planning.launch_geometry import LaunchAttitude
 from hopsim.status import BLIND_PLANNER, OK
 
 

@@ -12,14 +12,14 @@ from functools import lru_cache
 import mujoco
 import numpy as np
 
+from hopsim import mjcf_names as names
 from hopsim import mjlog
 from hopsim.numerics import matmul, rigid_inverse
 from hopsim.paths import data_dir
 from hopsim.render.config import CameraConfig
-from hopsim.robot import cache as world_cache
-from hopsim.robot import constants as names
 from hopsim.robot.config import RoverConfig
 from hopsim.robot.geometry import FixedGeometry, LaunchLayout, launch_layout, shell_inertia
+from hopsim.sim import world_cache
 from hopsim.sim.config import PhysicsConfig
 from hopsim.terrain.mjcf import add_terrain_to_spec
 from hopsim.terrain.types import Terrain
@@ -75,7 +75,7 @@ def contact_solref(rover: RoverConfig, timestep_s: float) -> tuple[float, float]
 
 @dataclass
 class WorldIds:
-    """Ids looked up once (names from hopsim.robot.constants)."""
+    """Ids looked up once (names from hopsim.mjcf_names)."""
 
     rover_body: int
     foot_body: int
@@ -172,7 +172,7 @@ def build_world(
 ) -> World:
     """Compile hopper + terrain for this config; the rover starts 1 m above the origin (use place_rover).
 
-    ``cache``: load the compiled model from the world cache (hopsim.robot.cache) when it holds this
+    ``cache``: load the compiled model from the world cache (hopsim.sim.world_cache) when it holds this
     world, and store it there otherwise (a generated terrain without a real texture only).
     """
     m_shell = rover.body_mass_kg - rover.wheel_mass_kg - rover.foot_mass_kg
