@@ -53,7 +53,7 @@ def capture(missions: list[str], max_hops: int, out: Path) -> None:
         m = real(res, frames, work_dir, height, ground_normal=ground_normal, true_launch=true_launch, **kw)
         if res.status == "ok" and ground_normal is not None and true_launch is not None:
             # As vision_metrics does: undo the ICP correction and the launch-estimate error.
-            P = res.cloud.points - (np.asarray(res.metrics["launch_corrected"]) - np.asarray(true_launch, float))
+            P = res.cloud.points - (np.asarray(res.launch_corrected) - np.asarray(true_launch, float))
             est = load_estimated_poses(work_dir)
             cams = np.array([f.world_from_cam[:3, 3] for f in frames.frames if f.name in est])
             np.savez(clouds / f"hop_{count[0]:03d}.npz", points=P, normals=res.cloud.normals,

@@ -52,12 +52,12 @@ def main() -> None:
             res = planner.plan(cloud, pos, goal)
             totals.append(time.perf_counter() - t)
             cpu.append(time.process_time() - c)
-            for k, v in res.extras["timing_s"].items():
+            for k, v in res.diagnostics["timing_s"].items():
                 rows.setdefault(k, []).append(v)
-                cpu_rows.setdefault(k, []).append(res.extras["cpu_s"][k])
+                cpu_rows.setdefault(k, []).append(res.diagnostics["cpu_s"][k])
         print(f"\n{name}: status={res.status} target={np.round(res.target, 2) if res.target is not None else None} "
-              f"d={res.extras.get('distance_m', 0):.2f} m dev={res.extras.get('deviation_deg', 0):+.1f} deg "
-              f"safe-mask stats={res.extras['safe_mask_stats']}")
+              f"d={res.distance_m or 0:.2f} m dev={res.deviation_deg or 0:+.1f} deg "
+              f"safe-mask stats={res.diagnostics['safe_mask_stats']}")
         print(f"  {'stage':12s} {'wall min ms':>12s} {'wall median':>12s} {'CPU min ms':>11s}")
         for k, v in rows.items():
             print(f"  {k:12s} {1e3 * min(v):12.1f} {1e3 * float(np.median(v)):12.1f} {1e3 * min(cpu_rows[k]):11.1f}")

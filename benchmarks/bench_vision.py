@@ -119,7 +119,7 @@ def main() -> None:
             wall_s=wall,
             frames=len(frames.frames),
             reason=res.reason,
-            icp_applied=res.metrics.get("icp_applied"),
+            icp_applied=res.icp_applied,
             icp_reason=res.metrics.get("icp_reason"),
         )
         met.setdefault("launch_error_m", float(np.linalg.norm(err)))

@@ -53,6 +53,8 @@ FATAL_HOP_OUTCOMES: dict[str, str] = {o: o for o in (COLLISION, TIPPED, UNSAFE_L
 HopRecordOutcome = Literal["landed", "collision", "tipped", "unsafe_landing", "out_of_bounds", "physics_error",
                            "time_limit", "stuck", "no_safe_target"]
 
+UnflownHopOutcome = Literal["no_safe_target"]  # the outcome of the one kind of hop that never flies
+
 # ---- batch infrastructure statuses (a mission that produced no record of its own) ----------------
 CRASHED = "crashed"  # the mission raised, or its process died
 TIMEOUT = "timeout"  # the mission ran past the batch's wall-time limit and was killed

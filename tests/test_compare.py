@@ -15,6 +15,7 @@ from hopsim.batch.stats import mcnemar_exact, mcnemar_from_outcomes, wilson_inte
 from hopsim.batch.store import Store
 from hopsim.batch.worker import MissionOutcome
 from hopsim.cli import main
+from hopsim.config import load_scenario
 from hopsim.records.schema import MissionRecord
 from hopsim.testing import fakes
 
@@ -62,8 +63,9 @@ def test_mcnemar_uses_only_shared_seeds() -> None:
 
 def test_pairing_signature_reads_mission_record_keys() -> None:
     noise = {"speed_mps": 0.1, "elevation_deg": 0.2, "azimuth_deg": 0.3, "position_m": [0.0, 0.0, 0.0]}
+    hop = {**fakes.fake_record(load_scenario("valley-plateau", ["seed=0"]))["hops"][0], "noise": noise}
     rec = MissionRecord.new(status="collision", scenario="s", planner="normal", seed=0, terrain_key="abc",
-                            hops=[{"index": 0, "outcome": "collision", "noise": noise}])
+                            hops=[hop])
     assert pairing_signature(rec) == f"abc|{noise!r}"
     assert pairing_signature(MissionRecord.new(status="crashed", scenario="s", planner="normal", seed=0)) is None
 

@@ -11,7 +11,7 @@ import pytest
 from hopsim.config import load_scenario
 from hopsim.mission.loop import run_mission
 from hopsim.mission.outcomes import MISSION_STATUSES
-from hopsim.records.schema import SCHEMA_VERSION, HopRecord, load_record, save_record
+from hopsim.records.schema import SCHEMA_VERSION, FlownHopRecord, UnflownHopRecord, load_record, save_record
 
 
 def strip_timings(record: dict) -> dict:
@@ -78,8 +78,8 @@ def test_record_round_trips_through_the_schema(two_runs: tuple[dict, dict, Path]
     assert load_record(again) == rec and json.loads(again.read_text()) == on_disk
     hop = rec.hops[0]
     assert hop.noise is not None and hop.ellipse is not None and hop.trajectory and len(hop.trajectory[0]) == 8
-    for h in on_disk["hops"]:
-        assert set(h) <= set(HopRecord.model_fields)
+    for h, typed in zip(on_disk["hops"], rec.hops, strict=True):  # every key of its kind, always
+        assert isinstance(typed, FlownHopRecord | UnflownHopRecord) and set(h) == set(type(typed).model_fields)
 
 
 def test_bootstrap_hop_is_blind_at_its_distance(two_runs: tuple[dict, dict, Path]) -> None:

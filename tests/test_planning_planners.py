@@ -54,7 +54,7 @@ def test_target_keeps_its_ellipse_clear_of_the_rock(name: str, rock_cloud: Point
     d = np.hypot(*res.target[:2])
     assert 2.0 <= d <= 7.0 and abs(res.target[2]) < 0.05
     assert abs(res.heading_rad - np.arctan2(res.target[1], res.target[0])) < 1e-9
-    assert abs(res.extras["deviation_deg"]) < 90
+    assert abs(res.deviation_deg) < 90
     # the rock's pixels are not flat; the ellipse keeps even more away from it
     truth = _rock_truth(res)
     score = score_plan(res, truth)
@@ -79,7 +79,7 @@ def test_plateau_normal_lands_on_it_protrusion_rejects_it(plateau_cloud: PointCl
     prot = _plan("protrusion", plateau_cloud)
     assert normal.status == prot.status == "ok"
     assert normal.target[2] == pytest.approx(1.0, abs=0.05) and normal.target[0] > 4.3
-    assert abs(normal.extras["deviation_deg"]) < 20
+    assert abs(normal.deviation_deg) < 20
     assert prot.target[2] == pytest.approx(0.0, abs=0.05)
     on_plateau = (prot.target[0] > 3.9) & (abs(prot.target[1]) < 3.1)
     assert not on_plateau
@@ -87,7 +87,7 @@ def test_plateau_normal_lands_on_it_protrusion_rejects_it(plateau_cloud: PointCl
     geom = prot.geometry
     u, v = geom.world_to_pixel(6.0, 0.0)
     assert normal.maps["flat"][int(v), int(u)] and not prot.maps["flat"][int(v), int(u)]
-    assert prot.extras["plane_tilt_deg"] < 1.0
+    assert prot.diagnostics["plane_tilt_deg"] < 1.0
     assert prot.maps["flat"].sum() < normal.maps["flat"].sum() * 1.1
 
 
@@ -170,7 +170,7 @@ def test_comparison_figure(plateau_cloud: PointCloud, tmp_path: Path) -> None:
     path = tmp_path / "fig15.png"
     results = write_comparison_figure(plateau_cloud, POS, GOAL, [PlannerConfig(name="protrusion"),
                                                                  PlannerConfig(name="normal")], path, CTX)
-    assert path.stat().st_size > 1000 and [r.extras["criterion"] for r in results] == ["protrusion", "normal"]
+    assert path.stat().st_size > 1000 and [r.planner for r in results] == ["protrusion", "normal"]
 
 
 def test_score_plan_rates() -> None:
@@ -181,7 +181,7 @@ def test_score_plan_rates() -> None:
     s = score_plan(res, truth)
     assert s["miss_rate"] == 0.0 and s["target_truly_safe"]
     # a truth that marks the target pixel unsafe makes the target unsafe and counts misses
-    r, c = res.extras["target_pixel"]
+    r, c = res.target_pixel
     truth[r, c] = False
     s = score_plan(res, truth)
     assert not s["target_truly_safe"] and s["misses"] == 1 and s["miss_rate"] == 1.0
@@ -189,15 +189,15 @@ def test_score_plan_rates() -> None:
         score_plan(res, np.ones((n + 1, n + 1), bool))
 
 
-def test_extras_are_json_and_the_score_terms_sum_to_the_selection(rock_cloud: PointCloud) -> None:
+def test_diagnostics_are_json_and_the_score_terms_sum_to_the_selection(rock_cloud: PointCloud) -> None:
     res = _plan("normal", rock_cloud)
-    json.dumps(res.extras)  # the mission record can store extras as they are
+    json.dumps(res.diagnostics)  # the mission record can store the diagnostics as they are
     terms = res.details["score_terms"]
     assert set(terms) == {"safety", "angular", "distance"}
     sel = res.maps["selection"]
     pos = sel > 0
     np.testing.assert_allclose(sum(terms.values())[pos], np.log(sel[pos]), rtol=1e-4, atol=1e-5)
-    r, c = res.extras["target_pixel"]
+    r, c = res.target_pixel
     assert sel[r, c] == sel.max() and res.maps["safe"][r, c]
     x, y = res.geometry.pixel_to_world(c + 0.5, r + 0.5)
     np.testing.assert_allclose([x, y], res.target[:2])

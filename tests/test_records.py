@@ -20,7 +20,14 @@ from hopsim.errors import UserError
 from hopsim.mission.artifacts import save_hop_artifacts
 from hopsim.planning.base import PlanResult, plan_context
 from hopsim.planning.factory import make_planner
-from hopsim.records.schema import SCHEMA_VERSION, MissionRecord, load_record, parse_record
+from hopsim.records.schema import (
+    SCHEMA_VERSION,
+    FlownHopRecord,
+    MissionRecord,
+    UnflownHopRecord,
+    load_record,
+    parse_record,
+)
 from hopsim.status import CRASHED, HOP_OUTCOMES, MISSION_STATUSES, NO_SAFE_TARGET
 from hopsim.testing import fakes
 from hopsim.testing.clouds import rock, terrain_cloud
@@ -36,7 +43,31 @@ def test_pre_schema_record_is_migrated_with_its_keys_and_values() -> None:
     assert rec.hops[0].noise is not None and rec.hops[1].outcome == NO_SAFE_TARGET
     out = rec.to_json()
     assert out.pop("schema_version") == SCHEMA_VERSION
-    assert out == raw  # every key and value as written, the short no_safe_target hop included
+    hops, raw_hops = out.pop("hops"), raw.pop("hops")
+    assert out == raw  # every mission key and value as written
+    for hop, raw_hop, kind in zip(hops, raw_hops, (FlownHopRecord, UnflownHopRecord), strict=True):
+        assert set(hop) == set(kind.model_fields)  # the kind's every key; those the old writer lacked are None
+        raw_plan = raw_hop.pop("plan", {})
+        assert hop.pop("plan") == {k: v for k, v in raw_plan.items() if k not in ("criterion", "planner")}
+        assert {k: hop[k] for k in raw_hop} == raw_hop and all(hop[k] is None for k in set(hop) - set(raw_hop))
+
+
+def test_schema_3_loses_only_the_repeated_planner_identity() -> None:
+    """Schema 4's one change: the plan numbers no longer repeat the planner (``planner_used`` is it)."""
+    rec = fakes.fake_record(load_scenario("valley-plateau", ["seed=2"]))
+    v3 = {**rec, "schema_version": 3, "hops": [{**h, "plan": {**h["plan"], "criterion": "normal", "planner": "normal"}}
+                                              for h in rec["hops"]]}
+    assert parse_record(v3, "v3").to_json() == rec
+
+
+def test_a_hop_record_lacking_a_key_of_its_kind_fails_where_it_is_written() -> None:
+    hop = fakes.fake_record(load_scenario("valley-plateau", ["seed=2"]))["hops"][0]
+    assert FlownHopRecord.build(**hop).to_json() == hop
+    with pytest.raises(ValidationError, match="rest_true"):
+        FlownHopRecord.build(**{k: v for k, v in hop.items() if k != "rest_true"})
+    with pytest.raises(ValidationError, match="reason"):
+        UnflownHopRecord.build(index=0, planner_used="normal", start_estimate=[0, 0, 0], outcome=NO_SAFE_TARGET,
+                               plan={}, timing_s={}, plan_score=None)
 
 
 def test_record_without_any_version_reads_as_pre_schema(tmp_path: Path) -> None:

@@ -59,4 +59,4 @@ def test_a_batch_with_the_example_planner(example_on_path, tmp_path: Path) -> No
     rec = next(p for p in (out / "missions").rglob("record.json") if "roughness" in str(p).lower())
     hops = json.loads(rec.read_text())["hops"]
     assert [h["planner_used"] for h in hops] == ["blind", NAME]
-    assert '"criterion": "roughness"' in rec.read_text()
+    assert '"rough_fraction"' in rec.read_text()  # its own flat mask's number, in the planned hop's record

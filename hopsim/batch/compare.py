@@ -30,7 +30,7 @@ from hopsim.batch.stats import McNemarResult, mcnemar_from_outcomes, wilson_inte
 from hopsim.batch.store import open_run
 from hopsim.errors import UserError
 from hopsim.machine import machine_differences
-from hopsim.records.schema import MissionRecord
+from hopsim.records.schema import FlownHopRecord, MissionRecord
 from hopsim.status import OK, STATUS_ORDER, SUCCESS
 
 ALL = "ALL"  # pooled over scenarios (pairs are then (scenario, seed))
@@ -117,8 +117,9 @@ def pairing_signature(record: MissionRecord) -> str | None:
     None when the record carries neither (a crashed mission).
     """
     parts: list[str] = [record.terrain_key] if record.terrain_key else []
-    if record.hops and record.hops[0].noise is not None:
-        parts.append(repr(record.hops[0].noise.to_json()))
+    first = record.hops[0] if record.hops else None
+    if isinstance(first, FlownHopRecord) and first.noise is not None:  # a hop that never flew drew no noise
+        parts.append(repr(first.noise.to_json()))
     return "|".join(parts) or None
 
 

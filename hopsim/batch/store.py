@@ -83,7 +83,9 @@ def _vec(v: Any, i: int) -> float | None:
 
 
 def _hop_row(mission_id: int, key: MissionKey, hop: HopRecord) -> tuple[Any, ...]:
-    st, rest, est = hop.start_true, hop.rest_true, hop.rest_estimate
+    """One ``hops`` row; a column the hop's kind lacks (a hop that never flew: its flight) is NULL."""
+    field = lambda name: getattr(hop, name, None)  # noqa: E731
+    st, rest, est = field("start_true"), field("rest_true"), field("rest_estimate")
     pos_err = dist = None
     if rest is not None and est is not None and len(rest) >= 2 and len(est) >= 2:
         pos_err = _planar(rest, est)
@@ -94,9 +96,9 @@ def _hop_row(mission_id: int, key: MissionKey, hop: HopRecord) -> tuple[Any, ...
     dump = lambda x: json.dumps(x, sort_keys=True)  # noqa: E731
     return (
         mission_id, key.scenario, key.planner, key.seed, hop.index, hop.outcome,
-        _num(hop.heading_deg), _num(hop.launch_angle_deg), _num(hop.speed_commanded), _num(hop.speed_actual),
-        *(_vec(getattr(hop, name), i) for name in _XYZ for i in range(3)),
-        pos_err, dist, total, dump(timing), dump(hop.plan or {}), dump(hop.perception or {}),
+        *(_num(field(name)) for name in ("heading_deg", "launch_angle_deg", "speed_commanded", "speed_actual")),
+        *(_vec(field(name), i) for name in _XYZ for i in range(3)),
+        pos_err, dist, total, dump(timing), dump(hop.plan or {}), dump(field("perception") or {}),
     )
 
 

@@ -103,7 +103,8 @@ def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None 
     if safety.shape != (geom.n_px, geom.n_px):
         raise ValueError(f"truth grid {safety.shape} != planner grid {(geom.n_px, geom.n_px)}")
     known = np.ones_like(safety, bool) if known is None else known
-    d_min, d_max = result.extras["d_range_m"]
+    assert result.d_range_m is not None  # an image planner's result (it has a geometry)
+    d_min, d_max = result.d_range_m
     d = polar_grids(geom.n_px, geom.half_size_m).dist_m
     region = known & (d >= d_min) & (d <= d_max)
     truth = safety.astype(bool)
@@ -112,7 +113,8 @@ def score_plan(result: PlanResult, safety: np.ndarray, known: np.ndarray | None 
     safe = _rates(result.maps.get("landing_site_safe", result.maps["safe"]), truth, region)
     out: dict[str, Any] = {**flat, "safe_mask": safe, "annulus_px": int(region.sum()), "status": result.status}
     if result.status == OK:
-        r, c = result.extras["target_pixel"]
+        assert result.target_pixel is not None
+        r, c = result.target_pixel
         a = result.ellipse_scale * result.ellipse_major_m / geom.px_m
         b = result.ellipse_scale * result.ellipse_minor_m / geom.px_m
         inside = ellipse_pixels(geom, r, c, a, b)

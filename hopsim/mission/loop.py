@@ -23,10 +23,19 @@ from hopsim.mission.perceive import PerceivedHop, perceive_hop
 from hopsim.numerics import norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.physics.launch_geometry import LaunchAttitude
-from hopsim.planning.base import PlanContext, Planner, PlanResult
-from hopsim.planning.factory import make_planner
+from hopsim.planning.base import PlanContext, PlanResult
+from hopsim.planning.factory import NamedPlanner, make_planner
 from hopsim.planning.planners.blind import BlindPlanner
-from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
+from hopsim.records.schema import (
+    RECORD_NAME,
+    EllipseRecord,
+    FlownHopRecord,
+    HopRecord,
+    MissionRecord,
+    NoiseRecord,
+    UnflownHopRecord,
+    save_record,
+)
 from hopsim.render.camera import BodyCamera
 from hopsim.sim.sensing import AttitudeEstimator
 from hopsim.status import BLIND_PLANNER, MAX_HOPS, NO_SAFE_TARGET, OK, ORACLE, PERCEPTION_FAILED, REACHED_GOAL
@@ -40,12 +49,8 @@ class MissionState:
     estimate: np.ndarray  # (3,) CoG position estimate, m
     cloud: PointCloud | None = None  # the map from the last flight
     cloud_frame_offset: np.ndarray | None = None  # evaluation only: cloud coords = true + this (m)
-    hops: list[dict[str, Any]] = field(default_factory=list)
+    hops: list[HopRecord] = field(default_factory=list)
     status: str | None = None
-
-
-def _plan_numbers(plan: PlanResult) -> dict[str, Any]:
-    return {k: v for k, v in plan.extras.items() if isinstance(v, int | float | str | bool)}
 
 
 class GoalAwarePlanners:
@@ -58,9 +63,9 @@ class GoalAwarePlanners:
     def __init__(self, cfg: ScenarioConfig, ctx: PlanContext) -> None:
         self.cfg, self.ctx = cfg, ctx
         self.base = make_planner(cfg.planner, ctx)
-        self._near: dict[float, Planner] = {}
+        self._near: dict[float, NamedPlanner] = {}
 
-    def for_goal(self, position: np.ndarray, goal: np.ndarray) -> Planner:
+    def for_goal(self, position: np.ndarray, goal: np.ndarray) -> NamedPlanner:
         pc = self.cfg.planner
         dist = norm(goal - position[:2])
         if dist >= pc.d_max_m:
@@ -72,59 +77,45 @@ class GoalAwarePlanners:
 
 
 def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, ex: Execution, rest_est: np.ndarray,
-                perception: dict[str, Any], timing: dict[str, float]) -> dict[str, Any]:
+                perception: dict[str, Any], timing: dict[str, float],
+                plan_score: dict[str, Any] | None) -> FlownHopRecord:
     hop, noise, aim = ex.hop, ex.noise, ex.aim
-    return {
-        "index": index,
-        "planner_used": plan.extras.get("planner", ""),
-        "start_true": hop.start_true,
-        "start_estimate": start_est,
-        "launch_estimate": ex.position_est_at_launch,  # after the turns (the rover pivots about its foot)
-        "target": plan.target,
-        "heading_deg": float(np.rad2deg(plan.heading_rad)),
-        "heading_actual_deg": float(np.rad2deg(hop.heading_actual_rad)),
-        "turn_error_deg": float(aim.turn.heading_error_deg),
-        "body_heading_deg": float(np.rad2deg(aim.heading_rad)),
-        "launch_azimuth_est_deg": float(np.rad2deg(aim.launch_azimuth_rad)),
-        "launch_angle_deg": float(np.rad2deg(aim.launch_elevation_rad)),
-        "launch_angle_planned_deg": float(np.rad2deg(plan.launch_angle_rad)),
-        "launch_angle_actual_deg": float(np.rad2deg(hop.launch_angle_actual_rad)),
-        "speed_planned": plan.launch_speed_mps,
-        "speed_commanded": aim.speed_mps,
-        "speed_actual": hop.speed_actual,
-        "reachable": aim.reachable,
-        "launch_attempts": ex.attempts,
-        "yaw_error_at_launch_deg": float(np.rad2deg(ex.yaw_error_at_launch_rad)),
+    return FlownHopRecord.build(
+        index=index, planner_used=plan.planner, start_true=hop.start_true, start_estimate=start_est,
+        launch_estimate=ex.position_est_at_launch,  # after the turns (the rover pivots about its foot)
+        target=plan.target,
+        heading_deg=float(np.rad2deg(plan.heading_rad)),
+        heading_actual_deg=float(np.rad2deg(hop.heading_actual_rad)),
+        turn_error_deg=float(aim.turn.heading_error_deg),
+        body_heading_deg=float(np.rad2deg(aim.heading_rad)),
+        launch_azimuth_est_deg=float(np.rad2deg(aim.launch_azimuth_rad)),
+        launch_angle_deg=float(np.rad2deg(aim.launch_elevation_rad)),
+        launch_angle_planned_deg=float(np.rad2deg(plan.launch_angle_rad)),
+        launch_angle_actual_deg=float(np.rad2deg(hop.launch_angle_actual_rad)),
+        speed_planned=plan.launch_speed_mps, speed_commanded=aim.speed_mps, speed_actual=hop.speed_actual,
+        reachable=aim.reachable, launch_attempts=ex.attempts,
+        yaw_error_at_launch_deg=float(np.rad2deg(ex.yaw_error_at_launch_rad)),
         # 1-σ axes (Eqs. 2-3); the cleared ellipse is scale·σ + footprint
-        "ellipse": {"major_m": plan.ellipse_major_m, "minor_m": plan.ellipse_minor_m, "axes": "1-sigma",
-                    "scale": plan.ellipse_scale, "footprint_m": plan.extras.get("footprint_radius_m", 0.0),
-                    "rest_shift_m": plan.rest_shift_m, "rest_major_m": plan.rest_major_m,
-                    "rest_minor_m": plan.rest_minor_m},
-        "noise": {"speed_mps": noise.speed_error_mps, "elevation_deg": float(np.rad2deg(noise.elevation_error_rad)),
-                  "azimuth_deg": float(np.rad2deg(noise.azimuth_error_rad)),
-                  "position_m": noise.position_error_m},
-        "flight_time_s": hop.flight_time_s,
-        "n_bounces": hop.n_bounces,
-        "rock_impact_speed_mps": hop.rock_impact_speed_mps,
-        "resting_on_rock": hop.resting_on_rock,
-        "touchdown_true": hop.touchdown_true,
-        "rest_true": hop.rest_true,
-        "rest_estimate": rest_est,
-        "rest_slope_deg": hop.rest_slope_deg,
-        "rest_tilt_deg": hop.rest_tilt_deg,
-        "outcome": hop.outcome,
-        "plan": _plan_numbers(plan),
-        "perception": perception,
-        "timing_s": timing,
-        "trajectory": np.round(hop.trajectory, 4),
-    }
+        ellipse=EllipseRecord.build(
+            major_m=plan.ellipse_major_m, minor_m=plan.ellipse_minor_m, axes="1-sigma", scale=plan.ellipse_scale,
+            footprint_m=plan.footprint_radius_m, rest_shift_m=plan.rest_shift_m, rest_major_m=plan.rest_major_m,
+            rest_minor_m=plan.rest_minor_m),
+        noise=NoiseRecord.build(
+            speed_mps=noise.speed_error_mps, elevation_deg=float(np.rad2deg(noise.elevation_error_rad)),
+            azimuth_deg=float(np.rad2deg(noise.azimuth_error_rad)), position_m=noise.position_error_m),
+        flight_time_s=hop.flight_time_s, n_bounces=hop.n_bounces, rock_impact_speed_mps=hop.rock_impact_speed_mps,
+        resting_on_rock=hop.resting_on_rock, touchdown_true=hop.touchdown_true, rest_true=hop.rest_true,
+        rest_estimate=rest_est, rest_slope_deg=hop.rest_slope_deg, rest_tilt_deg=hop.rest_tilt_deg,
+        outcome=hop.outcome, plan=plan.record_numbers(), perception=perception, timing_s=timing,
+        trajectory=np.round(hop.trajectory, 4), plan_score=plan_score,
+    )
 
 
-def _hop_line(h: dict[str, Any], goal: np.ndarray) -> str:
-    rest = np.asarray(h["rest_true"])
-    return (f"hop {h['index']:2d} [{h['planner_used']:>10s}] heading {h['heading_deg']:7.1f} deg  "
-            f"v {h['speed_commanded']:.2f}->{h['speed_actual']:.2f} m/s  rest ({rest[0]:6.2f}, {rest[1]:6.2f}, "
-            f"{rest[2]:5.2f})  {norm(rest[:2] - goal):5.1f} m to goal  {h['outcome']}")
+def _hop_line(h: FlownHopRecord, goal: np.ndarray) -> str:
+    rest = np.asarray(h.rest_true, float)
+    return (f"hop {h.index:2d} [{h.planner_used:>10s}] heading {h.heading_deg:7.1f} deg  "
+            f"v {h.speed_commanded:.2f}->{h.speed_actual:.2f} m/s  rest ({rest[0]:6.2f}, {rest[1]:6.2f}, "
+            f"{rest[2]:5.2f})  {norm(rest[:2] - goal):5.1f} m to goal  {h.outcome}")
 
 
 @dataclass
@@ -141,7 +132,7 @@ class _Mission:
     streams: NoiseStreams
     estimator: AttitudeEstimator
     planners: GoalAwarePlanners
-    blind: BlindPlanner
+    blind: NamedPlanner
     goal: np.ndarray  # (2,) m
 
 
@@ -160,7 +151,8 @@ def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool, score_plans
     camera = BodyCamera(mw.world.model, cfg.camera, with_depth=True, with_rgb=colour)
     streams = NoiseStreams(cfg.seed, cfg.noise)
     estimator = start_estimator(mw.world, cfg, streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
-    planners, blind = GoalAwarePlanners(cfg, mw.ctx), BlindPlanner(cfg.planner, mw.ctx)
+    planners = GoalAwarePlanners(cfg, mw.ctx)
+    blind = NamedPlanner(BLIND_PLANNER, BlindPlanner(cfg.planner, mw.ctx))  # the bootstrap hop's planner
     goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
     return _Mission(cfg, out_dir, save_artifacts, score_plans, progress, mw, camera, streams, estimator, planners,
                     blind, goal)
@@ -170,12 +162,8 @@ def _plan(m: _Mission, state: MissionState, index: int, ground: np.ndarray, atti
     """The scenario's planner on the last map; the blind planner for the bootstrap hop (it yields the first map)."""
     if index == 0 or not m.planners.base.needs_cloud:
         distance = m.cfg.bootstrap_distance_m if index == 0 else None
-        plan = m.blind.plan(PointCloud.empty(), ground, m.goal, attitude=attitude, distance=distance)
-        plan.extras["planner"] = BLIND_PLANNER
-    else:
-        plan = m.planners.for_goal(ground, m.goal).plan(state.cloud, ground, m.goal, attitude)
-        plan.extras["planner"] = m.cfg.planner.name
-    return plan
+        return m.blind.plan(PointCloud.empty(), ground, m.goal, attitude=attitude, distance=distance)
+    return m.planners.for_goal(ground, m.goal).plan(state.cloud, ground, m.goal, attitude)
 
 
 def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
@@ -196,9 +184,9 @@ def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
         timing["score"] = time.perf_counter() - t0
     hop_dir = m.out_dir / f"hop_{index:02d}"
     if plan.status != OK:
-        state.hops.append({"index": index, "planner_used": plan.extras["planner"], "outcome": NO_SAFE_TARGET,
-                           "start_estimate": state.estimate, "reason": plan.reason, "plan_score": plan_score,
-                           "plan": _plan_numbers(plan), "timing_s": timing})
+        state.hops.append(UnflownHopRecord.build(
+            index=index, planner_used=plan.planner, start_estimate=state.estimate, outcome=NO_SAFE_TARGET,
+            reason=plan.reason, plan=plan.record_numbers(), timing_s=timing, plan_score=plan_score))
         if m.save_artifacts:
             save_hop_artifacts(hop_dir, plan=plan, cloud=state.cloud, frames=None, position=ground, goal=m.goal)
         return NO_SAFE_TARGET
@@ -226,16 +214,16 @@ def _execute_hop(m: _Mission, state: MissionState, index: int, plan: PlanResult,
         timing["perceive"] = time.perf_counter() - t0
         timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
     rest_est = perceived.estimate if perceived is not None else state.estimate
-    state.hops.append(_hop_record(index, start_est, plan, ex, rest_est, perceived.metrics if perceived else {},
-                                  timing))
-    state.hops[-1]["plan_score"] = plan_score
+    record = _hop_record(index, start_est, plan, ex, rest_est, perceived.metrics if perceived else {}, timing,
+                         plan_score)
+    state.hops.append(record)
     if m.progress is not None:
-        m.progress(_hop_line(state.hops[-1], m.goal))
+        m.progress(_hop_line(record, m.goal))
     if m.save_artifacts:
         t0 = time.perf_counter()
         save_hop_artifacts(hop_dir, plan=plan, cloud=perceived.result.cloud if perceived else None, frames=ex.frames,
                            position=ground, goal=m.goal, comparison=(cfg, m.mw.ctx, state.cloud, ground, m.goal))
-        timing["save"] = time.perf_counter() - t0  # the hop's record holds this very dict
+        record.timing_s["save"] = time.perf_counter() - t0
     status = fatal or _judge(m, ex, perceived)
     if status is None:
         _adopt(m, state, perceived)

@@ -100,21 +100,21 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
         metrics["reason"] = res.reason
         return PerceivedHop(res, state.estimate, metrics)
     estimate = np.asarray(res.landing_estimate, float)
-    launch_corrected = np.asarray(res.metrics.get("launch_corrected", state.estimate), float)
+    launch_corrected = np.asarray(state.estimate if res.launch_corrected is None else res.launch_corrected, float)
     metrics["launch_error_before_icp_m"] = norm(state.estimate - hop.start_true)
     metrics["launch_error_after_icp_m"] = norm(launch_corrected - hop.start_true)
     metrics["position_error_m"] = norm(estimate - hop.rest_true)
     # The pipeline is translation-equivariant (the cloud is anchored on the launch estimate), so the
     # estimate the rover would have without ICP is the sum of these displacements: the benchmark
     # compares it with the corrected one on the very same hops.
-    metrics["displacement_before_icp"] = (np.asarray(res.metrics["landing_before_icp"], float)
-                                          - np.asarray(res.metrics["launch_before_icp"], float)).tolist()
+    assert res.landing_before_icp is not None and res.launch_before_icp is not None  # an ok vision result
+    metrics["displacement_before_icp"] = (res.landing_before_icp - res.launch_before_icp).tolist()
     metrics["icp_correction"] = (launch_corrected - state.estimate).tolist()
     # The cloud is anchored on the ICP-corrected launch point (ICP's small yaw is not modelled).
     offset = launch_corrected - np.asarray(hop.start_true, float)
     metrics["cloud_frame_offset"] = offset.tolist()
     metrics.update(_coverage_metrics(cfg, frames, res.cloud.points - offset, hop.rest_true))
-    yaw_fix = float(np.radians(res.metrics.get("icp_yaw_deg", 0.0))) if res.metrics.get("icp_applied") else 0.0
+    yaw_fix = res.icp_yaw_rad if res.icp_applied else 0.0
     return PerceivedHop(res, estimate, metrics, offset, yaw_fix)
 
 

@@ -73,10 +73,10 @@ def vision_metrics(
     if result.status != OK:
         return m
     est = load_estimated_poses(work_dir)
-    launch_before = np.asarray(result.metrics.get("launch_before_icp", [0, 0, 0]), float)
+    launch_before = np.zeros(3) if result.launch_before_icp is None else result.launch_before_icp
     # Shift that undoes what is not the reconstruction's doing: the ICP correction, or, with the true
     # launch known, the whole launch-estimate error.
-    corr = np.asarray(result.metrics.get("launch_corrected", [0, 0, 0])) - launch_before
+    corr = (np.zeros(3) if result.launch_corrected is None else result.launch_corrected) - launch_before
     if true_launch is not None:
         corr = corr + launch_before - np.asarray(true_launch, float)
     fr = [f for f in frames.frames if f.name in est]
@@ -146,11 +146,11 @@ def _odometry_errors(result: PerceptionResult, launch_before: np.ndarray, tl: np
                      true_launch: np.ndarray | None) -> dict[str, Any]:
     """Launch and landing position errors against the truth, before and after ICP."""
     m: dict[str, Any] = {}
-    before = np.asarray(result.metrics.get("landing_before_icp", result.landing_estimate))
+    before = np.asarray(result.landing_estimate if result.landing_before_icp is None else result.landing_before_icp)
     if true_launch is not None:
         m["launch_error_m"] = norm(launch_before - np.asarray(true_launch, float))
         m["launch_error_after_icp_m"] = float(
-            norm(np.asarray(result.metrics["launch_corrected"]) - np.asarray(true_launch, float))
+            norm(np.asarray(result.launch_corrected) - np.asarray(true_launch, float))
         )
     m["landing_error_m"] = norm(before - tl)
     m["landing_error_xy_m"] = norm((before - tl)[:2])

@@ -25,7 +25,7 @@ from hopsim.perception.checks import failed_checks_reason, reconstruction_checks
 from hopsim.perception.cloud import PointCloud
 from hopsim.perception.config import PerceptionConfig, VisionConfig
 from hopsim.perception.dense import reconstruct_dense
-from hopsim.perception.icp import correct_position, overlap_center, rotated_about, yaw_matrix
+from hopsim.perception.icp import IcpResult, correct_position, overlap_center, rotated_about, yaw_matrix
 from hopsim.perception.scale import ScaleResult, fit_trajectory, predict_landing
 from hopsim.perception.sfm import SfmResult, map_database, run_sfm
 from hopsim.perception.types import PerceptionResult
@@ -188,8 +188,9 @@ def _reconstruct(hop: _Hop, names: list[str]) -> tuple[SfmResult, ScaleResult | 
 
 
 def _align_to_previous(hop: _Hop, prev_cloud: PointCloud, cloud: PointCloud, landing: np.ndarray,
-                       poses_w: list[np.ndarray]) -> tuple[PointCloud, np.ndarray, list[np.ndarray], np.ndarray]:
-    """ICP against the previous hop's cloud; returns the cloud, landing, poses and the correction."""
+                       poses_w: list[np.ndarray]) -> tuple[PointCloud, np.ndarray, list[np.ndarray], np.ndarray,
+                                                           IcpResult]:
+    """ICP against the previous hop's cloud; returns the cloud, landing, poses, the correction and ICP's result."""
     vc = hop.cfg.vision
     t0 = time.perf_counter()
     # Both hops see the ground around the new launch point (the old one on its descent): align there.
@@ -202,7 +203,7 @@ def _align_to_previous(hop: _Hop, prev_cloud: PointCloud, cloud: PointCloud, lan
         icp_yaw_deg=float(np.degrees(icp.yaw_rad)), **{f"icp_{k}": v for k, v in icp.support.items()},
     )
     if not icp.applied:
-        return cloud, landing, poses_w, np.zeros(3)
+        return cloud, landing, poses_w, np.zeros(3), icp
     # x -> R (x - launch) + launch + t: the yaw (usually 0) turns about the launch point.
     R, t, launch = yaw_matrix(icp.yaw_rad), icp.translation, hop.launch
     moved = []
@@ -212,7 +213,7 @@ def _align_to_previous(hop: _Hop, prev_cloud: PointCloud, cloud: PointCloud, lan
         M[:3, 3] = matmul(R, T[:3, 3] - launch) + launch + t
         moved.append(M)
     cloud = rotated_about(cloud, icp.yaw_rad, launch).translated(t)
-    return cloud, matmul(R, landing - launch) + launch + t, moved, t
+    return cloud, matmul(R, landing - launch) + launch + t, moved, t, icp
 
 
 def _write_outputs(hop: _Hop, cloud: PointCloud, reg: list, poses_w: list[np.ndarray], fit: ScaleResult,
@@ -278,16 +279,23 @@ def perceive_vision(
     interval = float(np.median(np.diff([f.time_s for f in frames.frames]))) if len(frames.frames) > 1 else 0.1
     landing, t_land, method = predict_landing(fit, _cloud_ground(cloud), reg[-1].time_s, gravity_mps2, interval)
     hop.timing["landing"] = time.perf_counter() - t0
-    hop.metrics.update(landing_method=method, flight_time_estimate_s=t_land, landing_before_icp=landing.tolist(),
-                       launch_before_icp=hop.launch.tolist())
-    correction = np.zeros(3)
-    if prev_cloud is not None and vc.icp_enabled and len(prev_cloud):
-        cloud, landing, poses_w, correction = _align_to_previous(hop, prev_cloud, cloud, landing, poses_w)
-    hop.metrics["launch_corrected"] = (hop.launch + correction).tolist()
+    hop.metrics.update(landing_method=method, flight_time_estimate_s=t_land)
+    return _anchored(hop, prev_cloud, cloud, landing, reg, poses_w, fit, t_start)
+
+
+def _anchored(hop: _Hop, prev_cloud: PointCloud | None, cloud: PointCloud, landing: np.ndarray, reg: list,
+              poses_w: list[np.ndarray], fit: ScaleResult, t_start: float) -> PerceptionResult:
+    """ICP against the previous map (when there is one), the outputs written, the result."""
+    landing_before_icp, correction, icp = landing.copy(), np.zeros(3), None
+    if prev_cloud is not None and hop.cfg.vision.icp_enabled and len(prev_cloud):
+        cloud, landing, poses_w, correction, icp = _align_to_previous(hop, prev_cloud, cloud, landing, poses_w)
     _write_outputs(hop, cloud, reg, poses_w, fit, correction)
     hop.metrics["num_points"] = len(cloud)
     hop.timing["total"] = time.perf_counter() - t_start
-    return PerceptionResult(OK, cloud, landing, "", hop.metrics, hop.timing)
+    applied = icp is not None and icp.applied
+    return PerceptionResult(OK, cloud, landing, "", hop.metrics, hop.timing, launch_corrected=hop.launch + correction,
+                            launch_before_icp=hop.launch.copy(), landing_before_icp=landing_before_icp,
+                            icp_applied=applied, icp_yaw_rad=float(icp.yaw_rad) if applied and icp else 0.0)
 
 
 def load_estimated_poses(work_dir: Path) -> dict[str, np.ndarray]:

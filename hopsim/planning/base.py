@@ -57,10 +57,27 @@ class PlanResult:
     rest_major_m: float = 0.0
     rest_minor_m: float = 0.0
     reason: str = ""
+    planner: str = ""  # the planner's identity: the name it was made by (hopsim.planning.factory.NamedPlanner)
+    footprint_radius_m: float = 0.0  # the rover footprint the cleared ellipse adds (image planners), m
+    d_range_m: tuple[float, float] | None = None  # the annulus of landing distances searched, m
+    distance_m: float | None = None  # horizontal distance to the target, m (image planners)
+    deviation_deg: float | None = None  # target bearing minus goal bearing, counter-clockwise +, deg
+    target_pixel: tuple[int, int] | None = None  # (row, col) of the target on the top map level
+    ellipse_axes_px: tuple[float, float] | None = None  # the target's cleared ellipse axes, pixels
     maps: dict[str, np.ndarray] = field(default_factory=dict)  # named intermediate images for figures
-    extras: dict[str, Any] = field(default_factory=dict)  # planner-specific numbers for the record (JSON-able)
+    # planner-specific numbers for the record and plan.json (JSON-able); no other stage reads them
+    diagnostics: dict[str, Any] = field(default_factory=dict)
     geometry: MapGeometry | None = None  # pixel <-> world mapping of the maps (image planners)
     details: dict[str, Any] = field(default_factory=dict)  # non-serialisable intermediates (ellipse field...)
+
+    def record_numbers(self) -> dict[str, Any]:
+        """The scalar numbers a hop record keeps of this plan: the diagnostics and the target's distance,
+        deviation and footprint (the planner's identity is the record's ``planner_used``)."""
+        typed = {} if self.distance_m is None else {
+            "distance_m": self.distance_m, "deviation_deg": self.deviation_deg,
+            "footprint_radius_m": self.footprint_radius_m}
+        scalars = {k: v for k, v in self.diagnostics.items() if isinstance(v, int | float | str | bool)}
+        return {**scalars, **typed}
 
 
 class Planner(Protocol):

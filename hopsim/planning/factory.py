@@ -7,11 +7,16 @@ Above ``hopsim.planning.planners`` (it imports them to fill the registry), so th
 from __future__ import annotations
 
 import importlib
+from dataclasses import dataclass
 from typing import Any
+
+import numpy as np
 
 import hopsim.planning.planners  # noqa: F401  (registers the built-in planners)
 from hopsim.errors import UserError
-from hopsim.planning.base import PLANNERS, PlanContext, Planner
+from hopsim.perception.cloud import PointCloud
+from hopsim.physics.launch_geometry import LaunchAttitude
+from hopsim.planning.base import PLANNERS, PlanContext, Planner, PlanResult
 from hopsim.planning.config import PlannerConfig
 
 ENTRY_POINT_GROUP = "hopsim.planners"
@@ -58,6 +63,24 @@ def _checked(obj: Any, name: str) -> Any:
     return obj
 
 
-def make_planner(cfg: PlannerConfig, ctx: PlanContext) -> Planner:
-    """Build the planner named by ``cfg.name`` (:func:`planner_factory`)."""
-    return planner_factory(cfg.name)(cfg, ctx)
+@dataclass(frozen=True)
+class NamedPlanner:
+    """A planner and the name it was made by: the one identity its plans carry (``PlanResult.planner``)."""
+
+    name: str
+    impl: Planner
+
+    @property
+    def needs_cloud(self) -> bool:
+        return bool(self.impl.needs_cloud)
+
+    def plan(self, cloud: PointCloud, position: np.ndarray, goal: np.ndarray,
+             attitude: LaunchAttitude | None = None, **kwargs: Any) -> PlanResult:
+        result = self.impl.plan(cloud, position, goal, attitude, **kwargs)
+        result.planner = self.name
+        return result
+
+
+def make_planner(cfg: PlannerConfig, ctx: PlanContext) -> NamedPlanner:
+    """Build the planner named by ``cfg.name`` (:func:`planner_factory`); its plans carry that name."""
+    return NamedPlanner(cfg.name, planner_factory(cfg.name)(cfg, ctx))

@@ -90,8 +90,9 @@ def _overlay(base: np.ndarray, mask: np.ndarray, colour: tuple[int, int, int], a
 def _draw_target(img: np.ndarray, result: PlanResult) -> np.ndarray:
     if result.status != OK:
         return _label(img, f"no safe target: {result.reason}", 1)
-    r, c = result.extras["target_pixel"]
-    a_px, b_px = result.extras["ellipse_axes_px"]
+    assert result.target_pixel is not None and result.ellipse_axes_px is not None
+    r, c = result.target_pixel
+    a_px, b_px = result.ellipse_axes_px
     geom = result.geometry
     assert geom is not None
     # The range direction of pixel (r, c) in image coordinates (col right, row down), as cv2 wants.
@@ -105,8 +106,7 @@ def _draw_target(img: np.ndarray, result: PlanResult) -> np.ndarray:
 def target_caption(result: PlanResult) -> str:
     if result.status != OK:
         return "no safe target"
-    e = result.extras
-    return f"{e['distance_m']:.1f} m, {e['deviation_deg']:+.0f} deg, v={result.launch_speed_mps:.2f} m/s"
+    return f"{result.distance_m:.1f} m, {result.deviation_deg:+.0f} deg, v={result.launch_speed_mps:.2f} m/s"
 
 
 def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
@@ -119,7 +119,7 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
         return []
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
-    d_range = result.extras.get("d_range_m", (0.0, 0.0))
+    d_range = result.d_range_m or (0.0, 0.0)
     colour = _bgr(plan_colour(result))
     imgs: dict[str, np.ndarray] = {}
     imgs["fig07_variable_resolution.png"] = colour

@@ -57,7 +57,6 @@ class ImagePlanner:
     """Base of the variable-resolution-image planners (paper Sec. III)."""
 
     needs_cloud = True
-    criterion = "abstract"
 
     def __init__(self, cfg: PlannerConfig, ctx: PlanContext) -> None:
         self.cfg, self.ctx = cfg, ctx
@@ -136,24 +135,24 @@ class ImagePlanner:
             "ellipse_major_m": ef.full("major_m"), "ellipse_minor_m": ef.full("minor_m"),
             "safe": safe, "landing_site_safe": sm.safe, "selection": sel.score, **sel.maps,
         }
-        extras: dict[str, Any] = {
-            "criterion": self.criterion, "timing_s": clock.timing, "cpu_s": clock.cpu,
-            "d_range_m": [cfg.d_min_m, cfg.d_max_m],
+        diagnostics: dict[str, Any] = {
+            "timing_s": clock.timing, "cpu_s": clock.cpu,
             "n_points": len(cloud), "n_points_in_map": pyr.n_points_used,
             "safe_fraction": float(safe.mean()), **fm.info,
             "safe_mask_stats": sm.stats, "flight_path_stats": st.path_stats, "weights": dict(zip(
                 TERMS, (cfg.weights.safety, cfg.weights.angular, cfg.weights.distance), strict=True)),
         }
         if fm.plane is not None:
-            extras["ground_plane"] = fm.plane.tolist()
-        return PlanResult(NO_SAFE_TARGET, launch_angle_rad=ctx.launch_angle_rad, maps=maps, extras=extras,
-                          ellipse_scale=cfg.ellipse_scale,
+            diagnostics["ground_plane"] = fm.plane.tolist()
+        return PlanResult(NO_SAFE_TARGET, launch_angle_rad=ctx.launch_angle_rad, maps=maps, diagnostics=diagnostics,
+                          ellipse_scale=cfg.ellipse_scale, d_range_m=(cfg.d_min_m, cfg.d_max_m),
+                          footprint_radius_m=ctx.footprint_radius_m,
                           geometry=st.geom, details={"ellipse_field": ef, "score_terms": sel.log_terms,
                                                      "color_source": (cloud, st.geom, cfg.pyramid_levels)})
 
     def _fill_target(self, result: PlanResult, st: _Stages, position: np.ndarray) -> None:
-        """The selected pixel as the target: its launch speed, angle, ellipse and the extras that describe it."""
-        cfg, ctx, ef, geom = self.cfg, self.ctx, st.ef, st.geom
+        """The selected pixel as the target: its launch speed, angle, ellipse and the numbers that describe it."""
+        cfg, ef, geom = self.cfg, st.ef, st.geom
         assert st.sel.pixel is not None
         r, c = st.sel.pixel
         x, y = geom.pixel_to_world(c + 0.5, r + 0.5)
@@ -172,11 +171,11 @@ class ImagePlanner:
         result.rest_minor_m = float(ef.rest_minor_m[i])
         f = geom.forward  # deviation: + = counter-clockwise of the goal direction
         dev = np.degrees(np.arctan2(f[0] * delta[1] - f[1] * delta[0], dot(f, delta)))
-        result.extras.update({
-            "target_pixel": [int(r), int(c)], "distance_m": float(np.hypot(*delta)),
-            "deviation_deg": float(dev), "h_m": float(ef.h_m[i]), "score": float(st.sel.score[r, c]),
-            "ellipse_axes_px": [float(ef.a_q[i] * ef.axis_step_px), float(ef.b_q[i] * ef.axis_step_px)],
-            "ellipse_orientation_bin": int(ef.o_q[i]),
-            "ellipse_scale_k": cfg.ellipse_scale, "footprint_radius_m": ctx.footprint_radius_m,
+        result.target_pixel = (int(r), int(c))
+        result.distance_m, result.deviation_deg = float(np.hypot(*delta)), float(dev)
+        result.ellipse_axes_px = (float(ef.a_q[i] * ef.axis_step_px), float(ef.b_q[i] * ef.axis_step_px))
+        result.diagnostics.update({
+            "h_m": float(ef.h_m[i]), "score": float(st.sel.score[r, c]),
+            "ellipse_orientation_bin": int(ef.o_q[i]), "ellipse_scale_k": cfg.ellipse_scale,
             "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
         })

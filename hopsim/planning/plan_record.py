@@ -16,10 +16,9 @@ import numpy as np
 from hopsim.numerics import dot
 from hopsim.planning.base import PlanResult
 from hopsim.records.schema import to_jsonable
-from hopsim.status import BLIND_PLANNER
 
 PLAN_JSON = "plan.json"
-EXTRA_KEYS = ("timing_s", "safe_fraction", "flat_fraction", "n_points", "n_points_in_map", "ground_plane")
+DIAGNOSTIC_KEYS = ("timing_s", "safe_fraction", "flat_fraction", "n_points", "n_points_in_map", "ground_plane")
 
 
 def plan_record(result: PlanResult, position: np.ndarray, goal: np.ndarray,
@@ -27,7 +26,7 @@ def plan_record(result: PlanResult, position: np.ndarray, goal: np.ndarray,
     """The JSON-able summary of a plan made at ``position`` (3,) toward ``goal`` (2,)."""
     rec: dict[str, Any] = {
         "status": result.status, "reason": result.reason,
-        "planner": result.extras.get("planner", result.extras.get("criterion", BLIND_PLANNER)),
+        "planner": result.planner,
         "target": None, "distance_m": None, "deviation_deg": None, "heading_deg": None,
         "launch_angle_deg": None, "launch_speed": None, "ellipse": None,
     }
@@ -45,7 +44,7 @@ def plan_record(result: PlanResult, position: np.ndarray, goal: np.ndarray,
             "launch_speed": float(result.launch_speed_mps),
             "ellipse": {"major_m": float(result.ellipse_major_m), "minor_m": float(result.ellipse_minor_m)},
         })
-    rec.update({key: result.extras[key] for key in EXTRA_KEYS if key in result.extras})
+    rec.update({key: result.diagnostics[key] for key in DIAGNOSTIC_KEYS if key in result.diagnostics})
     rec["figures"] = [str(f) for f in figures]
     return to_jsonable(rec)
 

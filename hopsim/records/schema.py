@@ -14,21 +14,24 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Annotated, Any, Self
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, ValidationError, field_validator
+from pydantic import BaseModel, ConfigDict, Discriminator, Tag, ValidationError, field_validator
 
 from hopsim.errors import UserError
 from hopsim.machine import machine_facts
-from hopsim.status import HopRecordOutcome, PerceptionMode, RecordStatus
+from hopsim.status import NO_SAFE_TARGET, HopOutcome, PerceptionMode, RecordStatus, UnflownHopOutcome
 
-# 3: this schema (``schema_version``): ``machine`` added (hopsim.machine: the facts that can change
-# bits). 2: the same without ``machine``, migrated on read (its machine is unknown). 1: the pre-schema
-# layout (``record_version`` 1 and no ``schema_version``; every runs/ record written before 2),
-# migrated on read. The policy for every change: bump SCHEMA_VERSION, add the migration of the
-# previous version to MIGRATIONS (or leave it out, so that an old record is refused in one line).
-SCHEMA_VERSION = 3
+# 4: this schema: a hop record is one of two typed kinds (FlownHopRecord, UnflownHopRecord, every key
+# required), and a hop's ``plan`` numbers no longer repeat the planner's identity (``criterion`` and
+# ``planner`` are gone from it: ``planner_used`` is the one value). 3: the same with those two keys,
+# migrated on read. 2: 3 without ``machine`` (hopsim.machine: the facts that can change bits; unknown
+# for it), migrated. 1: the pre-schema layout (``record_version`` 1 and no ``schema_version``; every
+# runs/ record written before 2), migrated. The policy for every change: bump SCHEMA_VERSION, add the
+# migration of the previous version to SCHEMA_MIGRATIONS (or leave it out, so that an old record is
+# refused in one line naming its version).
+SCHEMA_VERSION = 4
 RECORD_NAME = "record.json"
 
 Vec = list[float | None]  # a position (3,) or a goal (2,); None where a number was not finite
@@ -58,6 +61,11 @@ class _Record(BaseModel):
     # forbid: a writer that drifts from the schema (a renamed key) fails where it writes, not in a reader
     model_config = ConfigDict(extra="forbid")
 
+    @classmethod
+    def build(cls, **fields: Any) -> Self:
+        """A record from raw values (numpy arrays and scalars are fine); a missing or unknown key fails here."""
+        return cls.model_validate(to_jsonable(fields))
+
     def to_json(self) -> dict[str, Any]:
         """The JSON dict (the keys the record was built or read with)."""
         return self.model_dump(mode="json", exclude_unset=True)
@@ -85,48 +93,73 @@ class NoiseRecord(_Record):
     position_m: Vec
 
 
-class HopRecord(_Record):
-    """One hop. Only ``index`` and ``outcome`` are always there: a hop that never flew has no flight fields."""
+class FlownHopRecord(_Record):
+    """A hop that flew: the launch, the flight and where it came to rest; every key always there.
 
-    # in the loop's order, so record.json reads as before
+    Every key is required; a value is None where it is unknown (a number that was not finite, or a key an
+    older hopsim did not write, migrated). ``perception`` is empty when the hop ended the mission before
+    its flight was perceived. Field order is the JSON key order.
+    """
+
     index: int
-    planner_used: str | None = None
-    start_true: Vec | None = None
-    start_estimate: Vec | None = None
-    launch_estimate: Vec | None = None  # after the turns (the rover pivots about its foot)
-    target: Vec | None = None
-    heading_deg: float | None = None
-    heading_actual_deg: float | None = None
-    turn_error_deg: float | None = None
-    body_heading_deg: float | None = None
-    launch_azimuth_est_deg: float | None = None
-    launch_angle_deg: float | None = None
-    launch_angle_planned_deg: float | None = None
-    launch_angle_actual_deg: float | None = None
-    speed_planned: float | None = None
-    speed_commanded: float | None = None
-    speed_actual: float | None = None
-    reachable: bool | None = None
-    launch_attempts: int | None = None
-    yaw_error_at_launch_deg: float | None = None
-    ellipse: EllipseRecord | None = None
-    noise: NoiseRecord | None = None
-    flight_time_s: float | None = None
-    n_bounces: int | None = None
-    rock_impact_speed_mps: float | None = None
-    resting_on_rock: bool | None = None
-    touchdown_true: Vec | None = None
-    rest_true: Vec | None = None
-    rest_estimate: Vec | None = None
-    rest_slope_deg: float | None = None
-    rest_tilt_deg: float | None = None
-    outcome: HopRecordOutcome
-    reason: str | None = None  # why the plan found no target
-    plan: dict[str, Any] | None = None  # the planner's scalar extras
-    perception: dict[str, Any] | None = None  # perception metrics
-    timing_s: dict[str, float | None] | None = None
-    trajectory: list[list[float | None]] | None = None  # (K, 8): t, x, y, z, qw, qx, qy, qz
-    plan_score: dict[str, Any] | None = None  # ground-truth evaluation of the plan (evaluation only)
+    planner_used: str  # the plan's PlanResult.planner: the registry name (or "blind" for the bootstrap hop)
+    start_true: Vec | None  # evaluation: the true CoG at the start, m
+    start_estimate: Vec | None  # the rover's CoG estimate at the start, m
+    launch_estimate: Vec | None  # after the turns (the rover pivots about its foot)
+    target: Vec | None
+    heading_deg: float | None
+    heading_actual_deg: float | None
+    turn_error_deg: float | None
+    body_heading_deg: float | None
+    launch_azimuth_est_deg: float | None
+    launch_angle_deg: float | None
+    launch_angle_planned_deg: float | None
+    launch_angle_actual_deg: float | None
+    speed_planned: float | None
+    speed_commanded: float | None
+    speed_actual: float | None
+    reachable: bool | None
+    launch_attempts: int | None
+    yaw_error_at_launch_deg: float | None
+    ellipse: EllipseRecord | None
+    noise: NoiseRecord | None
+    flight_time_s: float | None
+    n_bounces: int | None
+    rock_impact_speed_mps: float | None
+    resting_on_rock: bool | None
+    touchdown_true: Vec | None
+    rest_true: Vec | None
+    rest_estimate: Vec | None
+    rest_slope_deg: float | None
+    rest_tilt_deg: float | None
+    outcome: HopOutcome
+    plan: dict[str, Any]  # the planner's scalar diagnostics (PlanResult.record_numbers)
+    perception: dict[str, Any]  # perception metrics (evaluation numbers included)
+    timing_s: dict[str, float | None]
+    trajectory: list[list[float | None]] | None  # (K, 8): t, x, y, z, qw, qx, qy, qz
+    plan_score: dict[str, Any] | None  # ground-truth evaluation of the plan (evaluation only; None: not scored)
+
+
+class UnflownHopRecord(_Record):
+    """The hop that never flew: its plan found no target (the mission ends ``no_safe_target``)."""
+
+    index: int
+    planner_used: str
+    start_estimate: Vec
+    outcome: UnflownHopOutcome
+    reason: str  # why the plan found no target
+    plan: dict[str, Any]
+    timing_s: dict[str, float | None]
+    plan_score: dict[str, Any] | None
+
+
+def _hop_kind(value: Any) -> str:
+    outcome = value.get("outcome") if isinstance(value, dict) else getattr(value, "outcome", None)
+    return "unflown" if outcome == NO_SAFE_TARGET else "flown"
+
+
+HopRecord = Annotated[Annotated[FlownHopRecord, Tag("flown")] | Annotated[UnflownHopRecord, Tag("unflown")],
+                      Discriminator(_hop_kind)]
 
 
 class MissionRecord(_Record):
@@ -169,19 +202,39 @@ class MissionRecord(_Record):
                                    **to_jsonable(fields)})
 
 
-def _from_v1(rec: dict[str, Any]) -> dict[str, Any]:
-    """Pre-schema layout: the same keys (``code_version`` missing in the oldest), no ``schema_version``."""
-    return {**rec, "schema_version": SCHEMA_VERSION}
+_IDENTITY_KEYS = ("criterion", "planner")  # schema 3's copies of the planner's identity in a hop's plan
+_FLOWN_KEYS = tuple(FlownHopRecord.model_fields)  # an older writer may lack some: they read as None
+
+
+def _hop_to_v4(hop: dict[str, Any]) -> dict[str, Any]:
+    hop = dict(hop)
+    if isinstance(hop.get("plan"), dict):
+        hop["plan"] = {k: v for k, v in hop["plan"].items() if k not in _IDENTITY_KEYS}
+    if _hop_kind(hop) == "flown":  # a key an older writer lacked reads as unknown (None)
+        hop = {**{k: None for k in _FLOWN_KEYS}, **{"plan": {}, "perception": {}, "timing_s": {}}, **hop}
+    else:
+        hop = {"planner_used": "", "reason": "", "plan": {}, "timing_s": {}, "plan_score": None, **hop}
+    return hop
+
+
+def _from_v3(rec: dict[str, Any]) -> dict[str, Any]:
+    """Schema 3: the planner's identity repeated in each hop's plan numbers; hops as one loose kind."""
+    return {**rec, "schema_version": SCHEMA_VERSION, "hops": [_hop_to_v4(h) for h in rec.get("hops", [])]}
 
 
 def _from_v2(rec: dict[str, Any]) -> dict[str, Any]:
-    """Schema 2: the same keys without ``machine`` (the machine it ran on is unknown)."""
-    return {**rec, "schema_version": SCHEMA_VERSION}
+    """Schema 2: schema 3 without ``machine`` (the machine it ran on is unknown)."""
+    return _from_v3(rec)
+
+
+def _from_v1(rec: dict[str, Any]) -> dict[str, Any]:
+    """Pre-schema layout: schema 2's keys (``code_version`` missing in the oldest), no ``schema_version``."""
+    return _from_v3(rec)
 
 
 # found version -> migration: pre-schema records by ``record_version``, later ones by ``schema_version``
 MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {1: _from_v1}
-SCHEMA_MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {2: _from_v2}
+SCHEMA_MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {2: _from_v2, 3: _from_v3}
 
 
 def _refused(source: str | Path, key: str, found: Any) -> UserError:

@@ -22,7 +22,15 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
-from hopsim.records.schema import RECORD_NAME, MissionRecord, save_record
+from hopsim.records.schema import (
+    RECORD_NAME,
+    EllipseRecord,
+    FlownHopRecord,
+    MissionRecord,
+    NoiseRecord,
+    UnflownHopRecord,
+    save_record,
+)
 from hopsim.status import (
     BLIND_PLANNER,
     COLLISION,
@@ -67,7 +75,13 @@ def fake_record(cfg: ScenarioConfig) -> dict[str, Any]:
                  1.0, 0.0, 0.0, 0.0] for i in range(11)]
         if not success and k == n_hops - 1:
             status = str(luck.choice(FAKE_FAILURES))
-        hops.append(_fake_hop(k, cfg.planner.name, pos, nxt, noise, traj, _last_outcome(status), float(luck.random())))
+        outcome, score = _last_outcome(status), float(luck.random())
+        if outcome == NO_SAFE_TARGET:  # the last hop found no target: it never flew
+            hops.append(UnflownHopRecord.build(index=k, planner_used=cfg.planner.name, start_estimate=pos,
+                                               outcome=outcome, reason="fake: no safe target", plan={"score": score},
+                                               timing_s={"plan": 0.01}, plan_score=None))
+            break
+        hops.append(_fake_hop(k, cfg.planner.name, pos, nxt, noise, traj, outcome, score))
         pos = nxt
     final = float(np.linalg.norm(goal - pos[:2]))
     return MissionRecord.new(
@@ -84,17 +98,24 @@ def _last_outcome(status: str) -> str:
 
 
 def _fake_hop(k: int, planner: str, pos: np.ndarray, nxt: np.ndarray, noise: np.ndarray, traj: list[list[float]],
-              outcome: str, score: float) -> dict[str, Any]:
-    return {
-        "index": k, "planner_used": planner, "start_true": pos, "start_estimate": pos + 0.01 * noise[:3],
-        "target": nxt, "heading_deg": float(np.degrees(np.arctan2(*(nxt - pos)[1::-1]))),
-        "launch_angle_deg": 45.0, "speed_commanded": 1.5, "speed_actual": 1.5 + 0.05 * noise[3],
-        "touchdown_true": nxt, "rest_true": nxt, "rest_estimate": nxt + np.array([0.1 * noise[0], 0.1 * noise[1], 0.0]),
-        "outcome": outcome, "timing_s": {"plan": 0.01, "perceive": 0.02}, "trajectory": traj,
-        "plan": {"score": score}, "perception": {"n_points": 1000 + k},
-        "noise": {"speed_mps": float(noise[3]), "elevation_deg": float(noise[0]), "azimuth_deg": float(noise[1]),
-                  "position_m": 0.01 * noise[:3]},
-    }
+              outcome: str, score: float) -> FlownHopRecord:
+    heading = float(np.degrees(np.arctan2(*(nxt - pos)[1::-1])))
+    speed = 1.5 + 0.05 * noise[3]
+    return FlownHopRecord.build(
+        index=k, planner_used=planner, start_true=pos, start_estimate=pos + 0.01 * noise[:3], launch_estimate=pos,
+        target=nxt, heading_deg=heading, heading_actual_deg=heading, turn_error_deg=0.0, body_heading_deg=heading,
+        launch_azimuth_est_deg=heading, launch_angle_deg=45.0, launch_angle_planned_deg=45.0,
+        launch_angle_actual_deg=45.0, speed_planned=1.5, speed_commanded=1.5, speed_actual=speed, reachable=True,
+        launch_attempts=1, yaw_error_at_launch_deg=0.0,
+        ellipse=EllipseRecord.build(major_m=0.3, minor_m=0.2, scale=2.0, footprint_m=0.1, rest_shift_m=0.0,
+                                    rest_major_m=0.3, rest_minor_m=0.2),
+        noise=NoiseRecord.build(speed_mps=float(noise[3]), elevation_deg=float(noise[0]),
+                                azimuth_deg=float(noise[1]), position_m=0.01 * noise[:3]),
+        flight_time_s=1.0, n_bounces=0, rock_impact_speed_mps=None, resting_on_rock=False, touchdown_true=nxt,
+        rest_true=nxt, rest_estimate=nxt + np.array([0.1 * noise[0], 0.1 * noise[1], 0.0]), rest_slope_deg=2.0,
+        rest_tilt_deg=2.0, outcome=outcome, plan={"score": score}, perception={"n_points": 1000 + k},
+        timing_s={"plan": 0.01, "perceive": 0.02}, trajectory=traj, plan_score=None,
+    )
 
 
 def fake_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,

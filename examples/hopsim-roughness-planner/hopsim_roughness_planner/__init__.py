@@ -23,8 +23,6 @@ class RoughnessPlanner(ImagePlanner):
     """Flat = slope below α and height range below ``max_step_m`` (default 0.08 m) over ``window_m``
     (default 0.25 m)."""
 
-    criterion = "roughness"
-
     def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry, position: np.ndarray) -> FlatMask:
         slope_ok = normal_flat_mask(pyr, self.cfg).flat
         opts = self.cfg.options

@@ -17,8 +17,6 @@ from hopsim.status import NORMAL_PLANNER
 class NormalPlanner(ImagePlanner):
     """Landing-site selection on the vertical normal component (Sec. III)."""
 
-    criterion = NORMAL_PLANNER
-
     def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry,
                   position: np.ndarray) -> FlatMask:
         return normal_flat_mask(pyr, self.cfg)

@@ -17,8 +17,6 @@ from hopsim.status import PROTRUSION_PLANNER
 class ProtrusionPlanner(ImagePlanner):
     """Landing-site selection on the distance from one ground plane fitted within R of the rover."""
 
-    criterion = PROTRUSION_PLANNER
-
     def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry,
                   position: np.ndarray) -> FlatMask:
         return protrusion_flat_mask(cloud, pyr, geom, position, self.cfg)
