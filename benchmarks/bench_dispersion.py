@@ -35,7 +35,7 @@ def main() -> int:
         for p in CONFIDENCES:
             out = Path(args.out) / f"{label.replace(' ', '_')}-p{p:g}"
             cmd = [sys.executable, "-m", "hopsim.cli", "dispersion", scenario, "--hops", str(args.hops),
-                   *sets, "--set", f"planner.confidence={p}", "--out", str(out)]
+                   *sets, "--set", f"planner.ellipse.confidence={p}", "--out", str(out)]
             jobs.append((label, p, out, cmd))
 
     def run(job: tuple) -> None:

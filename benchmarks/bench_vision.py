@@ -23,7 +23,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 from hopsim.config import apply_overrides
 from hopsim.machine import machine_facts
-from hopsim.perception.config import PerceptionConfig, VisionConfig
+from hopsim.perception.config import DenseConfig, PerceptionConfig, VisionConfig
 from hopsim.perception.metrics import vision_metrics
 from hopsim.perception.vision import perceive_vision
 from hopsim.testing.vision_scenes import FlightSpec, make_terrain, render_flight
@@ -51,7 +51,7 @@ def main() -> None:
     ap.add_argument("--width", type=int, default=640)
     ap.add_argument("--height", type=int, default=480)
     ap.add_argument("--bounce-m", type=float, default=0.3, help="launch-estimate error of chained hops")
-    ap.add_argument("--dense-stride", type=int, default=VisionConfig().dense_stride)
+    ap.add_argument("--dense-stride", type=int, default=DenseConfig().stride)
     ap.add_argument("--out", type=Path, default=Path("runs/bench_vision"))
     ap.add_argument("--missions", nargs="*", help="scenario:seed items: benchmark real missions instead")
     ap.add_argument("--max-hops", type=int, default=10, help="hops per mission (--missions)")
@@ -71,7 +71,7 @@ def main() -> None:
     prefix = "perception.vision."
     sets = [item if item.startswith(prefix) else prefix + item for item in args.set]
     overrides = apply_overrides({}, sets).get("perception", {}).get("vision", {})
-    overrides.setdefault("dense_stride", args.dense_stride)
+    overrides.setdefault("dense", {}).setdefault("stride", args.dense_stride)
     cfg = PerceptionConfig(mode="vision", vision=VisionConfig(**overrides))
     g = 1.62
     rows = []

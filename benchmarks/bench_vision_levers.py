@@ -1,7 +1,7 @@
 """Speed levers of the vision pipeline, side by side on the same rendered flights (ratios and accuracy).
 
     .venv/bin/python benchmarks/bench_vision_levers.py --flights 4 --out runs/bench_vision_levers \
-        --lever base= --lever feat2048=sift_max_features=2048 --lever planes32=dense_planes=32
+        --lever base= --lever feat2048=sfm.sift_max_features=2048 --lever planes32=dense.planes=32
 
 Each synthetic flight (hopsim.testing.vision_scenes, exact truth, 640x480) is perceived once per lever,
 the lever order rotated from flight to flight so that a drifting machine load favours none. Times
@@ -33,17 +33,18 @@ STAGES = ("sfm", "dense_depth_maps", "dense_fusion", "dense_normals", "total")
 
 def _lever(spec: str) -> tuple[str, dict]:
     name, _, sets = spec.partition("=")
-    kv = {}
-    for item in filter(None, sets.split(",")):
+    kv: dict = {}
+    for item in filter(None, sets.split(",")):  # section.key=value (VisionConfig's sections)
         k, _, v = item.partition("=")
-        kv[k] = json.loads(v)
+        section, _, key = k.rpartition(".")
+        (kv.setdefault(section, {}) if section else kv)[key] = json.loads(v)
     return name, kv
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--flights", type=int, default=4)
-    ap.add_argument("--lever", action="append", default=[], help="NAME=key=value,key=value (VisionConfig fields)")
+    ap.add_argument("--lever", action="append", default=[], help="NAME=section.key=value,... (VisionConfig fields)")
     ap.add_argument("--out", type=Path, default=Path("runs/bench_vision_levers"))
     args = ap.parse_args()
     levers = [_lever(s) for s in (args.lever or ["base="])]

@@ -29,7 +29,7 @@ def _run(name: str, seed: int, max_hops: int, out: Path, icp: bool, extra: list[
     from hopsim.mission.loop import run_mission
 
     sets = [f"seed={seed}", f"max_hops={max_hops}", "perception.mode=vision", "camera.width=640",
-            "camera.height=480", f"perception.vision.icp_enabled={str(icp).lower()}", *extra]
+            "camera.height=480", f"perception.vision.icp.enabled={str(icp).lower()}", *extra]
     cfg = load_scenario(name, sets)
     return run_mission(cfg, out, save_artifacts=False, progress=lambda line: print("   ", line, flush=True))
 

@@ -11,7 +11,7 @@ terrain:
   # of <= 0.65 m with >= 3.5 m benches is what the 10 m from floor edge to crest holds: 1.3 m in all.
   # Landing areas: floor radius 5 m (level out to ~6.5 m: the 4 m bootstrap hop and its bounce land on
   # it), one 3.9 m bench, the crest plus the apron ((R/r)^3 decay, <= 3.5 deg) outside. Protrusion: 0.65 m
-  # steps are 6.5x protrusion_threshold_m and the staircase departs +-0.25 m from any plane, so its RANSAC
+  # steps are 6.5x planner.protrusion.threshold_m and the staircase departs +-0.25 m from any plane, so its RANSAC
   # plane holds one level. The gentle sector (120 +- 35 deg): risers 14 deg, a wall under alpha all the
   # way up, placed off the goal line: with it facing the goal (tuning, seed 0) protrusion's plane tilted
   # 10-12 deg onto the wall and climbed out too. Spring: <= 3.6 m/s (< 5.47 m/s top speed).

@@ -6,7 +6,7 @@ terrain:
   # Height: the rover plans only on what its last flight saw. A 45 deg hop of d peaks d^2/(4(d-h)) above
   # its launch (1.75 m for the 7 m d_max hop on level ground), so a top at 1.0 m is seen from >= 0.75 m
   # above it; much higher and no flight from the plain shows the top (every planner: no_safe_target).
-  # 1.0 m is 10x protrusion_threshold_m: from the plain, the RANSAC plane is the plain and the top an obstacle.
+  # 1.0 m is 10x planner.protrusion.threshold_m: from the plain, the RANSAC plane is the plain and the top an obstacle.
   # Spring: landing on top 6-7 m away needs 3.4-3.6 m/s (launch_speed, h = +1 m), under the 5.47 m/s top speed;
   # that parabola is >= 0.7 m above the top 1.5 m before it lands (flight clearance 0.1 m).
   # Flanks 35 deg (> alpha = 20 deg, ~30 deg after the 0.25 m smoothing), 1.4 m wide. Top: radius 5 m,

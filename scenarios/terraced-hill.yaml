@@ -7,7 +7,7 @@ terrain:
   # Landing: the 0.5-1 m cleared ellipse on both sides plus a 0.1-1 m bounce fits a 4.3 m bench.
   # Sight: a hop from mid-bench k to the far part of bench k+1 is 5-6.5 m with +0.5 m; it peaks
   # d^2/(4(d-h)) = 1.4-1.8 m above its launch, 0.4-0.8 m above bench k+2 (1.0 m up), so that bench's top
-  # is in the map when the rover lands on k+1. A riser of 0.5 m is 5x protrusion_threshold_m: a plane fitted
+  # is in the map when the rover lands on k+1. A riser of 0.5 m is 5x planner.protrusion.threshold_m: a plane fitted
   # on one bench marks the next as an obstacle. Spring: 5-7 m with +0.5 m needs 3.0-3.5 m/s (< 5.47 m/s).
   # Flight clearance: the parabola passes 1 m before its target >= 0.6 m above the bench (clearance 0.1 m).
   terraces: {first_riser_x_m: 5.5, riser_count: 4, riser_height_m: 0.5, riser_slope_deg: 35.0, bench_width_m: 4.3}

@@ -56,7 +56,7 @@ def test_mesa_goal(seed: int) -> None:
     p, alpha = cfg.terrain.mesa, cfg.planner.max_slope_deg
     assert_level_start(cfg, t)
     # high enough that a 0.1 m plane test rejects it, low enough to be seen from a d_max hop's apex
-    assert 5 * cfg.planner.protrusion_threshold_m <= p.height_m <= cfg.planner.d_max_m / 4
+    assert 5 * cfg.planner.protrusion.threshold_m <= p.height_m <= cfg.planner.d_max_m / 4
     goal = np.array([cfg.goal.x_m, cfg.goal.y_m])
     assert 15.0 <= np.hypot(*goal) <= 25.0
     # the top: level at height_m over the whole inscribed disc, which is several metres wide
@@ -84,7 +84,7 @@ def test_crater_exit(seed: int) -> None:
     assert_level_start(cfg, t)
     assert 20.0 <= 2 * p.rim_radius_m <= 30.0
     step, centres = crater_risers(cfg.terrain)
-    assert cfg.planner.protrusion_threshold_m * 3 < step <= 1.0
+    assert cfg.planner.protrusion.threshold_m * 3 < step <= 1.0
     steep_run = step / np.tan(np.radians(p.steep_slope_deg))
     gentle_run = step / np.tan(np.radians(p.gentle_slope_deg))
     # level floor around the start, wide enough for the blind bootstrap hop (and its bounce) to land on it
@@ -134,7 +134,7 @@ def test_terraced_hill(seed: int) -> None:
     p, alpha = cfg.terrain.terraces, cfg.planner.max_slope_deg
     assert_level_start(cfg, t)
     # risers: seen over from a hop's apex (<= 0.6 m), rejected by the 0.1 m plane test, several metres in all
-    assert 3 * cfg.planner.protrusion_threshold_m < p.riser_height_m <= 0.6
+    assert 3 * cfg.planner.protrusion.threshold_m < p.riser_height_m <= 0.6
     assert p.riser_count * p.riser_height_m >= 2.0
     assert p.bench_width_m >= 4.0  # ellipse (≤ 1 m semi-axis) both sides plus a bounce
     starts, run = terrace_risers(cfg.terrain)

@@ -150,7 +150,7 @@ def two_runs(tmp_path: Path) -> tuple[Path, Path]:
                                         (VP, "blind"): (seeds, {0})}, hops=5)
     on = _write_run(tmp_path / "on", {(VP, "normal"): (seeds, set(seeds) - {4}),
                                       (CF, "normal"): (seeds, set(range(8)))},
-                    hops=4, overrides=("planner.bounce_aware=true",))
+                    hops=4, overrides=("planner.ellipse.bounce_aware=true",))
     return off, on
 
 
@@ -183,7 +183,7 @@ def test_two_runs_writes_files_into_run_b(two_runs: tuple[Path, Path], capsys: p
     compare_runs(off, on)
     text = capsys.readouterr().out
     assert text.splitlines()[0].startswith(f"off: {off} (perception oracle; overrides none)")
-    assert "overrides planner.bounce_aware=true" in text.splitlines()[1]
+    assert "overrides planner.ellipse.bounce_aware=true" in text.splitlines()[1]
     assert "in off only, left out: valley-plateau/blind" in text
     assert "no same-seed partner" not in text  # every seed paired
     md = (on / "comparison_runs.md").read_text()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -11,6 +12,8 @@ from pydantic import BaseModel
 
 from hopsim.config import SCENARIO_DIR, ScenarioConfig, dump_scenario, load_scenario, scenario_from_dict
 from hopsim.errors import UserError
+from hopsim.perception.config import MOVED_VISION_KEYS
+from hopsim.planning.config import MOVED_PLANNER_KEYS
 
 SCENARIOS = sorted(p.stem for p in SCENARIO_DIR.glob("*.yaml"))
 
@@ -59,6 +62,25 @@ def test_bad_values_name_the_field(override: str, message: str) -> None:
     assert text.startswith("scenarios/valley-plateau.yaml: ") or "valley-plateau.yaml: " in text
     assert message in text
     assert "\n" not in text
+
+
+MOVED = [(f"perception.vision.{old}", f"perception.vision.{new}") for old, new in MOVED_VISION_KEYS.items()] + [
+    (f"planner.{old}", f"planner.{new}") for old, new in MOVED_PLANNER_KEYS.items()]
+
+
+@pytest.mark.parametrize(("old", "new"), MOVED, ids=[old for old, _ in MOVED])
+def test_a_flat_key_of_before_the_sections_names_its_new_key(old: str, new: str) -> None:
+    """Every key the vision and planner sections took in: its old spelling is a one-line error naming the
+    new one, and the new one is a real field that takes the default's value."""
+    default = load_scenario("valley-plateau")
+    value = default
+    for part in new.split("."):
+        value = getattr(value, part)
+    with pytest.raises(UserError) as exc:
+        load_scenario("valley-plateau", [f"{old}={json.dumps(value)}"])
+    msg = str(exc.value)
+    assert "\n" not in msg and msg.endswith(f"moved: use {new}"), msg
+    assert load_scenario("valley-plateau", [f"{new}={json.dumps(value)}"]) == default
 
 
 def test_override_sets_nested_field() -> None:

@@ -6,7 +6,7 @@ import cv2
 import numpy as np
 import pytest
 
-from hopsim.perception.config import PerceptionConfig, VisionConfig
+from hopsim.perception.config import DenseConfig, PerceptionConfig, VisionConfig
 from hopsim.perception.dense import reconstruct_dense, scaled_intrinsics, sweep_depth
 from hopsim.testing.vision_scenes import FlightSpec, make_terrain, render_flight
 
@@ -36,7 +36,7 @@ def test_sweep_matches_depth_buffer(flight) -> None:
         cfw[i],
         [cfw[j] for j in nb],
         (0.4, 20.0),
-        VisionConfig(dense_planes=48),
+        DenseConfig(planes=48),
     )
     truth = cv2.resize(frames.frames[i].depth, size, interpolation=cv2.INTER_NEAREST)
     both = (depth > 0) & (truth > 0) & (truth < 6)
@@ -48,7 +48,7 @@ def test_sweep_matches_depth_buffer(flight) -> None:
 
 def test_fused_cloud_lies_on_the_terrain(flight) -> None:
     terrain, frames = flight
-    cfg = PerceptionConfig(vision=VisionConfig(dense_width=160, tsdf_voxel_m=0.05))
+    cfg = PerceptionConfig(vision=VisionConfig(dense={"width": 160, "tsdf_voxel_m": 0.05}))
     truth_pts = []
     K_inv = np.linalg.inv(frames.intrinsics.matrix)
     for f in frames.frames:  # a stand-in for the sparse points: a few depth-buffer samples
@@ -176,7 +176,7 @@ def test_sweep_is_unbiased_on_a_plane(sweep: str) -> None:
     truth = views[2][1]
     v, u = np.nonzero(truth > 0)
     seen = (np.stack([u + 0.5, v + 0.5, np.ones(len(u))], 1) @ np.linalg.inv(_K).T) * truth[v, u, None]
-    vc = VisionConfig(dense_planes=64, dense_sweep=sweep, min_texture_std=0.0)
+    vc = DenseConfig(planes=64, sweep=sweep, min_texture_std=0.0)
     families = plane_families(vc, cams[2], seen[::50], (0.5, 15.0))
     assert len(families) == (2 if sweep == "both" else 1)
     src = (0, 1, 3, 4)
@@ -195,10 +195,10 @@ def test_ground_family_falls_back_when_the_camera_is_below_the_scene() -> None:
 
     cam = _cam_over_plane(0.0)
     above = np.tile([0.0, -3.0, 5.0], (50, 1))  # camera frame: y down, so -y is above the camera
-    fams = plane_families(VisionConfig(dense_sweep="ground"), cam, above, (0.5, 15.0))
+    fams = plane_families(DenseConfig(sweep="ground"), cam, above, (0.5, 15.0))
     assert len(fams) == 1 and np.allclose(fams[0].normal_cam, [0, 0, 1])
     below = np.tile([0.0, 1.0, 3.0], (50, 1))
-    (ground,) = plane_families(VisionConfig(dense_sweep="ground"), cam, below, (0.5, 15.0))
+    (ground,) = plane_families(DenseConfig(sweep="ground"), cam, below, (0.5, 15.0))
     np.testing.assert_allclose(ground.normal_cam, cam[:3, :3] @ [0, 0, -1])
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 
 from hopsim.perception.cloud import PointCloud
-from hopsim.perception.config import VisionConfig
+from hopsim.perception.config import IcpConfig
 from hopsim.perception.icp import coarse_xy, correct_position, overlap_center
 from hopsim.testing.vision_scenes import make_terrain
 
@@ -23,7 +23,7 @@ def test_recovers_offset_with_partial_overlap() -> None:
     prev = _cloud(terrain, -4.0, 4.0, 0.01, 0)  # previous hop: behind and around the landing point
     offset = np.array([0.25, -0.2, 0.05])  # the new launch estimate is off by this
     new = _cloud(terrain, 1.0, 9.0, 0.01, 1).translated(offset)  # overlap: x in [1, 4] only
-    res = correct_position(prev, new, np.array([2.5, 0.0]), VisionConfig())
+    res = correct_position(prev, new, np.array([2.5, 0.0]), IcpConfig())
     assert res.applied, res.reason
     np.testing.assert_allclose(res.translation, -offset, atol=0.02)
     assert res.rmse_m < 0.03
@@ -33,10 +33,10 @@ def test_bad_alignment_is_flagged_not_applied() -> None:
     terrain = make_terrain(seed=2)
     prev = _cloud(terrain, -4.0, 4.0, 0.01, 0)
     far = _cloud(make_terrain(seed=7), -4.0, 4.0, 0.2, 1)  # another place, very noisy
-    res = correct_position(prev, far, np.array([0.0, 0.0]), VisionConfig(icp_max_rmse_m=0.03))
+    res = correct_position(prev, far, np.array([0.0, 0.0]), IcpConfig(max_rmse_m=0.03))
     assert not res.applied
     assert np.all(res.translation == 0)
-    empty = correct_position(prev, PointCloud.empty(), None, VisionConfig())
+    empty = correct_position(prev, PointCloud.empty(), None, IcpConfig())
     assert not empty.applied and "too few" in empty.reason
 
 
@@ -60,10 +60,10 @@ def test_colour_alignment_recovers_offset_on_flat_ground() -> None:
     xy, peak = coarse_xy(prev, new, np.array([2.5, 0.0]), 3.0, 1.0)
     np.testing.assert_allclose(xy, -offset[:2], atol=0.02)
     assert peak > 0.5
-    res = correct_position(prev, new, np.array([2.5, 0.0]), VisionConfig())
+    res = correct_position(prev, new, np.array([2.5, 0.0]), IcpConfig())
     assert res.applied, res.reason
     np.testing.assert_allclose(res.translation, -offset, atol=0.02)
-    geometric = correct_position(prev, new, np.array([2.5, 0.0]), VisionConfig(icp_coarse_xy=False))
+    geometric = correct_position(prev, new, np.array([2.5, 0.0]), IcpConfig(coarse_xy=False))
     assert not geometric.applied or np.linalg.norm(geometric.translation[:2] + offset[:2]) > 0.2
 
 
@@ -71,7 +71,7 @@ def test_overlap_center_follows_the_shared_ground() -> None:
     # The new hop turned 90 deg: the fixed lead point lies outside the previous cloud.
     prev = _textured_flat(-4.0, 4.0, -2.0, 2.0, 0)
     new = _textured_flat(-2.0, 2.0, 0.0, 8.0, 1)
-    c = overlap_center(prev, new, np.array([0.0, 0.0, 0.3]), np.pi / 2, VisionConfig())
+    c = overlap_center(prev, new, np.array([0.0, 0.0, 0.3]), np.pi / 2, IcpConfig())
     assert abs(c[0]) < 0.3 and 0.5 < c[1] < 1.5  # the middle of x in [-2, 2], y in [0, 2]
 
 
@@ -85,7 +85,7 @@ def test_yaw_search_recovers_a_failed_turn() -> None:
     truth = _textured_flat(-3.0, 5.0, -3.0, 4.0, 1)
     offset = np.array([0.2, -0.15, 0.03])
     new = rotated_about(truth, np.deg2rad(60.0), pivot).translated(offset)
-    res = correct_position(prev, new, pivot[:2], VisionConfig(), pivot=pivot + offset)
+    res = correct_position(prev, new, pivot[:2], IcpConfig(), pivot=pivot + offset)
     assert res.applied, res.reason
     assert abs(np.degrees(res.yaw_rad) + 60.0) < 1.5
     fixed = rotated_about(new, res.yaw_rad, pivot + offset).translated(res.translation)

@@ -21,7 +21,7 @@ from hopsim.perception.checks import (
     liftoff_speed_error,
 )
 from hopsim.perception.cloud import PointCloud
-from hopsim.perception.config import PerceptionConfig, VisionConfig
+from hopsim.perception.config import ChecksConfig, IcpConfig, PerceptionConfig, VisionConfig
 from hopsim.perception.icp import correct_position
 from hopsim.perception.metrics import annulus_coverage
 from hopsim.perception.scale import ScaleResult
@@ -67,7 +67,7 @@ def test_launch_direction_check_measures_the_turn_between_fit_and_imu() -> None:
     expected = np.degrees(np.arccos(np.clip(turned @ v_lo / (v_lo @ v_lo), -1.0, 1.0)))  # < 5 deg: the launch is steep
     got = launch_dir_vs_imu_deg(_fit(np.eye(3), yaw5 @ v0), cams, imu, G)
     assert got == pytest.approx(expected, rel=1e-6)
-    assert got > VisionConfig().max_launch_dir_vs_imu_deg
+    assert got > ChecksConfig().max_launch_dir_vs_imu_deg
     assert np.isnan(launch_dir_vs_imu_deg(_fit(np.eye(3), v0), cams, FlightInertial(), G))
     # In the world frame the same turn shows, and so does a map turned as a whole, cameras with it
     # (which the per-camera comparison cannot see).
@@ -118,7 +118,7 @@ def _rough_cloud(shift: np.ndarray, rng: np.random.Generator) -> PointCloud:
 def test_icp_support_prefers_the_true_shift_over_dead_reckoning() -> None:
     rng = np.random.default_rng(1)
     prev = _rough_cloud(np.zeros(3), rng)
-    cfg = VisionConfig(icp_coarse_xy=False)
+    cfg = IcpConfig(coarse_xy=False)
     moved = correct_position(prev, _rough_cloud(np.array([0.12, -0.08, 0.03]), rng), np.zeros(2), cfg)
     assert moved.applied
     assert moved.support["cost_ratio"] < 0.5  # the correction explains the data far better than none
@@ -143,9 +143,11 @@ def flight():
     return spec, frames, p0
 
 
-def _perceive(flight, tmp: Path, inertial: FlightInertial, **vision):
+def _perceive(flight, tmp: Path, inertial: FlightInertial, *, retry_relaxed: bool, check_maps: bool = True):
     spec, frames, p0 = flight
-    cfg = PerceptionConfig(mode="vision", vision=VisionConfig(dense_width=160, sift_first_octave=-1, **vision))
+    vision = VisionConfig(dense={"width": 160}, sfm={"sift_first_octave": -1, "retry_relaxed": retry_relaxed},
+                          checks={"enabled": check_maps})
+    cfg = PerceptionConfig(mode="vision", vision=vision)
     return perceive_vision(dataclasses.replace(frames, inertial=inertial), p0, spec.heading_rad, cfg, G, tmp)
 
 

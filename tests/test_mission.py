@@ -119,7 +119,7 @@ def test_vision_mission_runs_the_real_loop(tmp_path: Path) -> None:
     perception or planning failure is an outcome, never a crash (a bug in the loop's vision branch
     once crashed every vision mission while all stage tests passed)."""
     cfg = load_scenario("flat-rocky", [*REDUCED, "perception.mode=vision", "max_hops=2",
-                                       "perception.vision.dense_width=160"])
+                                       "perception.vision.dense.width=160"])
     record = run_mission(cfg, tmp_path, save_artifacts=False)
     assert record["status"] in {"reached_goal", "max_hops", "perception_failed", "no_safe_target", "collision",
                                 "tipped", "unsafe_landing"}

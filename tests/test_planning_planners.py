@@ -136,7 +136,7 @@ def test_plan_context_from_scenario() -> None:
     assert ctx.footprint_radius_m == 0.0 and ctx.max_speed_mps == np.inf
     ctx = plan_context(cfg, footprint_radius_m=0.125, max_speed_mps=3.0)
     assert (ctx.footprint_radius_m, ctx.max_speed_mps) == (0.125, 3.0)
-    bare = ScenarioConfig.model_validate({"planner": {"add_footprint": False}})
+    bare = ScenarioConfig.model_validate({"planner": {"ellipse": {"add_footprint": False}}})
     assert plan_context(bare, footprint_radius_m=0.125).footprint_radius_m == 0.0
 
 

@@ -119,7 +119,7 @@ def _field(n: int, half: float, cfg: PlannerConfig, seed: int) -> tuple[EllipseF
 
 
 def _confidence_for_scale(k: float) -> float:
-    """planner.confidence whose ellipse scale (k = sqrt(-2 ln(1-p))) is k."""
+    """planner.ellipse.confidence whose ellipse scale (k = sqrt(-2 ln(1-p))) is k."""
     return float(-np.expm1(-0.5 * k * k))
 
 
@@ -128,7 +128,7 @@ def _confidence_for_scale(k: float) -> float:
                           (4, 0.001, 4.0, 7.0)])  # half = d_max: ellipses reach beyond the map's edge
 def test_safe_mask_identical_to_naive_reference(seed: int, unsafe_frac: float, sigma: float, half: float) -> None:
     n = 150
-    cfg = PlannerConfig(confidence=_confidence_for_scale(sigma), ellipse_orientations=24)
+    cfg = PlannerConfig(ellipse={"confidence": _confidence_for_scale(sigma), "orientations": 24})
     assert cfg.ellipse_scale == pytest.approx(sigma)
     ef, valid = _field(n, half, cfg, seed)
     rng = np.random.default_rng(100 + seed)
@@ -204,7 +204,7 @@ def test_ellipse_field_scales_the_major_axis_by_the_slope_factor() -> None:
     n, half = 101, 8.4
     polar = polar_grids(n, half)
     height = _plane_image(n, half, -0.2)  # ground falls away toward the goal
-    cfg, paper = PlannerConfig(), PlannerConfig(landing_slope=False)
+    cfg, paper = PlannerConfig(), PlannerConfig(ellipse={"landing_slope": False})
     ef = ellipse_field(height, np.ones((n, n), bool), polar, 2 * half / n, 0.0, cfg, CTX)
     ef0 = ellipse_field(height, np.ones((n, n), bool), polar, 2 * half / n, 0.0, paper, CTX)
     np.testing.assert_array_equal(ef.idx, ef0.idx)
@@ -349,7 +349,7 @@ def test_colour_pass_has_the_same_support_as_the_planning_pass() -> None:
 
 def test_naive_reference_with_rebuilt_ellipses_agrees() -> None:
     n, half = 70, 8.4
-    cfg = PlannerConfig(confidence=_confidence_for_scale(3.0), ellipse_orientations=12)
+    cfg = PlannerConfig(ellipse={"confidence": _confidence_for_scale(3.0), "orientations": 12})
     ef, valid = _field(n, half, cfg, 7)
     flat = valid & (np.random.default_rng(8).random((n, n)) > 0.01)
     np.testing.assert_array_equal(safe_mask_naive(flat, ef, cached_kernels=False), safe_mask(flat, ef).safe)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from hopsim.perception.config import VisionConfig
+from hopsim.perception.config import ScaleConfig
 from hopsim.perception.scale import fit_trajectory, predict_landing
 
 G = 1.62
@@ -46,7 +46,7 @@ def _flight(n: int = 17, spin_dps=(5.0, -8.0, 4.0), lever=(0.12, 0.0, 0.1), head
 
 def test_exact_parabola_with_lever_and_rotation() -> None:
     t, world, sfm, cog_from_cam, p0, v0, s_true = _flight()
-    fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
+    fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, ScaleConfig())
     assert fit.ok, fit.reason
     assert abs(fit.scale_m_per_unit / s_true - 1) < 1e-8
     np.testing.assert_allclose(fit.v0_world, v0, atol=1e-7)
@@ -58,13 +58,13 @@ def test_exact_parabola_with_lever_and_rotation() -> None:
 def test_heading_from_the_body_axis_not_the_tilted_velocity() -> None:
     # The launch axis is tilted 4 deg sideways: the velocity azimuth is off the body heading by that.
     t, world, sfm, cog_from_cam, p0, v0, _ = _flight(vel_heading=0.3 + np.deg2rad(4.0), spin_dps=(1.0, 2.0, 1.0))
-    body = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig(), heading_pose_sfm=sfm[0])
-    vel = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
+    body = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, ScaleConfig(), heading_pose_sfm=sfm[0])
+    vel = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, ScaleConfig())
     az = lambda v: np.degrees(np.arctan2(v[1], v[0]))  # noqa: E731
     assert abs(az(body.v0_world) - az(v0)) < 0.05  # only the spin over the first 0.02 s
     assert abs(az(vel.v0_world) - az(v0)) > 3.9  # the velocity reference carries the tilt into the yaw
     np.testing.assert_allclose(body.pose_to_world(sfm[-1])[:3, 3], world[-1][:3, 3], atol=0.01)
-    legacy = VisionConfig(heading_reference="velocity")
+    legacy = ScaleConfig(heading_reference="velocity")
     assert np.allclose(fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, legacy, sfm[0]).v0_world, vel.v0_world)
 
 
@@ -72,8 +72,8 @@ def test_ignoring_the_lever_biases_the_fit() -> None:
     t, _world, sfm, cog_from_cam, p0, _, s_true = _flight(lever=(0.4, 0.0, 0.3), spin_dps=(0, 40.0, 0))
     no_lever = cog_from_cam.copy()
     no_lever[:3, 3] = 0
-    good = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
-    bad = fit_trajectory(t, sfm, no_lever, G, 0.3, p0, VisionConfig())
+    good = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, ScaleConfig())
+    bad = fit_trajectory(t, sfm, no_lever, G, 0.3, p0, ScaleConfig())
     assert abs(good.scale_m_per_unit / s_true - 1) < 1e-8
     # Without the lever the CoG path is not a parabola: biased scale, or flagged as degenerate.
     assert not bad.ok or abs(bad.scale_m_per_unit / s_true - 1) > 1e-3
@@ -81,7 +81,7 @@ def test_ignoring_the_lever_biases_the_fit() -> None:
 
 def test_noisy_fit_tolerance() -> None:
     t, _world, sfm, cog_from_cam, p0, v0, s_true = _flight(noise=0.003)  # ~1 mm in metres
-    fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
+    fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, ScaleConfig())
     assert fit.ok
     assert abs(fit.scale_m_per_unit / s_true - 1) < 0.01
     g_world = fit.R_world_from_sfm @ fit.gravity_dir_sfm
@@ -93,18 +93,18 @@ def test_noisy_fit_tolerance() -> None:
 
 def test_degenerate_fits_are_detected() -> None:
     t, _world, sfm, cog_from_cam, p0, _, _ = _flight(n=4)
-    assert not fit_trajectory(t, sfm, cog_from_cam, G, 0.0, p0, VisionConfig()).ok
+    assert not fit_trajectory(t, sfm, cog_from_cam, G, 0.0, p0, ScaleConfig()).ok
     # A straight line at constant velocity: no curvature, no scale.
     t = np.arange(12) * 0.15
     line = np.tile(np.eye(4), (12, 1, 1))
     line[:, :3, 3] = np.outer(t, [1.0, 0.5, 0.2]) + 1e-4 * np.random.default_rng(1).standard_normal((12, 3))
-    res = fit_trajectory(t, line, np.eye(4), G, 0.0, np.zeros(3), VisionConfig())
+    res = fit_trajectory(t, line, np.eye(4), G, 0.0, np.zeros(3), ScaleConfig())
     assert not res.ok and "degenerate" in res.reason
 
 
 def test_landing_on_flat_ground() -> None:
     t, _world, sfm, cog_from_cam, p0, v0, _ = _flight()
-    fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, VisionConfig())
+    fit = fit_trajectory(t, sfm, cog_from_cam, G, 0.3, p0, ScaleConfig())
     ground = p0[2] - 0.25
     point, t_land, method = predict_landing(fit, lambda x, y: ground, t[-1], G, 0.15)
     assert method == "ground"
@@ -133,7 +133,7 @@ def test_a_frame_off_the_fitted_flight_is_dropped_and_the_fit_kept_exact() -> No
     v0 = v0 + np.array([0, 0, -G]) * 0.02
     frames = _frameset(t, cog_from_cam)
     poses = {fr.name: T for fr, T in zip(frames.frames, sfm, strict=True)}
-    vc = VisionConfig()
+    vc = ScaleConfig()
     fit, offsets, kept = fit_flight(frames, poses, p0, 0.3, vc, G)
     assert fit.ok and len(kept) == len(poses) and max(offsets.values()) < 1e-6
     np.testing.assert_allclose(fit.v0_world, v0, atol=1e-7)

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pycolmap
 
-from hopsim.perception.config import VisionConfig
+from hopsim.perception.config import SfmConfig
 from hopsim.perception.metrics import _umeyama
 from hopsim.perception.sfm import map_database
 
@@ -33,7 +33,7 @@ def _synthetic_db(tmp_path: Path, n_frames: int = 10) -> tuple[pycolmap.Reconstr
 def test_map_database_recovers_synthetic_poses(tmp_path: Path) -> None:
     truth, db_path = _synthetic_db(tmp_path)
     names = sorted(im.name for im in truth.images.values())
-    cfg = VisionConfig(deterministic=True, seed=0)
+    cfg = SfmConfig(deterministic=True, seed=0)
     res = map_database(db_path, tmp_path, names, cfg, tmp_path / "sparse")
     assert res.ok, res.reason
     assert res.num_registered == len(names)
@@ -57,7 +57,7 @@ def test_map_database_recovers_synthetic_poses(tmp_path: Path) -> None:
 def test_map_database_is_deterministic(tmp_path: Path) -> None:
     truth, db_path = _synthetic_db(tmp_path, n_frames=6)
     names = sorted(im.name for im in truth.images.values())
-    cfg = VisionConfig(deterministic=True, seed=3)
+    cfg = SfmConfig(deterministic=True, seed=3)
     a = map_database(db_path, tmp_path, names, cfg, tmp_path / "a")
     b = map_database(db_path, tmp_path, names, cfg, tmp_path / "b")
     assert a.ok and b.ok
@@ -79,7 +79,7 @@ def test_provided_init_pairs_are_tried_once_per_relaxation(tmp_path: Path, monke
         return real(db, images, out, options=options) if options.init_image_id1 == -1 else {}
 
     monkeypatch.setattr(pycolmap, "incremental_mapping", spy)
-    res = map_database(db_path, tmp_path, names, VisionConfig(deterministic=True, seed=0), tmp_path / "sparse")
+    res = map_database(db_path, tmp_path, names, SfmConfig(deterministic=True, seed=0), tmp_path / "sparse")
     assert res.ok and res.num_registered == len(names)
     provided = [trials for pair, trials in seen if pair != (-1, -1)]
     assert provided and all(t == 1 for t in provided)

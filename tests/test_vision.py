@@ -26,7 +26,7 @@ def flight():
 
 def test_end_to_end_reduced_flight(flight, tmp_path: Path) -> None:
     terrain, spec, frames, p0 = flight
-    cfg = PerceptionConfig(mode="vision", vision=VisionConfig(dense_width=160, sift_first_octave=-1))
+    cfg = PerceptionConfig(mode="vision", vision=VisionConfig(dense={"width": 160}, sfm={"sift_first_octave": -1}))
     res = perceive_vision(frames, p0, spec.heading_rad, cfg, G, tmp_path)
     assert res.status == "ok", res.reason
     assert (tmp_path / "cloud.ply").exists() and (tmp_path / "sparse" / "0" / "cameras.bin").exists()

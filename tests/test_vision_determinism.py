@@ -1,6 +1,6 @@
 """A vision mission flown twice from the same seed gives the same record (timings aside).
 
-Deterministic vision (``perception.vision.deterministic``: one SfM thread, fixed RANSAC and mapper
+Deterministic vision (``perception.vision.sfm.deterministic``: one SfM thread, fixed RANSAC and mapper
 seeds) is what lets the vision regression keep per-seed reference outcomes. Tolerance: every number
 equal to 1e-9 relative (the runs are bit-identical on one machine; the margin absorbs nothing but
 float printing), every string and status identical.
@@ -18,7 +18,7 @@ from hopsim.mission.loop import run_mission
 
 # 320x240 so SfM registers (at 160x120 the reduced hop fails SfM), two hops so ICP runs once.
 CONFIG = ["camera.width=320", "camera.height=240", "camera.frame_interval_s=0.2", "max_hops=2",
-          "planner.pyramid_levels=[50,100,200]", "perception.mode=vision", "perception.vision.dense_width=160"]
+          "planner.pyramid_levels=[50,100,200]", "perception.mode=vision", "perception.vision.dense.width=160"]
 VOLATILE = {"timing_s", "wall_s", "started_at", "finished_at", "created", "date", "host", "duration_s",
             "mission_wall_s", "wall_time_s"}
 

@@ -190,13 +190,13 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
         hops.append(_hop_entry(i, *flown, cfg.planner.ellipse_scale, mw.ctx.footprint_radius_m))
         if progress is not None and (len(hops) % 25 == 0):
             progress(f"{len(hops)} hops flown ({i + 1} tried)")
-    summary = summarise(hops, cfg.planner.confidence)
+    summary = summarise(hops, cfg.planner.ellipse.confidence)
     summary.update({"skipped": skipped, "scenario": cfg.name, "planner": cfg.planner.name, "seed": cfg.seed,
                     "wall_time_s": time.perf_counter() - t0})
     result = {"machine": machine_facts(), "summary": summary, "hops": hops}
     (out_dir / "dispersion.json").write_text(json.dumps(result, indent=1))
     try:
-        plot_dispersion(hops, cfg.planner.confidence, out_dir / "dispersion.png")
+        plot_dispersion(hops, cfg.planner.ellipse.confidence, out_dir / "dispersion.png")
     except Exception as exc:  # a figure must never cost the measurement
         (out_dir / "dispersion_plot_error.txt").write_text(f"{type(exc).__name__}: {exc}\n")
     return result

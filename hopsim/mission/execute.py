@@ -38,7 +38,7 @@ class MissionWorld:
 
 def mission_bounce_model(cfg: ScenarioConfig) -> BounceModel | None:
     """The simulator-measured bounce model when the planner is bounce-aware (cached), else None."""
-    if not cfg.planner.bounce_aware:
+    if not cfg.planner.ellipse.bounce_aware:
         return None
     from hopsim.sim.bounce import get_bounce_model
 

@@ -17,9 +17,10 @@ it was not fitted to:
 - ``reprojection_px``: COLMAP's mean reprojection error; good hop models have 0.25-0.35 px, warped
   ones 1.1-1.3 px (hopsim/perception/sfm.py).
 
-The limits live in ``VisionConfig`` (``max_gravity_vs_imu_deg``, ``max_launch_dir_vs_imu_deg`` for both
-launch-direction checks, ``max_liftoff_speed_error``, ``max_reprojection_px``); a failed check makes
-the pipeline retry with other SfM settings, then end the hop as ``perception_failed``.
+The limits live in ``ChecksConfig`` (perception.vision.checks: ``max_gravity_vs_imu_deg``,
+``max_launch_dir_vs_imu_deg`` for both launch-direction checks, ``max_liftoff_speed_error``,
+``max_reprojection_px``); a failed check makes the pipeline retry with other SfM settings, then end the
+hop as ``perception_failed``.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hopsim.numerics import dot, matmul, norm
-from hopsim.perception.config import VisionConfig
+from hopsim.perception.config import ChecksConfig
 from hopsim.perception.scale import ScaleResult
 from hopsim.render.frames import FlightInertial
 
@@ -112,7 +113,7 @@ def reconstruction_checks(
     mean_reprojection_px: float,
     inertial: FlightInertial | None,
     gravity_mps2: float,
-    cfg: VisionConfig,
+    cfg: ChecksConfig,
 ) -> list[MapCheck]:
     """All checks of one fitted reconstruction (the IMU checks only when the flight was sensed)."""
     checks = [MapCheck("reprojection_px", float(mean_reprojection_px), cfg.max_reprojection_px)]

@@ -18,7 +18,7 @@ import numpy as np
 
 from hopsim.numerics import inv3, matmul, rigid_inverse, transform_points
 from hopsim.perception.cloud import PointCloud
-from hopsim.perception.config import PerceptionConfig, VisionConfig
+from hopsim.perception.config import DenseConfig, PerceptionConfig
 from hopsim.perception.normals import estimate_normals, voxel_downsample
 from hopsim.render.frames import PinholeIntrinsics
 
@@ -77,7 +77,7 @@ def sweep_depth(
     ref_cam_from_world: np.ndarray,
     src_cam_from_world: list[np.ndarray],
     depth_range: tuple[float, float],
-    cfg: VisionConfig,
+    cfg: DenseConfig,
     families: list[PlaneFamily] | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Plane-sweep depth map of ``ref`` (grey float32). Returns (depth m, 0 = invalid; best score).
@@ -86,7 +86,7 @@ def sweep_depth(
     with several, each pixel keeps the family whose best plane scores highest.
     """
     if families is None:
-        families = [_fronto_family(depth_range, cfg.dense_planes)]
+        families = [_fronto_family(depth_range, cfg.planes)]
     h, w = ref.shape
     Kinv = inv3(K)
     rays = _pixel_rays(K, w, h)  # z = 1: depth = d / (n . ray)
@@ -151,7 +151,7 @@ def _sweep_family(
     ref_cam_from_world: np.ndarray,
     src_cam_from_world: list[np.ndarray],
     family: PlaneFamily,
-    cfg: VisionConfig,
+    cfg: DenseConfig,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Best plane offset per pixel (m, 0 = invalid) and its best-two-views ZNCC, for one plane family."""
     k = cfg.zncc_window
@@ -195,7 +195,7 @@ def consistency_filter(
     """Keep a pixel only if at least ``min_agree`` neighbouring depth maps see the same 3-D point.
 
     The neighbours of a map are the ``per_side`` nearest frames on each side among ``computed`` (the frames
-    a depth map was computed for; default all): with ``dense_stride`` > 1 the frames between carry none,
+    a depth map was computed for; default all): with ``stride`` > 1 the frames between carry none,
     so fixed offsets would find nothing to agree with.
     """
     h, w = depths[0].shape
@@ -235,7 +235,7 @@ def fuse_tsdf(
     colors: list[np.ndarray],
     K: np.ndarray,
     cam_from_world: list[np.ndarray],
-    cfg: VisionConfig,
+    cfg: DenseConfig,
     depth_max: float,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Integrate depth maps into a VoxelBlockGrid TSDF and extract surface points and colours."""
@@ -323,9 +323,9 @@ def cloud_with_normals(points: np.ndarray, colors: np.ndarray, voxel_m: float, r
 
 
 def plane_families(
-    vc: VisionConfig, cam_from_world: np.ndarray, seen_cam: np.ndarray, depth_range: tuple[float, float]
+    vc: DenseConfig, cam_from_world: np.ndarray, seen_cam: np.ndarray, depth_range: tuple[float, float]
 ) -> list[PlaneFamily]:
-    """The sweep's plane families for one reference camera (``vc.dense_sweep``).
+    """The sweep's plane families for one reference camera (``vc.sweep``).
 
     "fronto": planes at constant depth. "ground": horizontal planes (the world frame is gravity-aligned),
     at camera heights over the range the sparse points this camera sees give (robust percentiles, padded
@@ -333,19 +333,19 @@ def plane_families(
     its match is biased to a staircase, which reads flat ground as steep (README, slope agreement).
     """
     families = []
-    if vc.dense_sweep in ("fronto", "both"):
-        families.append(_fronto_family(depth_range, vc.dense_planes))
-    if vc.dense_sweep in ("ground", "both"):
+    if vc.sweep in ("fronto", "both"):
+        families.append(_fronto_family(depth_range, vc.planes))
+    if vc.sweep in ("ground", "both"):
         down_cam = matmul(cam_from_world[:3, :3], np.array([0.0, 0.0, -1.0]))
         heights = matmul(seen_cam, down_cam)  # camera height above each sparse point
         heights = heights[heights > 0]
         if len(heights) >= 10:
             lo = max(float(np.percentile(heights, 1)) * 0.7, 0.05)
             hi = max(float(np.percentile(heights, 99)) * 1.3, lo * 1.5)
-            inv_h = np.linspace(1.0 / lo, 1.0 / hi, vc.dense_planes)
+            inv_h = np.linspace(1.0 / lo, 1.0 / hi, vc.planes)
             families.append(PlaneFamily(down_cam, 1.0 / inv_h))
     if not families:  # "ground" with the camera below most of what it sees: fall back to depth planes
-        families.append(_fronto_family(depth_range, vc.dense_planes))
+        families.append(_fronto_family(depth_range, vc.planes))
     return families
 
 
@@ -358,19 +358,19 @@ def reconstruct_dense(
     cfg: PerceptionConfig,
 ) -> DenseResult:
     """Depth maps for the registered frames (time order), fused into a metric world cloud with normals."""
-    vc = cfg.vision
+    vc = cfg.vision.dense
     t0 = time.perf_counter()
     n = len(images)
     if n < 3:
         return DenseResult(False, f"dense: {n} registered frames, need >= 3")
-    di = scaled_intrinsics(intrinsics, min(vc.dense_width, intrinsics.width))
+    di = scaled_intrinsics(intrinsics, min(vc.width, intrinsics.width))
     K = di.matrix
     size = (di.width, di.height)
     rgb = [cv2.resize(im, size, interpolation=cv2.INTER_AREA).astype(np.float32) / 255.0 for im in images]
     grey = [cv2.cvtColor(c, cv2.COLOR_RGB2GRAY) for c in rgb]
     cfw = [rigid_inverse(T) for T in world_from_cam]
-    offsets = neighbour_offsets(vc.dense_baseline_step)
-    computed = [i for i in range(n) if i % vc.dense_stride == 0 or i == n - 1]  # frames that get a depth map
+    offsets = neighbour_offsets(vc.baseline_step)
+    computed = [i for i in range(n) if i % vc.stride == 0 or i == n - 1]  # frames that get a depth map
     depths: list[np.ndarray] = []
     for i in range(n):
         if i not in computed:

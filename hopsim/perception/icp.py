@@ -31,7 +31,7 @@ import numpy as np
 
 from hopsim.numerics import dot, gram, inv3, matmul, norm, solve, symmetric_eigh, transform_points
 from hopsim.perception.cloud import PointCloud
-from hopsim.perception.config import VisionConfig
+from hopsim.perception.config import IcpConfig
 
 
 @dataclass
@@ -56,21 +56,21 @@ def overlap_center(
     new_cloud: PointCloud,
     launch: np.ndarray,
     heading_rad: float,
-    cfg: VisionConfig,
+    cfg: IcpConfig,
     *,
     cell_m: float = 0.5,
     radius_m: float = 8.0,
 ) -> np.ndarray:
     """Where to align: the centroid of the ground both clouds hold, near the new launch point.
 
-    A fixed point ``icp_lead_m`` ahead along the new heading missed the previous cloud whenever the
+    A fixed point ``lead_m`` ahead along the new heading missed the previous cloud whenever the
     heading turned by more than the camera's half field of view (the previous hop saw the ground
     ahead of *its* heading). The cells both clouds cover, within ``radius_m`` of the launch point (the
     new cloud is most accurate there, the old one covers it on its descent), are the overlap.
     Falls back to the fixed lead point when they share fewer than 8 cells.
     """
     launch = np.asarray(launch, float)[:2]
-    lead = launch + cfg.icp_lead_m * np.array([np.cos(heading_rad), np.sin(heading_rad)])
+    lead = launch + cfg.lead_m * np.array([np.cos(heading_rad), np.sin(heading_rad)])
 
     def cells(pc: PointCloud) -> set[tuple[int, int]]:
         near = np.linalg.norm(pc.points[:, :2] - launch, axis=1) <= radius_m
@@ -169,7 +169,7 @@ def yaw_matrix(yaw_rad: float) -> np.ndarray:
 
 
 def _yaw_search(
-    prev_cloud: PointCloud, new_cloud: PointCloud, pivot: np.ndarray, cfg: VisionConfig
+    prev_cloud: PointCloud, new_cloud: PointCloud, pivot: np.ndarray, cfg: IcpConfig
 ) -> tuple[float, np.ndarray, float]:
     """Best (yaw, xy, NCC peak) of the colour alignment over all yaws about ``pivot`` (the launch point).
 
@@ -178,14 +178,14 @@ def _yaw_search(
     A coarse sweep, then a 1 deg refinement around the best; ~60 orthophoto correlations (~5-10 s),
     so it runs only when the alignment at the commanded yaw fails.
     """
-    half = cfg.icp_section_m
+    half = cfg.section_m
 
     def score(yaw_deg: float) -> tuple[float, np.ndarray]:
         xy, peak = coarse_xy(prev_cloud, rotated_about(new_cloud, np.deg2rad(yaw_deg), pivot), pivot, half,
-                             cfg.icp_max_correction_m)
+                             cfg.max_correction_m)
         return peak, xy
 
-    step = cfg.icp_yaw_step_deg
+    step = cfg.yaw_step_deg
     results = {float(y): score(float(y)) for y in np.arange(-180.0, 180.0, step)}
     best = max(results, key=lambda y: results[y][0])
     for y in np.arange(best - step + 1.0, best + step, 1.0):
@@ -199,7 +199,7 @@ def correct_position(
     prev_cloud: PointCloud,
     new_cloud: PointCloud,
     center_xy: np.ndarray | None = None,
-    cfg: VisionConfig | None = None,
+    cfg: IcpConfig | None = None,
     *,
     rounds: int = 4,
     iterations: int = 10,
@@ -213,7 +213,7 @@ def correct_position(
     yaw is searched too; the result then holds ``yaw_rad``: turn the new cloud by it about ``pivot``
     first, then translate. Steps: colour start, ICP rounds, verdict (fitness, RMSE, size, support).
     """
-    cfg = cfg or VisionConfig()
+    cfg = cfg or IcpConfig()
     zero = np.zeros(3)
     if len(prev_cloud) < 50 or len(new_cloud) < 50:
         return IcpResult(False, "too few points to align", zero, 0.0, float("nan"), 0, 0)
@@ -247,22 +247,22 @@ class _Start:
     yaw: float = 0.0
 
 
-def _colour_start(prev_cloud: PointCloud, new_cloud: PointCloud, center_xy: np.ndarray, cfg: VisionConfig,
+def _colour_start(prev_cloud: PointCloud, new_cloud: PointCloud, center_xy: np.ndarray, cfg: IcpConfig,
                   pivot: np.ndarray | None) -> _Start:
     from scipy.spatial import cKDTree
 
     start = _Start(new_cloud, center_xy, np.zeros(3), np.zeros(3))
-    if not cfg.icp_coarse_xy:
+    if not cfg.coarse_xy:
         return start
-    xy, start.coarse_peak = coarse_xy(prev_cloud, new_cloud, center_xy, cfg.icp_section_m, cfg.icp_max_correction_m)
-    if pivot is not None and cfg.icp_yaw_search and start.coarse_peak < cfg.icp_yaw_search_below_ncc:
+    xy, start.coarse_peak = coarse_xy(prev_cloud, new_cloud, center_xy, cfg.section_m, cfg.max_correction_m)
+    if pivot is not None and cfg.yaw_search and start.coarse_peak < cfg.yaw_search_below_ncc:
         y_best, xy_best, peak_best = _yaw_search(prev_cloud, new_cloud, np.asarray(pivot, float), cfg)
         # Only a clearly better match turns the cloud (the NCC of a wrong yaw is ~0.1-0.25).
-        if peak_best >= cfg.icp_yaw_search_below_ncc and peak_best > start.coarse_peak + 0.2:
+        if peak_best >= cfg.yaw_search_below_ncc and peak_best > start.coarse_peak + 0.2:
             start.yaw, xy, start.coarse_peak = y_best, xy_best, peak_best
             start.new_cloud = rotated_about(new_cloud, start.yaw, np.asarray(pivot, float))
             start.center_xy = np.asarray(pivot, float)[:2]
-    if start.coarse_peak >= cfg.icp_coarse_min_ncc:
+    if start.coarse_peak >= cfg.coarse_min_ncc:
         # Height offset at that shift: median vertical gap between horizontally coincident points.
         new = start.new_cloud
         d2, i2 = cKDTree(prev_cloud.points[:, :2]).query(new.points[:, :2] + xy, distance_upper_bound=0.1)
@@ -270,7 +270,7 @@ def _colour_start(prev_cloud: PointCloud, new_cloud: PointCloud, center_xy: np.n
         if hit.sum() >= 50:
             dz = float(np.median(prev_cloud.points[i2[hit], 2] - new.points[hit, 2]))
             start.t = np.array([xy[0], xy[1], dz])
-            start.prior[:2] = cfg.icp_xy_prior
+            start.prior[:2] = cfg.xy_prior
     return start
 
 
@@ -291,14 +291,14 @@ class _Fit:
     P: np.ndarray | None = None
 
 
-def _icp_rounds(prev_cloud: PointCloud, start: _Start, cfg: VisionConfig, rounds: int, iterations: int) -> _Fit:
+def _icp_rounds(prev_cloud: PointCloud, start: _Start, cfg: IcpConfig, rounds: int, iterations: int) -> _Fit:
     """Translation-only point-to-plane ICP on a section that grows while the distance shrinks."""
     from scipy.spatial import cKDTree
 
     new_cloud, center_xy, prior = start.new_cloud, start.center_xy, start.prior
-    fit = _Fit(start.t.copy(), dist=cfg.icp_max_dist_m)
+    fit = _Fit(start.t.copy(), dist=cfg.max_dist_m)
     t_prior = start.t.copy()
-    half = cfg.icp_section_m
+    half = cfg.section_m
     keep_new = np.ones(len(new_cloud), bool)
     for r in range(rounds):
         # The section: a square around the overlap centre, growing each round.
@@ -340,22 +340,22 @@ def _icp_rounds(prev_cloud: PointCloud, start: _Start, cfg: VisionConfig, rounds
         # Eliminate the non-overlapping part: new points with no old point within the current distance.
         keep_new[np.nonzero(sect_new)[0][~ok]] = False
         if r < rounds - 1:
-            fit.dist = max(fit.dist * 0.5, cfg.icp_min_dist_m)
-            half *= cfg.icp_section_growth
+            fit.dist = max(fit.dist * 0.5, cfg.min_dist_m)
+            half *= cfg.section_growth
     return fit
 
 
-def _verdict(fit: _Fit, support: dict[str, float], cfg: VisionConfig) -> str:
+def _verdict(fit: _Fit, support: dict[str, float], cfg: IcpConfig) -> str:
     """Why the alignment is rejected ('' = applied): poor overlap or fit, too large, or not better
     supported than dead reckoning."""
-    if fit.fitness < cfg.icp_min_fitness:
-        return f"fitness {fit.fitness:.2f} < {cfg.icp_min_fitness}"
-    if fit.rmse > cfg.icp_max_rmse_m:
-        return f"rmse {fit.rmse:.3f} m > {cfg.icp_max_rmse_m}"
-    if norm(fit.t) > cfg.icp_max_correction_m:
-        return f"correction {norm(fit.t):.2f} m > {cfg.icp_max_correction_m}"
-    if support["cost_ratio"] > cfg.icp_max_cost_ratio:
-        return f"no better than dead reckoning (cost ratio {support['cost_ratio']:.2f} > {cfg.icp_max_cost_ratio})"
+    if fit.fitness < cfg.min_fitness:
+        return f"fitness {fit.fitness:.2f} < {cfg.min_fitness}"
+    if fit.rmse > cfg.max_rmse_m:
+        return f"rmse {fit.rmse:.3f} m > {cfg.max_rmse_m}"
+    if norm(fit.t) > cfg.max_correction_m:
+        return f"correction {norm(fit.t):.2f} m > {cfg.max_correction_m}"
+    if support["cost_ratio"] > cfg.max_cost_ratio:
+        return f"no better than dead reckoning (cost ratio {support['cost_ratio']:.2f} > {cfg.max_cost_ratio})"
     return ""
 
 

@@ -16,7 +16,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from hopsim.numerics import dot, gram, inv3, lstsq, matmul, norm, transform_points
-from hopsim.perception.config import VisionConfig
+from hopsim.perception.config import ScaleConfig
 
 
 @dataclass
@@ -78,7 +78,7 @@ def fit_trajectory(
     gravity_mps2: float,
     heading_rad: float,
     launch_estimate: np.ndarray,
-    cfg: VisionConfig,
+    cfg: ScaleConfig,
     heading_pose_sfm: np.ndarray | None = None,
 ) -> ScaleResult:
     """Fit the CoG parabola to the registered camera poses (``world_from_cam_sfm``: (N, 4, 4)).
@@ -113,7 +113,7 @@ def fit_trajectory(
 
 
 def _constrained_fit(A: np.ndarray, C: np.ndarray, w: np.ndarray, gravity_mps2: float, extent: float,
-                     cfg: VisionConfig) -> tuple[np.ndarray, float, float, float] | ScaleResult:
+                     cfg: ScaleConfig) -> tuple[np.ndarray, float, float, float] | ScaleResult:
     """The 9-parameter parabola fit with the lever arm scaled by the curvature: (coef (3, 3), scale m per
     SfM unit, curvature SNR, rms residual in SfM units), or the failed result saying why."""
     n = len(A)
@@ -159,7 +159,7 @@ def _constrained_fit(A: np.ndarray, C: np.ndarray, w: np.ndarray, gravity_mps2: 
 
 def _oriented(coef: np.ndarray, s: float, snr: float, rms: float, R_bc: np.ndarray,
               heading_pose_sfm: np.ndarray | None, heading_rad: float, launch_estimate: np.ndarray,
-              cfg: VisionConfig) -> ScaleResult:
+              cfg: ScaleConfig) -> ScaleResult:
     """The fitted flight turned into the world: gravity to -z, the heading reference to ``heading_rad``."""
     a, b, c = coef
     g_dir = c / norm(c)

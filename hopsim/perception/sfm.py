@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-from hopsim.perception.config import VisionConfig
+from hopsim.perception.config import SfmConfig
 from hopsim.render.frames import PinholeIntrinsics
 
 
@@ -38,7 +38,7 @@ class SfmResult:
         return len(self.world_from_cam)
 
 
-def _options(cfg: VisionConfig, relaxed: bool):  # -> tuple of pycolmap options
+def _options(cfg: SfmConfig, relaxed: bool):  # -> tuple of pycolmap options
     import pycolmap
 
     threads = 1 if cfg.deterministic else cfg.num_threads
@@ -128,7 +128,7 @@ def run_sfm(
     image_dir: Path,
     names: list[str],
     intrinsics: PinholeIntrinsics,
-    cfg: VisionConfig,
+    cfg: SfmConfig,
     work_dir: Path,
     *,
     relaxed: bool = False,
@@ -173,7 +173,7 @@ def run_sfm(
 
 
 def map_database(
-    db_path: Path, image_dir: Path, names: list[str], cfg: VisionConfig, sparse_dir: Path, *, relaxed: bool = False
+    db_path: Path, image_dir: Path, names: list[str], cfg: SfmConfig, sparse_dir: Path, *, relaxed: bool = False
 ) -> SfmResult:
     """Incremental mapping of a matched COLMAP database; the model is written to ``sparse_dir/0``."""
     import pycolmap

@@ -23,7 +23,7 @@ from scipy.spatial import cKDTree
 from hopsim.numerics import matmul, norm, rigid_inverse
 from hopsim.perception.checks import failed_checks_reason, reconstruction_checks
 from hopsim.perception.cloud import PointCloud
-from hopsim.perception.config import PerceptionConfig, VisionConfig
+from hopsim.perception.config import PerceptionConfig, ScaleConfig
 from hopsim.perception.dense import reconstruct_dense
 from hopsim.perception.icp import IcpResult, correct_position, overlap_center, rotated_about, yaw_matrix
 from hopsim.perception.scale import ScaleResult, fit_trajectory, predict_landing
@@ -75,17 +75,18 @@ def _sfm_and_fit(
     vc = cfg.vision
     if remap_only:
         t0 = time.perf_counter()
-        sfm = map_database(work_dir / "database.db", work_dir / "images", names, vc, work_dir / "sparse", relaxed=True)
+        sfm = map_database(work_dir / "database.db", work_dir / "images", names, vc.sfm, work_dir / "sparse",
+                           relaxed=True)
         sfm.seconds = time.perf_counter() - t0
     else:
-        sfm = run_sfm(work_dir / "images", names, frames.intrinsics, vc, work_dir, relaxed=relaxed)
+        sfm = run_sfm(work_dir / "images", names, frames.intrinsics, vc.sfm, work_dir, relaxed=relaxed)
     if not sfm.ok:
         return sfm, None, sfm.reason, 0.0, {}
-    need = max(vc.min_registered, int(np.ceil(vc.min_registered_fraction * len(names))))
+    need = max(vc.sfm.min_registered, int(np.ceil(vc.sfm.min_registered_fraction * len(names))))
     if sfm.num_registered < need:
         return sfm, None, f"only {sfm.num_registered}/{len(names)} images registered (need {need})", 0.0, {}
     t0 = time.perf_counter()
-    fit, offsets, kept = fit_flight(frames, sfm.world_from_cam, launch, heading_rad, vc, gravity)
+    fit, offsets, kept = fit_flight(frames, sfm.world_from_cam, launch, heading_rad, vc.scale, gravity)
     if len(kept) < sfm.num_registered:  # the frames off the flight are treated as unregistered
         sfm = replace(sfm, world_from_cam=kept)
         if sfm.num_registered < need:
@@ -93,15 +94,16 @@ def _sfm_and_fit(
                     time.perf_counter() - t0, {})
     if not fit.ok:
         return sfm, fit, fit.reason, time.perf_counter() - t0, {}
-    checks = reconstruction_checks(fit, sfm.world_from_cam, sfm.mean_reproj_error_px, frames.inertial, gravity, vc)
-    reason = failed_checks_reason(checks) if vc.check_maps else ""
+    checks = reconstruction_checks(fit, sfm.world_from_cam, sfm.mean_reproj_error_px, frames.inertial, gravity,
+                                   vc.checks)
+    reason = failed_checks_reason(checks) if vc.checks.enabled else ""
     values = {f"check_{c.name}": c.value for c in checks}
     values.update(frame_offset_max_m=max(offsets.values()), frames_off_flight=len(offsets) - len(kept))
     return sfm, fit, reason, time.perf_counter() - t0, values
 
 
 def fit_flight(frames: FrameSet, world_from_cam: dict[str, np.ndarray], launch: np.ndarray, heading_rad: float,
-               vc: VisionConfig, gravity: float) -> tuple[ScaleResult, dict[str, float], dict[str, np.ndarray]]:
+               vc: ScaleConfig, gravity: float) -> tuple[ScaleResult, dict[str, float], dict[str, np.ndarray]]:
     """The parabola fit, without the registered frames that lie off the fitted flight.
 
     Returns the fit, each registered frame's offset from the first fit (m) and the SfM poses kept: those
@@ -118,7 +120,7 @@ def fit_flight(frames: FrameSet, world_from_cam: dict[str, np.ndarray], launch: 
 
 
 def _fit_ballistic(frames: FrameSet, world_from_cam: dict[str, np.ndarray], launch: np.ndarray, heading_rad: float,
-                   vc: VisionConfig, gravity: float) -> ScaleResult:
+                   vc: ScaleConfig, gravity: float) -> ScaleResult:
     """The parabola fit on the registered frames of the ballistic phase."""
     # Frames during the spring push (t ~ 0) are not ballistic: on the mission renderer's frames, keeping
     # the t = 0 frame gave a 0.5 % scale error from the true poses alone (2.2 % end to end).
@@ -168,7 +170,7 @@ def _reconstruct(hop: _Hop, names: list[str]) -> tuple[SfmResult, ScaleResult | 
     """SfM + fit + checks, with the retry ladder: the same matches remapped with relaxed thresholds
     (a few seconds), then fully relaxed SfM (upsampled SIFT, 2x features and overlap: ~4x SfM)."""
     vc = hop.cfg.vision
-    tries = [("first", False, False)] + ([("remap", True, True), ("full", True, False)] if vc.retry_relaxed else [])
+    tries = [("first", False, False)] + ([("remap", True, True), ("full", True, False)] if vc.sfm.retry_relaxed else [])
     hop.timing["sfm"] = hop.timing["scale"] = 0.0
     hop.metrics["retried"] = False
     for k, (label, relaxed, remap_only) in enumerate(tries):
@@ -194,8 +196,8 @@ def _align_to_previous(hop: _Hop, prev_cloud: PointCloud, cloud: PointCloud, lan
     vc = hop.cfg.vision
     t0 = time.perf_counter()
     # Both hops see the ground around the new launch point (the old one on its descent): align there.
-    center = overlap_center(prev_cloud, cloud, hop.launch, hop.heading_rad, vc)
-    icp = correct_position(prev_cloud, cloud, center, vc, pivot=hop.launch)
+    center = overlap_center(prev_cloud, cloud, hop.launch, hop.heading_rad, vc.icp)
+    icp = correct_position(prev_cloud, cloud, center, vc.icp, pivot=hop.launch)
     hop.timing["icp"] = time.perf_counter() - t0
     hop.metrics.update(
         icp_applied=icp.applied, icp_reason=icp.reason, icp_fitness=icp.fitness, icp_rmse_m=icp.rmse_m,
@@ -258,7 +260,7 @@ def perceive_vision(
 
     names = _write_images(frames, hop.work_dir / "images")
     hop.metrics["num_images"] = len(names)
-    if len(names) < vc.min_registered:
+    if len(names) < vc.sfm.min_registered:
         return failed(f"only {len(names)} frames")
     sfm, fit, reason = _reconstruct(hop, names)
     if reason or fit is None:
@@ -287,7 +289,7 @@ def _anchored(hop: _Hop, prev_cloud: PointCloud | None, cloud: PointCloud, landi
               poses_w: list[np.ndarray], fit: ScaleResult, t_start: float) -> PerceptionResult:
     """ICP against the previous map (when there is one), the outputs written, the result."""
     landing_before_icp, correction, icp = landing.copy(), np.zeros(3), None
-    if prev_cloud is not None and hop.cfg.vision.icp_enabled and len(prev_cloud):
+    if prev_cloud is not None and hop.cfg.vision.icp.enabled and len(prev_cloud):
         cloud, landing, poses_w, correction, icp = _align_to_previous(hop, prev_cloud, cloud, landing, poses_w)
     _write_outputs(hop, cloud, reg, poses_w, fit, correction)
     hop.metrics["num_points"] = len(cloud)

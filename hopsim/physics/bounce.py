@@ -8,7 +8,7 @@ slope), the rest-minus-touchdown displacement along the incoming horizontal dire
 spread) and across it (spread). The spread pools every approach direction relative to the fall
 line, since the map gives the slope's magnitude (n_v) but the planner treats its direction as unknown.
 
-With ``planner.bounce_aware`` the region the planner keeps clear covers both the touchdown ellipse
+With ``planner.ellipse.bounce_aware`` the region the planner keeps clear covers both the touchdown ellipse
 and the predicted rest region: along range |μ| + k·√(σ_major² + σ_b,along²), across range
 k·√(σ_minor² + σ_b,across²), plus the footprint (a centred kernel, so it also holds the bounce path).
 """

@@ -37,7 +37,7 @@ class PlanContext:
     ground_offset_m: float = 0.0
     footprint_radius_m: float = 0.0  # the rover's shell radius (from the model), added to the ellipse
     max_speed_mps: float = float("inf")  # the spring's top launch speed (calibration)
-    bounce: BounceModel | None = None  # rest-minus-touchdown model (hopsim.sim.bounce); used when bounce_aware
+    bounce: BounceModel | None = None  # rest-minus-touchdown model; used when planner.ellipse.bounce_aware
 
 
 @dataclass
@@ -51,7 +51,7 @@ class PlanResult:
     launch_angle_rad: float = 0.0  # elevation of the launch (attitude-aware: not Θ on tilted ground)
     ellipse_major_m: float = 0.0  # 1-σ along-range axis of the touchdown distribution (Eq. 2), m
     ellipse_minor_m: float = 0.0  # 1-σ cross-range axis (Eq. 3), m
-    ellipse_scale: float = 1.0  # k: the cleared ellipse is k·σ + footprint (k from planner.confidence)
+    ellipse_scale: float = 1.0  # k: the cleared ellipse is k·σ + footprint (k from planner.ellipse.confidence)
     # predicted rest distribution (bounce-aware): centre moved by rest_shift_m along range, 1-σ axes
     rest_shift_m: float = 0.0
     rest_major_m: float = 0.0
@@ -113,7 +113,7 @@ def plan_context(cfg: ScenarioConfig, *, footprint_radius_m: float = 0.0,
         sigma_azimuth_rad=float(np.sqrt(launch**2 + imu**2 + turn**2)),
         sigma_speed_mps=float(n.launch_speed_mps),
         sigma_position_m=float(n.position_m),
-        footprint_radius_m=float(footprint_radius_m) if cfg.planner.add_footprint else 0.0,
+        footprint_radius_m=float(footprint_radius_m) if cfg.planner.ellipse.add_footprint else 0.0,
         max_speed_mps=float(max_speed_mps),
         bounce=bounce,
     )

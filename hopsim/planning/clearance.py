@@ -3,8 +3,8 @@
 The paper checks only the landing site. On rugged ground a crater rim, a bench edge or a rock on the
 way meets the parabola first: the rover then comes down metres short of its target, outside the
 ellipse the planner kept clear (measured on ``crater-field``: 6 of 200 planned hops, 2–7 m short).
-A target is kept only if the CoG's parabola stays ``planner.flight_clearance_m`` above the map's
-highest point within ``planner.flight_corridor_m`` of the path, sampled every ≤ 2·corridor along it.
+A target is kept only if the CoG's parabola stays ``planner.flight_path.clearance_m`` above the map's
+highest point within ``planner.flight_path.corridor_m`` of the path, sampled every ≤ 2·corridor along it.
 
 Where the check starts and stops: the first ``corridor`` + 0.1 m is the rover's own launch site, and
 the last stretch before the target (the cleared ellipse's along-range semi-axis) is the landing
@@ -48,11 +48,11 @@ def flight_clearance(height: np.ndarray, valid: np.ndarray, ef: EllipseField, px
     sel = np.arange(ef.idx.size) if check is None else np.flatnonzero(check.ravel()[ef.idx])
     if sel.size == 0:
         return FlightClearance(clear.reshape(n, n), 0, 0)
-    corridor_px = max(int(np.ceil(cfg.flight_corridor_m / px_m)), 1)
+    corridor_px = max(int(np.ceil(cfg.flight_path.corridor_m / px_m)), 1)
     ground = np.where(valid, height, -np.inf).astype(np.float32)
     # the highest ground within the corridor's radius of each point (a square: conservative)
     ground_max = cv2.dilate(ground, np.ones((2 * corridor_px + 1, 2 * corridor_px + 1), np.uint8))
-    n_samples = max(int(np.ceil(cfg.d_max_m / (2 * cfg.flight_corridor_m))), 2)
+    n_samples = max(int(np.ceil(cfg.d_max_m / (2 * cfg.flight_path.corridor_m))), 2)
     frac = np.linspace(0.0, 1.0, n_samples)
     n_blocked = 0
     # In chunks of candidates: the (K, S) temporaries stay in cache (x2 faster than one pass at 10^5 K).
@@ -70,7 +70,7 @@ def _blocked(idx: np.ndarray, ef: EllipseField, sel: np.ndarray, ground_max: np.
     d, v, th = ef.d_m[sel], ef.speed_mps[sel], ef.theta_rad[sel]
     # end of the checked stretch: the cleared ellipse's along-range extent before the target
     landing_px = ef.a_q[sel] * ef.axis_step_px
-    x0 = cfg.flight_corridor_m + LAUNCH_SITE_EXTRA_M
+    x0 = cfg.flight_path.corridor_m + LAUNCH_SITE_EXTRA_M
     x1 = d - landing_px * px_m
     x = x0 + np.maximum(x1 - x0, 0.0)[:, None] * frac[None, :]  # (K, S) m along the path
     z = z_cog_launch + x * np.tan(th)[:, None] - gravity_mps2 * x**2 / (2 * (v * np.cos(th))[:, None] ** 2)
@@ -79,5 +79,5 @@ def _blocked(idx: np.ndarray, ef: EllipseField, sel: np.ndarray, ground_max: np.
     t = x / d[:, None]  # the path is the straight image line from the centre to the pixel centre
     rr = np.clip((half + t * (rows[:, None] + 0.5 - half)).astype(np.int64), 0, n - 1)
     cc = np.clip((half + t * (cols[:, None] + 0.5 - half)).astype(np.int64), 0, n - 1)
-    below = z - cfg.flight_clearance_m < ground_max[rr, cc]
+    below = z - cfg.flight_path.clearance_m < ground_max[rr, cc]
     return (below & (x1 > x0)[:, None]).any(axis=1)

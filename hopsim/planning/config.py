@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from pydantic import model_validator
 
@@ -22,6 +24,85 @@ def ellipse_scale(confidence: float) -> float:
     return float(np.sqrt(-2.0 * np.log1p(-confidence)))
 
 
+class EllipseConfig(Section):
+    """The landing error ellipse each pixel must keep clear (Sec. III-B; hopsim/planning/ellipse.py)."""
+
+    confidence: float = param(
+        0.9, unit="probability", gt=0, lt=1,
+        doc="probability mass of the 2-D Gaussian touchdown distribution the cleared ellipse holds; its "
+            "semi-axes are k·Eqs. (2)-(3) with k² the chi-square quantile for 2 dof, k = sqrt(-2 ln(1-p)) "
+            "(0.3935 gives the paper's 1-σ ellipse, 0.9 gives k = 2.15)")
+    bounce_aware: bool = param(
+        False, unit="bool",
+        doc="require the predicted rest region (touchdown ellipse moved and widened by the simulator-measured "
+            "bounce, hopsim.physics.bounce) to be safe too, not only the touchdown ellipse (the paper's method)")
+    landing_slope: bool = param(
+        True, unit="bool",
+        doc="scale Eq. (2)'s along-range axis by tanγ/(tanγ + s) for the map's slope s = dz/dr of the landing "
+            "site along range (γ the descent angle): the level-ground Eq. (2) under-covers landings on ground "
+            "falling away from the rover; off for the paper's Eq. (2)")
+    add_footprint: bool = param(
+        True, unit="bool", doc="add the rover's shell radius (read from the model) to both semi-axes; off for "
+                               "the paper's bare ellipse")
+    margin_px: float = param(0.5, unit="px", doc="added to both semi-axes before quantisation "
+                                     "(a pixel counts as covered when its centre is inside)", ge=0)
+    axis_step_px: float = param(0.5, unit="px", doc="semi-axes are rounded up to this step", gt=0)
+    orientations: int = param(36, unit="bins", doc="orientation bins over 180°; each kernel is "
+                                      "the union of the ellipse over its bin", ge=4, le=720)
+    max_m: float = param(1.5, unit="m", doc="a pixel whose ellipse semi-axis exceeds this is no "
+                                 "candidate", gt=0)
+
+
+class FlightPathConfig(Section):
+    """The flight-path check (hopsim/planning/clearance.py): the ballistic path must clear the mapped ground."""
+
+    enabled: bool = param(
+        True, unit="bool",
+        doc="keep only targets whose ballistic path clears the map's ground on the way (hopsim.planning.clearance); "
+            "off for the paper, which checks the landing site only")
+    clearance_m: float = param(
+        0.1, unit="m", doc="the CoG's parabola must pass this high above the map's ground along the path (the "
+                           "rover's lowest point hangs ~5 cm below its CoG; the rest is margin)", ge=0)
+    corridor_m: float = param(
+        0.15, unit="m", doc="half-width of the corridor along the path whose highest ground counts (about the "
+                            "shell's radius)", gt=0)
+
+
+class ProtrusionConfig(Section):
+    """The protrusion planner's ground plane and obstacle test (the previous method, Sec. III)."""
+
+    threshold_m: float = param(0.1, unit="m", doc="distance from the ground plane beyond which "
+                                          "a pixel is an obstacle", gt=0)
+    ransac_radius_m: float = param(10.0, unit="m", doc="R: points within this distance of the rover fit the "
+                                   "ground plane", gt=0)
+    ransac_inlier_m: float = param(0.05, unit="m", doc="RANSAC inlier distance", gt=0)
+    ransac_iterations: int = param(256, unit="-", doc="RANSAC hypotheses", ge=1)
+    ransac_sample_points: int = param(5000, unit="points", doc="hypotheses are scored on this many "
+                                      "points drawn at random", ge=3)
+    ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0, le=MAX_SEED)
+
+# The flat keys of the PlannerConfig before issue 22 and where each lives now (planner.<section>.<key>).
+MOVED_PLANNER_KEYS: dict[str, str] = {
+    "confidence": "ellipse.confidence",
+    "bounce_aware": "ellipse.bounce_aware",
+    "landing_slope": "ellipse.landing_slope",
+    "add_footprint": "ellipse.add_footprint",
+    "ellipse_margin_px": "ellipse.margin_px",
+    "ellipse_axis_step_px": "ellipse.axis_step_px",
+    "ellipse_orientations": "ellipse.orientations",
+    "ellipse_max_m": "ellipse.max_m",
+    "check_flight_path": "flight_path.enabled",
+    "flight_clearance_m": "flight_path.clearance_m",
+    "flight_corridor_m": "flight_path.corridor_m",
+    "protrusion_threshold_m": "protrusion.threshold_m",
+    "ransac_radius_m": "protrusion.ransac_radius_m",
+    "ransac_inlier_m": "protrusion.ransac_inlier_m",
+    "ransac_iterations": "protrusion.ransac_iterations",
+    "ransac_sample_points": "protrusion.ransac_sample_points",
+    "ransac_seed": "protrusion.ransac_seed",
+}
+
+
 class PlannerConfig(Section):
     """Landing-point selection (paper Section III)."""
 
@@ -40,55 +121,22 @@ class PlannerConfig(Section):
     weights: SelectionWeights = param(SelectionWeights, unit="-", doc="selection-map weights")
     pyramid_levels: tuple[int, ...] = param((100, 200, 400, 800), unit="px", doc="variable-resolution image sides")
     map_margin: float = param(1.2, unit="-", doc="map half-width as a multiple of d_max", ge=1)
-    # --- error ellipse (Sec. III-B) ---
-    confidence: float = param(
-        0.9, unit="probability", gt=0, lt=1,
-        doc="probability mass of the 2-D Gaussian touchdown distribution the cleared ellipse holds; its "
-            "semi-axes are k·Eqs. (2)-(3) with k² the chi-square quantile for 2 dof, k = sqrt(-2 ln(1-p)) "
-            "(0.3935 gives the paper's 1-σ ellipse, 0.9 gives k = 2.15)")
-    bounce_aware: bool = param(
-        False, unit="bool",
-        doc="require the predicted rest region (touchdown ellipse moved and widened by the simulator-measured "
-            "bounce, hopsim.physics.bounce) to be safe too, not only the touchdown ellipse (the paper's method)")
-    landing_slope: bool = param(
-        True, unit="bool",
-        doc="scale Eq. (2)'s along-range axis by tanγ/(tanγ + s) for the map's slope s = dz/dr of the landing "
-            "site along range (γ the descent angle): the level-ground Eq. (2) under-covers landings on ground "
-            "falling away from the rover; off for the paper's Eq. (2)")
-    check_flight_path: bool = param(
-        True, unit="bool",
-        doc="keep only targets whose ballistic path clears the map's ground on the way (hopsim.planning.clearance); "
-            "off for the paper, which checks the landing site only")
-    flight_clearance_m: float = param(
-        0.1, unit="m", doc="the CoG's parabola must pass this high above the map's ground along the path (the "
-                           "rover's lowest point hangs ~5 cm below its CoG; the rest is margin)", ge=0)
-    flight_corridor_m: float = param(
-        0.15, unit="m", doc="half-width of the corridor along the path whose highest ground counts (about the "
-                            "shell's radius)", gt=0)
-    add_footprint: bool = param(
-        True, unit="bool", doc="add the rover's shell radius (read from the model) to both semi-axes; off for "
-                               "the paper's bare ellipse")
-    ellipse_margin_px: float = param(0.5, unit="px", doc="added to both semi-axes before quantisation "
-                                     "(a pixel counts as covered when its centre is inside)", ge=0)
-    ellipse_axis_step_px: float = param(0.5, unit="px", doc="semi-axes are rounded up to this step", gt=0)
-    ellipse_orientations: int = param(36, unit="bins", doc="orientation bins over 180°; each kernel is "
-                                      "the union of the ellipse over its bin", ge=4, le=720)
-    ellipse_max_m: float = param(1.5, unit="m", doc="a pixel whose ellipse semi-axis exceeds this is no "
-                                 "candidate", gt=0)
-    # --- protrusion planner (the previous method, Sec. III) ---
-    protrusion_threshold_m: float = param(0.1, unit="m", doc="distance from the ground plane beyond which "
-                                          "a pixel is an obstacle", gt=0)
-    ransac_radius_m: float = param(10.0, unit="m", doc="R: points within this distance of the rover fit the "
-                                   "ground plane", gt=0)
-    ransac_inlier_m: float = param(0.05, unit="m", doc="RANSAC inlier distance", gt=0)
-    ransac_iterations: int = param(256, unit="-", doc="RANSAC hypotheses", ge=1)
-    ransac_sample_points: int = param(5000, unit="points", doc="hypotheses are scored on this many "
-                                      "points drawn at random", ge=3)
-    ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0, le=MAX_SEED)
+    ellipse: EllipseConfig = param(EllipseConfig, unit="-", doc="the landing error ellipse")
+    flight_path: FlightPathConfig = param(FlightPathConfig, unit="-", doc="the flight-path check")
+    protrusion: ProtrusionConfig = param(ProtrusionConfig, unit="-", doc="the protrusion planner's settings")
 
     @property
     def ellipse_scale(self) -> float:
-        return ellipse_scale(self.confidence)
+        return ellipse_scale(self.ellipse.confidence)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _moved_keys(cls, data: Any) -> Any:
+        if isinstance(data, dict):
+            for key in data:
+                if key in MOVED_PLANNER_KEYS:
+                    raise ValueError(f"{key!r} moved: use planner.{MOVED_PLANNER_KEYS[key]}")
+        return data
 
     @model_validator(mode="after")
     def _check(self) -> PlannerConfig:

@@ -3,11 +3,11 @@
 A pixel is safe iff its error ellipse, drawn on the top level, covers no unsafe pixel.
 
 Quantisation (conservative, so the kernel always contains the exact ellipse):
-* semi-axes in px = (k · Eq. (2)/(3) + footprint) / px + ellipse_margin_px, k from planner.confidence
+* semi-axes in px = (k · Eq. (2)/(3) + footprint) / px + planner.ellipse.margin_px, k from planner.ellipse.confidence
   (chi-square, 2 dof) and the footprint the shell radius from the model (PlanContext),
-  rounded UP to a multiple of ``ellipse_axis_step_px``;
+  rounded UP to a multiple of ``planner.ellipse.axis_step_px``;
 * orientation = the pixel's bearing from the rover (the range direction, mod 180°), put in one of
-  ``ellipse_orientations`` bins; the bin's kernel is the UNION of the ellipse over every orientation
+  ``planner.ellipse.orientations`` bins; the bin's kernel is the UNION of the ellipse over every orientation
   in the bin (closed form below), not the ellipse at the bin centre;
 * an offset is covered when the centre of the offset pixel lies in that union.
 ``safe_mask_naive`` evaluates exactly this per-pixel kernel with a loop; ``safe_mask`` is identical.
@@ -51,7 +51,7 @@ def landing_sigma_axes(d: np.ndarray, v: np.ndarray, theta: np.ndarray | float, 
 
 
 # The along-range factor tanγ/(tanγ + s) grows without bound as the ground falls away as steeply as
-# the descent; beyond this the ellipse is no longer a useful model and the pixel drops out via ellipse_max_m.
+# the descent; beyond this the ellipse is no longer a useful model and the pixel drops out via planner.ellipse.max_m.
 MAX_SLOPE_FACTOR = 3.0
 # Half-baseline of the secant slope along range: at least a few top-level pixels, at most the 1.5 m
 # of the largest allowed ellipse (the slope that matters is the one over the region touchdowns fall in).
@@ -94,7 +94,7 @@ def landing_slope_factor(height: np.ndarray, idx: np.ndarray, bearing_rad: np.nd
 class EllipseField:
     """Hop parameters and quantised ellipses of the candidate pixels (1-D, in row-major order)."""
 
-    candidate: np.ndarray  # (n, n) bool: data, d in [d_min, d_max], reachable, ellipse < ellipse_max_m
+    candidate: np.ndarray  # (n, n) bool: data, d in [d_min, d_max], reachable, ellipse < planner.ellipse.max_m
     idx: np.ndarray  # (K,) int64, flat indices of the candidates (ascending)
     d_m: np.ndarray  # (K,) horizontal distance
     h_m: np.ndarray  # (K,) z_launch - z_pixel
@@ -140,14 +140,14 @@ class Ring:
 
 
 def _quantise(axis_m: np.ndarray, px_m: float, cfg: PlannerConfig, ctx: PlanContext) -> np.ndarray:
-    """Semi-axis (k·σ + footprint) in units of ellipse_axis_step_px, rounded UP (conservative)."""
+    """Semi-axis (k·σ + footprint) in units of planner.ellipse.axis_step_px, rounded UP (conservative)."""
     return _quantise_cleared(cfg.ellipse_scale * axis_m, px_m, cfg, ctx)
 
 
 def _quantise_cleared(cleared_m: np.ndarray, px_m: float, cfg: PlannerConfig, ctx: PlanContext) -> np.ndarray:
-    """A cleared semi-axis (m, before the footprint) in units of ellipse_axis_step_px, rounded UP."""
-    px = (cleared_m + ctx.footprint_radius_m) / px_m + cfg.ellipse_margin_px
-    return np.maximum(np.ceil(px / cfg.ellipse_axis_step_px), 1).astype(np.int32)
+    """A cleared semi-axis (m, before the footprint) in units of planner.ellipse.axis_step_px, rounded UP."""
+    px = (cleared_m + ctx.footprint_radius_m) / px_m + cfg.ellipse.margin_px
+    return np.maximum(np.ceil(px / cfg.ellipse.axis_step_px), 1).astype(np.int32)
 
 
 def ring_geometry(polar: PolarGrids, px_m: float, cfg: PlannerConfig, ctx: PlanContext) -> Ring:
@@ -156,7 +156,7 @@ def ring_geometry(polar: PolarGrids, px_m: float, cfg: PlannerConfig, ctx: PlanC
     idx = np.flatnonzero((d_all >= cfg.d_min_m) & (d_all <= cfg.d_max_m))
     d = d_all[idx]
     minor = np.sqrt(d**2 * np.sin(ctx.sigma_azimuth_rad) ** 2 + ctx.sigma_position_m**2)
-    o_q = orientation_bin(polar.bearing_rad.ravel()[idx], cfg.ellipse_orientations)
+    o_q = orientation_bin(polar.bearing_rad.ravel()[idx], cfg.ellipse.orientations)
     return Ring(idx, d, minor, _quantise(minor, px_m, cfg, ctx), o_q)
 
 
@@ -169,7 +169,7 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     ``theta_rad`` is the launch elevation toward each ring pixel (shape of ``ring.idx``; from the
     rover's sensed attitude, :class:`hopsim.physics.launch_geometry.LaunchAttitude`), or one value;
     default Θ (level ground). A pixel no speed within the spring's range reaches is no candidate.
-    With ``planner.bounce_aware`` (and ``ctx.bounce``, ``n_v`` = the map's vertical normal component)
+    With ``planner.ellipse.bounce_aware`` (and ``ctx.bounce``, ``n_v`` = the map's vertical normal component)
     the cleared region also holds the predicted rest region (``hopsim.physics.bounce``).
     """
     n = height.shape[0]
@@ -184,13 +184,13 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     major, minor = landing_sigma_axes(d, v, th, g, h, ctx)
     k, foot = cfg.ellipse_scale, ctx.footprint_radius_m
     slope_factor = np.ones_like(d)
-    if cfg.landing_slope and idx.size:
+    if cfg.ellipse.landing_slope and idx.size:
         baseline = np.clip(k * np.nan_to_num(major, nan=0.0), SLOPE_BASELINE_MIN_M, SLOPE_BASELINE_MAX_M)
         slope_factor, _ = landing_slope_factor(height, idx, polar.bearing_rad.ravel()[idx], px_m, baseline, d, v,
                                                th, g)
         major = major * slope_factor
     ok = np.isfinite(v) & np.isfinite(major) & (np.where(np.isfinite(v), v, np.inf) <= ctx.max_speed_mps)
-    bounce = cfg.bounce_aware and ctx.bounce is not None and n_v is not None
+    bounce = cfg.ellipse.bounce_aware and ctx.bounce is not None and n_v is not None
     if bounce:
         assert ctx.bounce is not None and n_v is not None
         slope = np.degrees(np.arccos(np.clip(n_v.ravel()[idx].astype(np.float64), -1.0, 1.0)))
@@ -201,7 +201,7 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     else:
         shift, rest_major, rest_minor = np.zeros_like(d), major, minor
         along, across = k * major, k * minor
-    ok &= (np.where(ok, along, np.inf) + foot <= cfg.ellipse_max_m) & (across + foot <= cfg.ellipse_max_m)
+    ok &= (np.where(ok, along, np.inf) + foot <= cfg.ellipse.max_m) & (across + foot <= cfg.ellipse.max_m)
     keep = sel[ok]
     idx, d, h, v, major, th = idx[ok], d[ok], h[ok], v[ok], major[ok], th[ok]
     cand = np.zeros(n * n, bool)
@@ -209,8 +209,8 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     b_q = _quantise_cleared(across[ok], px_m, cfg, ctx) if bounce else ring.b_q[keep]
     return EllipseField(cand.reshape(n, n), idx, d, h, v, th, major, ring.minor_m[keep], shift[ok], rest_major[ok],
                         rest_minor[ok], _quantise_cleared(along[ok], px_m, cfg, ctx), b_q, ring.o_q[keep],
-                        cfg.ellipse_axis_step_px, cfg.ellipse_orientations,
-                        slope_factor[ok] if cfg.landing_slope else None)
+                        cfg.ellipse.axis_step_px, cfg.ellipse.orientations,
+                        slope_factor[ok] if cfg.ellipse.landing_slope else None)
 
 
 def orientation_bin(bearing_rad: np.ndarray, n_orient: int) -> np.ndarray:
@@ -334,7 +334,8 @@ def safe_mask(flat: np.ndarray, ef: EllipseField, *, chunk: int = 1 << 21) -> Sa
     a, b = ef.a_q[keep], ef.b_q[keep]
     step = ef.axis_step_px
     if max(int(a.max()), int(b.max())) >= 1 << 12:  # the packed kernel key below has 12 bits per axis
-        raise ValueError("ellipse semi-axis >= 4096 steps: lower ellipse_max_m or raise ellipse_axis_step_px")
+        raise ValueError("ellipse semi-axis >= 4096 steps: lower planner.ellipse.max_m or raise "
+                         "planner.ellipse.axis_step_px")
     reach = int(np.ceil(max(int(a.max()), int(b.max())) * step)) + 1
     lower, upper = _distance_bracket(flat, cidx, reach)
     hi = np.maximum(a, b).astype(np.float32) * np.float32(step)

@@ -120,15 +120,16 @@ def protrusion_flat_mask(cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry
     pos = np.asarray(position, float)
     if len(cloud) == 0:
         return FlatMask(np.zeros_like(pyr.valid), {"flat_fraction": 0.0, "plane_found": 0.0})
-    near = _points_near(cloud.points, pos, cfg.ransac_radius_m, cfg.ransac_sample_points, cfg.ransac_seed)
-    fit = fit_ground_plane(near, inlier_m=cfg.ransac_inlier_m, iterations=cfg.ransac_iterations,
-                           sample_points=cfg.ransac_sample_points, seed=cfg.ransac_seed)
+    pc = cfg.protrusion
+    near = _points_near(cloud.points, pos, pc.ransac_radius_m, pc.ransac_sample_points, pc.ransac_seed)
+    fit = fit_ground_plane(near, inlier_m=pc.ransac_inlier_m, iterations=pc.ransac_iterations,
+                           sample_points=pc.ransac_sample_points, seed=pc.ransac_seed)
     if fit is None:
         return FlatMask(np.zeros_like(pyr.valid), {"flat_fraction": 0.0, "plane_found": 0.0})
     x, y = geom.pixel_centers_world()
     z = np.nan_to_num(pyr.height.astype(np.float64), nan=0.0)
     dist = np.abs(fit.normal[0] * x + fit.normal[1] * y + fit.normal[2] * z + fit.offset)
-    flat = pyr.valid & (dist <= cfg.protrusion_threshold_m)
+    flat = pyr.valid & (dist <= cfg.protrusion.threshold_m)
     tilt = float(np.degrees(np.arccos(np.clip(fit.normal[2], -1, 1))))
     info = {"flat_fraction": float(flat.mean()), "plane_found": 1.0, "plane_tilt_deg": tilt,
             "plane_inlier_fraction": fit.inliers / max(fit.sample_size, 1)}

@@ -115,7 +115,7 @@ class ImagePlanner:
         clock.lap("safe_mask")
         safe = sm.safe
         path_stats: dict[str, int] = {}
-        if cfg.check_flight_path:
+        if cfg.flight_path.enabled:
             fc = flight_clearance(pyr.height, pyr.valid, ef, geom.px_m, float(position[2]), ctx.gravity_mps2, cfg,
                                   check=sm.safe)
             safe = sm.safe & fc.clear
