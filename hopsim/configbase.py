@@ -27,3 +27,13 @@ def param(default: Any = ..., *, unit: str, doc: str, **constraints: Any) -> Any
     if isinstance(default, type) or callable(default):
         return Field(default_factory=default, description=doc, json_schema_extra={"unit": unit}, **constraints)
     return Field(default, description=doc, json_schema_extra={"unit": unit}, **constraints)
+
+
+def refuse_moved_keys(data: Any, moved: dict[str, str], prefix: str) -> Any:
+    """A section's ``mode="before"`` check: a key that moved into a sub-section is an error naming the new
+    key (``prefix`` + ``moved[key]``), not the generic "extra inputs are not permitted"."""
+    if isinstance(data, dict):
+        for key in data:
+            if key in moved:
+                raise ValueError(f"{key!r} moved: use {prefix}{moved[key]}")
+    return data

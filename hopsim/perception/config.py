@@ -6,7 +6,7 @@ from typing import Any, Literal
 
 from pydantic import model_validator
 
-from hopsim.configbase import MAX_SEED, Section, param
+from hopsim.configbase import MAX_SEED, Section, param, refuse_moved_keys
 from hopsim.status import ORACLE, PerceptionMode
 
 
@@ -249,11 +249,7 @@ class VisionConfig(Section):
     @model_validator(mode="before")
     @classmethod
     def _moved_keys(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            for key in data:
-                if key in MOVED_VISION_KEYS:
-                    raise ValueError(f"{key!r} moved: use perception.vision.{MOVED_VISION_KEYS[key]}")
-        return data
+        return refuse_moved_keys(data, MOVED_VISION_KEYS, "perception.vision.")
 
 
 class PerceptionConfig(Section):

@@ -7,7 +7,7 @@ from typing import Any
 import numpy as np
 from pydantic import model_validator
 
-from hopsim.configbase import MAX_SEED, Section, param
+from hopsim.configbase import MAX_SEED, Section, param, refuse_moved_keys
 from hopsim.status import NORMAL_PLANNER
 
 
@@ -132,11 +132,7 @@ class PlannerConfig(Section):
     @model_validator(mode="before")
     @classmethod
     def _moved_keys(cls, data: Any) -> Any:
-        if isinstance(data, dict):
-            for key in data:
-                if key in MOVED_PLANNER_KEYS:
-                    raise ValueError(f"{key!r} moved: use planner.{MOVED_PLANNER_KEYS[key]}")
-        return data
+        return refuse_moved_keys(data, MOVED_PLANNER_KEYS, "planner.")
 
     @model_validator(mode="after")
     def _check(self) -> PlannerConfig:
