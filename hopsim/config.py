@@ -14,6 +14,7 @@ from pydantic import ValidationError
 
 from hopsim.configbase import MAX_SEED, Section, param
 from hopsim.errors import UserError
+from hopsim.mapping.config import MapConfig
 from hopsim.paths import data_dir
 from hopsim.perception.config import PerceptionConfig
 from hopsim.planning.config import PlannerConfig
@@ -66,6 +67,7 @@ class ScenarioConfig(Section):
     physics: PhysicsConfig = param(PhysicsConfig, unit="-", doc="physics and settling")
     perception: PerceptionConfig = param(PerceptionConfig, unit="-", doc="perception pipeline")
     planner: PlannerConfig = param(PlannerConfig, unit="-", doc="landing-site planner")
+    mapping: MapConfig = param(MapConfig, unit="-", doc="the map the planner plans on: last flight or fused")
 
 
 def _format_error(source: str, err: ValidationError) -> str:

@@ -14,8 +14,10 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
+from hopsim.mapping.config import FUSED
+from hopsim.mapping.fused import FusedMap, fuse_flight
 from hopsim.mission.artifacts import save_hop_artifacts, write_trajectory_plot
-from hopsim.mission.evaluate import score_hop_plan
+from hopsim.mission.evaluate import map_metrics, score_hop_plan
 from hopsim.mission.execute import Execution, MissionWorld, build_mission_world, execute_plan, start_estimator
 from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
@@ -47,7 +49,8 @@ class MissionState:
     """What the rover believes between hops (plus the truth, for the record only)."""
 
     estimate: np.ndarray  # (3,) CoG position estimate, m
-    cloud: PointCloud | None = None  # the map from the last flight
+    cloud: PointCloud | None = None  # the map planned on: the last flight's cloud, or the fused map's
+    map: FusedMap = field(default_factory=FusedMap.empty)  # every flight so far (mapping.mode=fused)
     cloud_frame_offset: np.ndarray | None = None  # evaluation only: cloud coords = true + this (m)
     hops: list[HopRecord] = field(default_factory=list)
     status: str | None = None
@@ -226,7 +229,10 @@ def _execute_hop(m: _Mission, state: MissionState, index: int, plan: PlanResult,
         record.timing_s["save"] = time.perf_counter() - t0
     status = fatal or _judge(m, ex, perceived)
     if status is None:
-        _adopt(m, state, perceived)
+        _adopt(m, state, perceived, index)
+        if cfg.mapping.mode == FUSED:  # evaluation: what the fused map adds to the flight's own
+            record.perception.update(map_metrics(cfg, state.map, perceived.result.cloud, perceived.frame_offset,
+                                                 ex.hop.rest_true))
     return status
 
 
@@ -239,13 +245,22 @@ def _judge(m: _Mission, ex: Execution, perceived: PerceivedHop | None) -> str | 
     return None
 
 
-def _adopt(m: _Mission, state: MissionState, perceived: PerceivedHop | None) -> None:
+def _adopt(m: _Mission, state: MissionState, perceived: PerceivedHop | None, index: int) -> None:
     """The rover's new belief: the perceived position, heading correction and map."""
     assert perceived is not None
     state.estimate = perceived.estimate
     m.estimator.correct_yaw(perceived.yaw_correction_rad)
-    state.cloud = perceived.result.cloud
+    # evaluation only: the map frame of the newest flight (the fused map's other flights sit where
+    # their own placement put them, within their sigma_m of it)
     state.cloud_frame_offset = perceived.frame_offset
+    if m.cfg.mapping.mode != FUSED:
+        state.cloud = perceived.result.cloud
+        return
+    # The rover's own 1-σ position figure for this placement: Δs per landing, accumulated since the
+    # start (a stand-in for a filter's covariance; ICP's corrections are not credited).
+    sigma = m.cfg.noise.position_m * float(np.sqrt(index + 1))
+    state.map = fuse_flight(state.map, perceived.result.cloud, index, sigma, state.estimate[:2], m.cfg.mapping)
+    state.cloud = state.map.cloud
 
 
 def _fly(m: _Mission, state: MissionState) -> str:
