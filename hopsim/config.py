@@ -7,10 +7,10 @@ Errors are reported as one line naming the file and the field, e.g.
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import yaml
-from pydantic import ValidationError
+from pydantic import ValidationError, model_validator
 
 from hopsim.configbase import MAX_SEED, Section, param
 from hopsim.errors import UserError
@@ -43,6 +43,45 @@ class GoalConfig(Section):
     radius_m: float = param(2.0, unit="m", doc="the goal counts as reached within this distance", gt=0)
 
 
+# Presets: one switch to a whole method (issues 23, 24 extend them). A preset fills only the keys the
+# scenario file and --set leave out, so an explicit value always wins; config.yaml holds the resolved
+# values (and the preset's name). "default" is the shipped defaults; "legacy" is the behaviour before the
+# fused map (2026-12-21): each hop plans on its last flight; "paper" is the method as published, the Fig. 15
+# settings: the bare 1-σ ellipse (p = 0.3935, no footprint), Eq. (2) for level ground, the landing site
+# checked alone (no flight path), the per-hop map.
+PRESETS: dict[str, dict[str, Any]] = {
+    "default": {},
+    "legacy": {"mapping": {"mode": "last_flight"}},
+    "paper": {
+        "mapping": {"mode": "last_flight"},
+        "planner": {"ellipse": {"confidence": 0.3935, "add_footprint": False, "landing_slope": False},
+                    "flight_path": {"enabled": False}},
+    },
+}
+Preset = Literal["default", "legacy", "paper"]
+
+
+def _under(data: dict[str, Any], defaults: dict[str, Any]) -> dict[str, Any]:
+    """``defaults`` deep-merged under ``data`` (a key ``data`` sets wins)."""
+    out = dict(data)
+    for key, value in defaults.items():
+        mine = out.get(key)
+        if isinstance(value, dict) and isinstance(mine, dict):
+            out[key] = _under(mine, value)
+        elif key not in out:
+            out[key] = value
+    return out
+
+
+class MissionConfig(Section):
+    """How the mission as a whole is run."""
+
+    preset: Preset = param(
+        "default", unit="name",
+        doc="'default' (the shipped defaults), 'legacy' (before the fused map: plan on the last flight) or "
+            "'paper' (the published method, the Fig. 15 settings); fills only keys left unset (hopsim/config.py)")
+
+
 class ScenarioConfig(Section):
     """A complete mission definition."""
 
@@ -68,6 +107,16 @@ class ScenarioConfig(Section):
     perception: PerceptionConfig = param(PerceptionConfig, unit="-", doc="perception pipeline")
     planner: PlannerConfig = param(PlannerConfig, unit="-", doc="landing-site planner")
     mapping: MapConfig = param(MapConfig, unit="-", doc="the map the planner plans on: last flight or fused")
+    mission: MissionConfig = param(MissionConfig, unit="-", doc="the mission as a whole: its preset")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _apply_preset(cls, data: Any) -> Any:
+        if not isinstance(data, dict):
+            return data
+        mission = data.get("mission")
+        preset = mission.get("preset", "default") if isinstance(mission, dict) else "default"
+        return _under(data, PRESETS[preset]) if preset in PRESETS else data  # an unknown one: the field's error
 
 
 def _format_error(source: str, err: ValidationError) -> str:

@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any
 
 import pytest
+from legacy_reference import strip_keys  # tests/ is on the path
 
 from hopsim.machine import machine_facts
 
@@ -37,11 +38,7 @@ def _variants() -> dict[str, dict[str, str]]:
 
 
 def _strip(x: Any) -> Any:
-    if isinstance(x, dict):
-        return {k: _strip(v) for k, v in x.items() if k not in VOLATILE}
-    if isinstance(x, list):
-        return [_strip(v) for v in x]
-    return x
+    return strip_keys(x, VOLATILE)
 
 
 def _fly(name: str, env_extra: dict[str, str], tmp: Path, mission: list[str] = MISSION) -> dict[str, Any]:
