@@ -15,19 +15,21 @@ from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.factory import make_planner
+from hopsim.planning.masks import UNKNOWN
 from hopsim.planning.pyramid import COLOR_CHANNELS, build_pyramid
 from hopsim.status import OK
 
 FIGURES = {
     "fig07_variable_resolution.png": "variable-resolution image",
     "fig08_levels.png": "pyramid level of each pixel",
-    "fig10_safe_areas.png": "areas marked safe for landing",
+    "fig10_safe_areas.png": "safe for landing (green), unseen ground (blue)",
     "fig11_distance_transform.png": "distance transform of the safe mask",
     "fig12_angular_map.png": "angular gradient map",
     "fig13_distance_map.png": "distance gradient map",
     "fig14_target.png": "selected landing position and its error ellipse",
 }
 # BGR colours of the pyramid levels, finest first (Fig. 8).
+UNKNOWN_BGR = (170, 120, 60)  # steel blue: ground no flight has seen (the masks' UNKNOWN)
 LEVEL_COLOURS = [(255, 80, 40), (60, 200, 60), (40, 200, 255), (40, 40, 230), (200, 60, 200), (200, 200, 200)]
 _PNG = [cv2.IMWRITE_PNG_COMPRESSION, 1]  # fast: these are diagnostics, not archives
 
@@ -132,7 +134,10 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
                     LEVEL_COLOURS[min(i, len(LEVEL_COLOURS) - 1)], 2, cv2.LINE_AA)
     imgs["fig08_levels.png"] = lvl
     dim = (colour * 0.6).astype(np.uint8)
-    safe_img = _rings(_overlay(dim, m["safe"], (0, 255, 0), 0.6), result, *d_range)
+    safe_img = _overlay(dim, m["safe"], (0, 255, 0), 0.6)
+    if "safe_class" in m:  # unknown ground in its own colour: no landing site, but not a hazard either
+        safe_img = _overlay(safe_img, m["safe_class"] == UNKNOWN, UNKNOWN_BGR, 0.45)
+    safe_img = _rings(safe_img, result, *d_range)
     imgs["fig10_safe_areas.png"] = safe_img
     imgs["fig11_distance_transform.png"] = _gray(m["safety"], cv2.COLORMAP_INFERNO)
     imgs["fig12_angular_map.png"] = _gray(m["angular"])
@@ -148,11 +153,12 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
 
 
 def flat_panel(result: PlanResult, title: str) -> np.ndarray:
-    """One Fig. 15 panel: flat pixels green, pixels with data but not flat red, no data black."""
+    """One Fig. 15 panel: flat pixels green, pixels with data but not flat red, no data (unknown) blue."""
     m = result.maps
     base = (cv2.cvtColor(cv2.cvtColor(_bgr(plan_colour(result)), cv2.COLOR_BGR2GRAY), cv2.COLOR_GRAY2BGR) * 0.7)
     img = _overlay(base.astype(np.uint8), m["flat"], (0, 220, 0), 0.55)
     img = _overlay(img, m["valid"] & ~m["flat"], (0, 0, 230), 0.55)
+    img = _overlay(img, ~m["valid"], UNKNOWN_BGR, 0.45)
     img = _draw_target(img, result)
     _label(img, title)
     return _label(img, target_caption(result), 2)

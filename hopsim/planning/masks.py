@@ -5,7 +5,8 @@
   whose mean height lies farther than a threshold from that plane is an obstacle.
 
 Both criteria are evaluated on the same variable-resolution image, so a batch comparing the
-planners isolates the criterion. Pixels without data are unsafe for both.
+planners isolates the criterion. Pixels without data are no landing site for both: unknown, not
+unsafe, in the three-valued masks (:func:`three_valued`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,15 @@ from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.geometry import MapGeometry
 from hopsim.planning.pyramid import PyramidImage
+
+# Three-valued masks (int8): what the map says of a pixel. Unknown is no landing site (the paper's rule);
+# the figures draw it in its own colour.
+SAFE, UNSAFE, UNKNOWN = 1, 0, -1
+
+
+def three_valued(safe: np.ndarray, unknown: np.ndarray) -> np.ndarray:
+    """(n, n) int8: SAFE where ``safe``, else UNKNOWN where ``unknown``, else UNSAFE."""
+    return np.where(safe, np.int8(SAFE), np.where(unknown, np.int8(UNKNOWN), np.int8(UNSAFE))).astype(np.int8)
 
 
 @dataclass

@@ -19,7 +19,7 @@ from hopsim.planning.clearance import flight_clearance
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import EllipseField, SafeMask, ellipse_field, ring_geometry, safe_mask
 from hopsim.planning.geometry import MapGeometry, polar_grids
-from hopsim.planning.masks import FlatMask
+from hopsim.planning.masks import FlatMask, three_valued
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
 from hopsim.planning.selection import TERMS, Selection, select, static_terms
 from hopsim.status import NO_SAFE_TARGET, OK
@@ -48,6 +48,7 @@ class _Stages:
     fm: FlatMask
     ef: EllipseField
     sm: SafeMask
+    open_site: np.ndarray  # (n, n) bool: no known hazard under the pixel's ellipse (unknown ground aside)
     safe: np.ndarray
     path_stats: dict[str, int]
     sel: Selection
@@ -113,6 +114,8 @@ class ImagePlanner:
         clock.lap("ellipse")
         sm = safe_mask(fm.flat, ef)
         clock.lap("safe_mask")
+        open_site = safe_mask(fm.flat | ~pyr.valid, ef).safe  # tells unknown from unsafe (the masks' third value)
+        clock.lap("unknown_mask")
         safe = sm.safe
         path_stats: dict[str, int] = {}
         if cfg.flight_path.enabled:
@@ -123,7 +126,7 @@ class ImagePlanner:
             clock.lap("flight_path")
         sel = select(safe, self.polar, cfg, self.static_maps)
         clock.lap("selection")
-        return _Stages(geom, pyr, fm, ef, sm, safe, path_stats, sel)
+        return _Stages(geom, pyr, fm, ef, sm, open_site, safe, path_stats, sel)
 
     def _result(self, cloud: PointCloud, st: _Stages, clock: _StageClock) -> PlanResult:
         """The plan without a target yet: every stage's map, the numbers and the figures' sources."""
@@ -134,6 +137,10 @@ class ImagePlanner:
             "level": pyr.level, "valid": pyr.valid, "flat": fm.flat, "candidate": ef.candidate,
             "ellipse_major_m": ef.full("major_m"), "ellipse_minor_m": ef.full("minor_m"),
             "safe": safe, "landing_site_safe": sm.safe, "selection": sel.score, **sel.maps,
+            # three-valued (masks.SAFE / UNSAFE / UNKNOWN): unknown = no data, or no known hazard under
+            # the ellipse but ground no flight has seen
+            "flat_class": three_valued(fm.flat, ~pyr.valid),
+            "safe_class": three_valued(safe, ~sm.safe & (st.open_site | ~pyr.valid)),
         }
         diagnostics: dict[str, Any] = {
             "timing_s": clock.timing, "cpu_s": clock.cpu,
