@@ -51,9 +51,9 @@ class GoalConfig(Section):
 # checked alone (no flight path), the per-hop map.
 PRESETS: dict[str, dict[str, Any]] = {
     "default": {},
-    "legacy": {"mapping": {"mode": "last_flight"}},
+    "legacy": {"mapping": {"mode": "last_flight"}, "mission": {"recovery": False}},
     "paper": {
-        "mapping": {"mode": "last_flight"},
+        "mapping": {"mode": "last_flight"}, "mission": {"recovery": False},
         "planner": {"ellipse": {"confidence": 0.3935, "add_footprint": False, "landing_slope": False},
                     "flight_path": {"enabled": False}},
     },
@@ -80,6 +80,15 @@ class MissionConfig(Section):
         "default", unit="name",
         doc="'default' (the shipped defaults), 'legacy' (before the fused map: plan on the last flight) or "
             "'paper' (the published method, the Fig. 15 settings); fills only keys left unset (hopsim/config.py)")
+    recovery: bool = param(
+        False, unit="bool",
+        doc="when the planner finds no safe target in d_min..d_max, plan again from recovery_min_hop_m before "
+            "ending the mission no_safe_target (hopsim/mission/planners.py, docs/usage.md)")
+    recovery_min_hop_m: float = param(
+        1.5, unit="m", gt=0,
+        doc="shortest recovery hop: at 45 deg and 1.62 m/s^2 a 1.5 m hop flies 1.36 s, 9 frames at the default "
+            "0.15 s, and vision needs 5 registered (perception.vision.sfm.min_registered, 60 %); on other "
+            "bodies the flight time scales as sqrt(d / g)")
 
 
 class ScenarioConfig(Section):

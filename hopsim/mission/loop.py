@@ -22,11 +22,11 @@ from hopsim.mission.execute import Execution, MissionWorld, build_mission_world,
 from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
 from hopsim.mission.perceive import PerceivedHop, perceive_hop
+from hopsim.mission.planners import GoalAwarePlanners, MissionPlan, plan_with_recovery
 from hopsim.numerics import norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.physics.launch_geometry import LaunchAttitude
-from hopsim.planning.base import PlanContext, PlanResult
-from hopsim.planning.factory import NamedPlanner, make_planner
+from hopsim.planning.factory import NamedPlanner
 from hopsim.planning.planners.blind import BlindPlanner
 from hopsim.records.schema import (
     RECORD_NAME,
@@ -56,33 +56,10 @@ class MissionState:
     status: str | None = None
 
 
-class GoalAwarePlanners:
-    """The scenario's planner, and copies with d_max shortened so as not to overshoot a near goal.
-
-    The selection map prefers long hops (Eq. 5); once the goal is within d_max the rover should
-    land at the goal rather than past it, so the annulus is cut at the goal distance.
-    """
-
-    def __init__(self, cfg: ScenarioConfig, ctx: PlanContext) -> None:
-        self.cfg, self.ctx = cfg, ctx
-        self.base = make_planner(cfg.planner, ctx)
-        self._near: dict[float, NamedPlanner] = {}
-
-    def for_goal(self, position: np.ndarray, goal: np.ndarray) -> NamedPlanner:
-        pc = self.cfg.planner
-        dist = norm(goal - position[:2])
-        if dist >= pc.d_max_m:
-            return self.base
-        d_max = round(max(dist, pc.d_min_m + 0.5), 1)  # 0.1 m steps keep the cache small
-        if d_max not in self._near:
-            self._near[d_max] = make_planner(pc.model_copy(update={"d_max_m": d_max}), self.ctx)
-        return self._near[d_max]
-
-
-def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, ex: Execution, rest_est: np.ndarray,
+def _hop_record(index: int, start_est: np.ndarray, mp: MissionPlan, ex: Execution, rest_est: np.ndarray,
                 perception: dict[str, Any], timing: dict[str, float],
                 plan_score: dict[str, Any] | None) -> FlownHopRecord:
-    hop, noise, aim = ex.hop, ex.noise, ex.aim
+    hop, noise, aim, plan = ex.hop, ex.noise, ex.aim, mp.plan
     return FlownHopRecord.build(
         index=index, planner_used=plan.planner, start_true=hop.start_true, start_estimate=start_est,
         launch_estimate=ex.position_est_at_launch,  # after the turns (the rover pivots about its foot)
@@ -110,7 +87,7 @@ def _hop_record(index: int, start_est: np.ndarray, plan: PlanResult, ex: Executi
         resting_on_rock=hop.resting_on_rock, touchdown_true=hop.touchdown_true, rest_true=hop.rest_true,
         rest_estimate=rest_est, rest_slope_deg=hop.rest_slope_deg, rest_tilt_deg=hop.rest_tilt_deg,
         outcome=hop.outcome, plan=plan.record_numbers(), perception=perception, timing_s=timing,
-        trajectory=np.round(hop.trajectory, 4), plan_score=plan_score,
+        trajectory=np.round(hop.trajectory, 4), plan_score=plan_score, recovery=mp.recovery,
     )
 
 
@@ -161,12 +138,14 @@ def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool, score_plans
                     blind, goal)
 
 
-def _plan(m: _Mission, state: MissionState, index: int, ground: np.ndarray, attitude: LaunchAttitude) -> PlanResult:
-    """The scenario's planner on the last map; the blind planner for the bootstrap hop (it yields the first map)."""
+def _plan(m: _Mission, state: MissionState, index: int, ground: np.ndarray, attitude: LaunchAttitude) -> MissionPlan:
+    """The scenario's planner on the map (with the recovery re-plan); the blind planner for the bootstrap
+    hop (it yields the first map)."""
     if index == 0 or not m.planners.base.needs_cloud:
         distance = m.cfg.bootstrap_distance_m if index == 0 else None
-        return m.blind.plan(PointCloud.empty(), ground, m.goal, attitude=attitude, distance=distance)
-    return m.planners.for_goal(ground, m.goal).plan(state.cloud, ground, m.goal, attitude)
+        return MissionPlan(m.blind.plan(PointCloud.empty(), ground, m.goal, attitude=attitude, distance=distance))
+    assert state.cloud is not None
+    return plan_with_recovery(m.planners, state.cloud, ground, m.goal, attitude)
 
 
 def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
@@ -178,7 +157,8 @@ def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
     t0 = time.perf_counter()
     ground = state.estimate - np.array([0.0, 0.0, world.standing_cog_height])
     attitude = sensed_launch_attitude(world, m.estimator)  # IMU at rest: the launch's elevation per azimuth
-    plan = _plan(m, state, index, ground, attitude)
+    mp = _plan(m, state, index, ground, attitude)
+    plan = mp.plan
     timing["plan"] = time.perf_counter() - t0
     plan_score = None
     if m.score_plans:
@@ -193,14 +173,14 @@ def _fly_hop(m: _Mission, state: MissionState, index: int) -> str | None:
         if m.save_artifacts:
             save_hop_artifacts(hop_dir, plan=plan, cloud=state.cloud, frames=None, position=ground, goal=m.goal)
         return NO_SAFE_TARGET
-    return _execute_hop(m, state, index, plan, attitude, ground, hop_dir, timing, plan_score)
+    return _execute_hop(m, state, index, mp, attitude, ground, hop_dir, timing, plan_score)
 
 
-def _execute_hop(m: _Mission, state: MissionState, index: int, plan: PlanResult, attitude: LaunchAttitude,
+def _execute_hop(m: _Mission, state: MissionState, index: int, mp: MissionPlan, attitude: LaunchAttitude,
                  ground: np.ndarray, hop_dir: Path, timing: dict[str, float],
                  plan_score: dict[str, Any] | None) -> str | None:
     """Fly the plan, perceive the flight (unless the hop ended the mission), record the hop, judge it."""
-    cfg = m.cfg
+    cfg, plan = m.cfg, mp.plan
     noise = m.streams.draw()
     t0 = time.perf_counter()
     ex = execute_plan(m.mw.world, m.camera, plan, state.estimate, noise, m.streams, m.estimator, attitude, cfg,
@@ -217,7 +197,7 @@ def _execute_hop(m: _Mission, state: MissionState, index: int, plan: PlanResult,
         timing["perceive"] = time.perf_counter() - t0
         timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
     rest_est = perceived.estimate if perceived is not None else state.estimate
-    record = _hop_record(index, start_est, plan, ex, rest_est, perceived.metrics if perceived else {}, timing,
+    record = _hop_record(index, start_est, mp, ex, rest_est, perceived.metrics if perceived else {}, timing,
                          plan_score)
     state.hops.append(record)
     if m.progress is not None:

@@ -23,15 +23,16 @@ from hopsim.errors import UserError
 from hopsim.machine import machine_facts
 from hopsim.status import NO_SAFE_TARGET, HopOutcome, PerceptionMode, RecordStatus, UnflownHopOutcome
 
-# 4: this schema: a hop record is one of two typed kinds (FlownHopRecord, UnflownHopRecord, every key
-# required), and a hop's ``plan`` numbers no longer repeat the planner's identity (``criterion`` and
-# ``planner`` are gone from it: ``planner_used`` is the one value). 3: the same with those two keys,
-# migrated on read. 2: 3 without ``machine`` (hopsim.machine: the facts that can change bits; unknown
+# 5: this schema: a flown hop's ``recovery`` (why it is a recovery hop, hopsim/mission/planners.py; None
+# for an ordinary hop). 4: the same without it, migrated (None); 4 made a hop record one of two typed
+# kinds (FlownHopRecord, UnflownHopRecord, every key required) and dropped the planner's identity from a
+# hop's ``plan`` numbers (``criterion``, ``planner``: ``planner_used`` is the one value). 3: with those
+# two keys, migrated. 2: 3 without ``machine`` (hopsim.machine: the facts that can change bits; unknown
 # for it), migrated. 1: the pre-schema layout (``record_version`` 1 and no ``schema_version``; every
 # runs/ record written before 2), migrated. The policy for every change: bump SCHEMA_VERSION, add the
 # migration of the previous version to SCHEMA_MIGRATIONS (or leave it out, so that an old record is
 # refused in one line naming its version).
-SCHEMA_VERSION = 4
+SCHEMA_VERSION = 5
 RECORD_NAME = "record.json"
 
 Vec = list[float | None]  # a position (3,) or a goal (2,); None where a number was not finite
@@ -138,6 +139,7 @@ class FlownHopRecord(_Record):
     timing_s: dict[str, float | None]
     trajectory: list[list[float | None]] | None  # (K, 8): t, x, y, z, qw, qx, qy, qz
     plan_score: dict[str, Any] | None  # ground-truth evaluation of the plan (evaluation only; None: not scored)
+    recovery: str | None  # why this is a recovery hop (mission.recovery), None for an ordinary one
 
 
 class UnflownHopRecord(_Record):
@@ -206,7 +208,7 @@ _IDENTITY_KEYS = ("criterion", "planner")  # schema 3's copies of the planner's 
 _FLOWN_KEYS = tuple(FlownHopRecord.model_fields)  # an older writer may lack some: they read as None
 
 
-def _hop_to_v4(hop: dict[str, Any]) -> dict[str, Any]:
+def _hop_to_v5(hop: dict[str, Any]) -> dict[str, Any]:
     hop = dict(hop)
     if isinstance(hop.get("plan"), dict):
         hop["plan"] = {k: v for k, v in hop["plan"].items() if k not in _IDENTITY_KEYS}
@@ -217,9 +219,14 @@ def _hop_to_v4(hop: dict[str, Any]) -> dict[str, Any]:
     return hop
 
 
+def _from_v4(rec: dict[str, Any]) -> dict[str, Any]:
+    """Schema 4: a flown hop without ``recovery`` (there were no recovery hops)."""
+    return {**rec, "schema_version": SCHEMA_VERSION, "hops": [_hop_to_v5(h) for h in rec.get("hops", [])]}
+
+
 def _from_v3(rec: dict[str, Any]) -> dict[str, Any]:
     """Schema 3: the planner's identity repeated in each hop's plan numbers; hops as one loose kind."""
-    return {**rec, "schema_version": SCHEMA_VERSION, "hops": [_hop_to_v4(h) for h in rec.get("hops", [])]}
+    return _from_v4(rec)
 
 
 def _from_v2(rec: dict[str, Any]) -> dict[str, Any]:
@@ -234,7 +241,7 @@ def _from_v1(rec: dict[str, Any]) -> dict[str, Any]:
 
 # found version -> migration: pre-schema records by ``record_version``, later ones by ``schema_version``
 MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {1: _from_v1}
-SCHEMA_MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {2: _from_v2, 3: _from_v3}
+SCHEMA_MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {2: _from_v2, 3: _from_v3, 4: _from_v4}
 
 
 def _refused(source: str | Path, key: str, found: Any) -> UserError:

@@ -1,0 +1,47 @@
+"""The recovery re-plan (mission.recovery): a hop short of an unknown ring instead of the mission's end."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from hopsim.config import load_scenario
+from hopsim.mission.planners import GoalAwarePlanners, plan_with_recovery
+from hopsim.perception.cloud import PointCloud
+from hopsim.planning.base import PlanContext
+from hopsim.status import NO_SAFE_TARGET, OK
+from hopsim.testing.clouds import flat_ground, rock, terrain_cloud
+
+CTX = PlanContext(np.radians(45.0), 1.62, np.radians(2.0), np.radians(2.0), 0.05, 0.1)
+POS, GOAL = np.zeros(3), np.array([20.0, 0.0])
+
+
+def _planners(*sets: str) -> GoalAwarePlanners:
+    return GoalAwarePlanners(load_scenario("flat-rocky", ["planner.pyramid_levels=[100,200,400]", *sets]), CTX)
+
+
+def _near_only(radius: float, height=flat_ground) -> PointCloud:
+    """Flat ground seen only within ``radius`` of the rover: the ring beyond is unknown."""
+    c = terrain_cloud(height, 120_000, radius=radius, seed=3)
+    return c
+
+
+def test_an_unknown_ring_gets_the_longest_safe_hop_short_of_it() -> None:
+    cloud = _near_only(1.95)
+    plain = plan_with_recovery(_planners(), cloud, POS, GOAL, None)
+    assert plain.plan.status == NO_SAFE_TARGET and plain.recovery is None  # off by default: the paper's end
+    mp = plan_with_recovery(_planners("mission.recovery=true"), cloud, POS, GOAL, None)
+    assert mp.plan.status == OK and mp.recovery and "no safe target in 2-7 m" in mp.recovery
+    assert 1.5 <= mp.plan.distance_m < 2.0 and abs(mp.plan.deviation_deg) < 30  # long, toward the goal
+    assert mp.plan.planner == "normal"  # the same planner, so the comparison still isolates the criterion
+
+
+def test_no_safe_ground_anywhere_still_ends_the_mission() -> None:
+    cloud = _near_only(1.95, rock(1.7, 0.0, 3.0))  # a rock under the whole seen disc
+    mp = plan_with_recovery(_planners("mission.recovery=true"), cloud, POS, GOAL, None)
+    assert mp.plan.status == NO_SAFE_TARGET and mp.recovery is None and mp.plan.reason
+
+
+def test_a_ring_with_a_target_is_not_a_recovery() -> None:
+    cloud = terrain_cloud(flat_ground, 150_000, radius=9.0, seed=4)
+    mp = plan_with_recovery(_planners("mission.recovery=true"), cloud, POS, GOAL, None)
+    assert mp.plan.status == OK and mp.recovery is None and mp.plan.distance_m >= 2.0
