@@ -1,17 +1,18 @@
-"""The fused map against the last flight's, on the same seeds: success, no_safe_target, annulus cover, cost.
+"""The fused map and recovery hops against the last flight's map, on the same seeds, paired.
 
     S="flat-rocky rolling-hills valley-plateau crater-field terraced-hill crater-exit mesa-goal mars-hirise apollo15"
-    .venv/bin/hopsim batch $S --planners normal,protrusion --seeds 100-105 --workers 2 --no-artifacts \\
-        --set mapping.mode=fused --out runs/map-fused
-    .venv/bin/hopsim batch $S --planners normal,protrusion --seeds 100-105 --workers 2 --no-artifacts \\
-        --set mapping.mode=last_flight --out runs/map-last
-    .venv/bin/python benchmarks/bench_fused_map.py runs/map-last runs/map-fused --seeds 100-105 \\
-        --json benchmarks/results/fused_map.json
+    B="--planners normal,protrusion --seeds 100-105 --workers 2 --no-artifacts"
+    .venv/bin/hopsim batch $S $B --set mapping.mode=last_flight --out runs/map-last
+    .venv/bin/hopsim batch $S $B --set mapping.mode=fused --out runs/map-fused
+    .venv/bin/hopsim batch $S $B --set mapping.mode=fused --set mission.recovery=true --out runs/map-fused-rec
+    .venv/bin/python benchmarks/bench_fused_map.py --seeds 100-105 --json benchmarks/results/fused_map.json \
+        "last flight=runs/map-last" "fused=runs/map-fused" "fused + recovery=runs/map-fused-rec"
 
-Per scenario class and planner: successes of each arm (Wilson 95 %), the exact McNemar p of the pairs,
-the missions ending ``no_safe_target``; over the fused arm's hops: the next hop's annulus covered by the
-fused map against the flight's own cloud (the same hops), the map's size, and the planning time per hop
-of both arms (medians; the batch ran two missions at a time, so times compare only with each other).
+Per scenario class and planner: each arm's successes (Wilson 95 %) and missions ending ``no_safe_target``,
+and the exact McNemar p of each arm against the first, seed by seed; over the fused arms' hops: the next
+hop's annulus covered by the fused map against the flight's own cloud (the same hops), the map's size,
+and the planning time per hop (medians; the batches ran two missions at a time on 2 cores, so the times
+compare only with each other).
 """
 
 from __future__ import annotations
@@ -43,14 +44,18 @@ def _rate(k: int, n: int) -> str:
     return f"{k}/{n} ({100 * lo:.0f}–{100 * hi:.0f} %)"
 
 
-def _row(label: str, planner: str, last: dict, fused: dict, keys: list) -> list[str]:
-    a = [last[k]["status"] == REACHED_GOAL for k in keys]
-    b = [fused[k]["status"] == REACHED_GOAL for k in keys]
-    test = mcnemar_exact(sum(x and not y for x, y in zip(a, b, strict=True)),
-                         sum(y and not x for x, y in zip(a, b, strict=True)), len(keys))
-    nst = [sum(d[k]["status"] == NO_SAFE_TARGET for k in keys) for d in (last, fused)]
-    return [label, planner, _rate(sum(a), len(keys)), _rate(sum(b), len(keys)),
-            f"{test.p_value:.2g} ({test.a_only} / {test.b_only})", f"{nst[0]} → {nst[1]}"]
+def _row(label: str, planner: str, arms: list[dict], keys: list) -> list[str]:
+    ok = [[arm[k]["status"] == REACHED_GOAL for k in keys] for arm in arms]
+    cells = [label, planner]
+    for i, arm in enumerate(arms):
+        nst = sum(arm[k]["status"] == NO_SAFE_TARGET for k in keys)
+        cell = f"{_rate(sum(ok[i]), len(keys))}, {nst} nst"
+        if i:
+            t = mcnemar_exact(sum(a and not b for a, b in zip(ok[0], ok[i], strict=True)),
+                              sum(b and not a for a, b in zip(ok[0], ok[i], strict=True)), len(keys))
+            cell += f", p {t.p_value:.2g} ({t.a_only}/{t.b_only})"
+        cells.append(cell)
+    return cells
 
 
 def _hop_numbers(records: dict) -> dict[str, float]:
@@ -76,48 +81,50 @@ def _hop_numbers(records: dict) -> dict[str, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("last", type=Path, help="the run with mapping.mode=last_flight")
-    ap.add_argument("fused", type=Path, help="the run with mapping.mode=fused")
-    ap.add_argument("--seeds", required=True, help="the seeds both runs hold, e.g. 100-105")
+    ap.add_argument("arms", nargs="+", help="LABEL=RUN_DIR, the baseline first")
+    ap.add_argument("--seeds", required=True, help="the seeds every run holds, e.g. 100-105")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
     args = ap.parse_args()
     seeds = set(parse_seeds(args.seeds))
-    last, fused = _records(args.last, seeds), _records(args.fused, seeds)
+    labels = [a.split("=", 1)[0] for a in args.arms]
+    arms = [_records(Path(a.split("=", 1)[1]), seeds) for a in args.arms]
     rows = []
     for label, scenarios in CLASSES.items():
         for planner in ("normal", "protrusion"):
-            keys = sorted(k for k in last if k in fused and k[0] in scenarios and k[1] == planner)
+            keys = sorted(k for k in arms[0] if all(k in a for a in arms) and k[0] in scenarios and k[1] == planner)
             if keys:
-                rows.append(_row(label, planner, last, fused, keys))
-    nums_fused, nums_last = _hop_numbers(fused), _hop_numbers(last)
-    print("| class | planner | last flight | fused | McNemar p (last only / fused only) | no_safe_target |")
-    print("|---|---|---|---|---|---|")
+                rows.append(_row(label, planner, arms, keys))
+    nums = {lab: _hop_numbers(a) for lab, a in zip(labels, arms, strict=True)}
+    columns = ["class", "planner", *labels]
+    print("| " + " | ".join(columns) + " |\n|" + "---|" * len(columns))
     for r in rows:
         print("| " + " | ".join(r) + " |")
-    print(json.dumps({"fused": nums_fused, "last_flight": nums_last}, indent=1))
+    print(json.dumps(nums, indent=1))
     if args.json:
-        _write(args, rows, nums_fused, nums_last)
+        _write(args, columns, rows, labels, nums)
 
 
-def _write(args: argparse.Namespace, rows: list, nf: dict, nl: dict) -> None:
-    notes = [f"Fused arm, over its {nf['hops']} perceived hops: the next hop's annulus (d_min..d_max around "
-             f"where the rover came to rest) is {100 * nf['cover_fused']:.1f} % covered by the fused map against "
-             f"{100 * nf['cover_flight']:.1f} % by the flight's own cloud, on the same hops.",
-             f"The fused map's largest size: {nf['max_points']:,} points, {nf['max_mb']:.1f} MB (84 bytes a point; "
-             "bounded by mapping.window_m and mapping.max_points).",
-             f"Planning time per planned hop, median: {nl['plan_s_median']:.2f} s on the last flight, "
-             f"{nf['plan_s_median']:.2f} s on the fused map (two missions at a time on 2 cores: a ratio, "
-             "not an idle figure)."]
+def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: list[str], nums: dict) -> None:
+    notes = ["Each cell: successes (95 % Wilson interval), missions ending no_safe_target (nst), and against "
+             f"the first arm ({labels[0]}) the exact McNemar p (first only / this only)."]
+    for lab in labels:
+        n = nums[lab]
+        if "cover_fused" in n:
+            notes.append(f"{lab}, over its {n['hops']} perceived hops: the next hop's annulus (d_min..d_max "
+                         f"around where the rover came to rest) is {100 * n['cover_fused']:.1f} % covered by the "
+                         f"fused map against {100 * n['cover_flight']:.1f} % by the flight's own cloud; the map's "
+                         f"largest: {n['max_points']:,} points, {n['max_mb']:.1f} MB.")
+    notes.append("Planning time per planned hop, median: " + ", ".join(
+        f"{lab} {nums[lab]['plan_s_median']:.2f} s" for lab in labels)
+        + " (two missions at a time on 2 cores: compare them with each other only).")
     out = {
-        "order": 6, "title": "Fused map against the last flight's (oracle), 9 scenarios × 2 planners",
-        "summary": "Planning on every flight so far (mapping.mode=fused) against the paper's per-hop map, "
-                   "paired seed by seed.",
+        "order": 6, "title": "Fused map and recovery hops against the last flight's map (oracle)",
+        "summary": "Planning on every flight so far, and a shorter hop where the ring is unknown, against the "
+                   "paper's per-hop map: 9 scenarios × 2 planners, paired seed by seed.",
         "command": __doc__.split("\n\n")[1].strip().replace("    ", ""),
         "seeds": args.seeds, "code_version": code_version(), "date": _today(),
         "machine": machine_facts()["cpu_model"], "provenance": "measured with the commands above",
-        "columns": ["class", "planner", "last flight", "fused", "McNemar p (last only / fused only)",
-                    "no_safe_target (last → fused)"],
-        "rows": rows, "notes": notes,
+        "columns": columns, "rows": rows, "notes": notes,
     }
     args.json.write_text(json.dumps(out, indent=2, ensure_ascii=False) + "\n")
 

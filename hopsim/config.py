@@ -51,9 +51,9 @@ class GoalConfig(Section):
 # checked alone (no flight path), the per-hop map.
 PRESETS: dict[str, dict[str, Any]] = {
     "default": {},
-    "legacy": {"mapping": {"mode": "last_flight"}, "mission": {"recovery": False}},
+    "legacy": {"mapping": {"mode": "last_flight"}, "mission": {"recovery": False, "goal_approach": "cut"}},
     "paper": {
-        "mapping": {"mode": "last_flight"}, "mission": {"recovery": False},
+        "mapping": {"mode": "last_flight"}, "mission": {"recovery": False, "goal_approach": "cut"},
         "planner": {"ellipse": {"confidence": 0.3935, "add_footprint": False, "landing_slope": False},
                     "flight_path": {"enabled": False}},
     },
@@ -82,11 +82,18 @@ class MissionConfig(Section):
             "'paper' (the published method, the Fig. 15 settings); fills only keys left unset (hopsim/config.py)")
     recovery: bool = param(
         False, unit="bool",
-        doc="when the planner finds no safe target in d_min..d_max, plan again from recovery_min_hop_m before "
+        doc="when the planner finds no safe target in d_min..d_max, plan again from short_hop_min_m before "
             "ending the mission no_safe_target (hopsim/mission/planners.py, docs/usage.md)")
-    recovery_min_hop_m: float = param(
+    goal_approach: Literal["cut", "disk"] = param(
+        "disk", unit="name",
+        doc="the annulus once the goal is nearer than d_max: 'disk' holds the inner half of the goal disk "
+            "(up to dist + r/2, from d_min or dist - r/2, no shorter than short_hop_min_m); 'cut' (before "
+            "2026-12-21) is "
+            "d_min..max(dist, d_min + 0.5), half a metre wide near the goal (hopsim/mission/planners.py)")
+    short_hop_min_m: float = param(
         1.5, unit="m", gt=0,
-        doc="shortest recovery hop: at 45 deg and 1.62 m/s^2 a 1.5 m hop flies 1.36 s, 9 frames at the default "
+        doc="shortest hop the mission plans below planner.d_min_m (recovery hops, the hop into the goal "
+            "disk): at 45 deg and 1.62 m/s^2 a 1.5 m hop flies 1.36 s, 9 frames at the default "
             "0.15 s, and vision needs 5 registered (perception.vision.sfm.min_registered, 60 %); on other "
             "bodies the flight time scales as sqrt(d / g)")
 

@@ -5,7 +5,8 @@
 
 Each figure is one small JSON file in benchmarks/results/ (written by its benchmark, or transcribed
 once, saying so in ``provenance``, where the run is gone): title, summary, command, seeds, code
-version, commit, date, machine, columns, rows, notes. Updating a figure is re-running its benchmark
+version, commit, date, machine, columns, rows, notes (and optionally readme_rows: the row indices the
+README shows, the rest on the page). Updating a figure is re-running its benchmark
 and this script, never editing a table by hand; tests/test_results_page.py keeps the pages in sync.
 """
 
@@ -71,7 +72,8 @@ def readme_block(results: list[dict[str, Any]]) -> str:
         anchor = "".join(ch for ch in r["title"].lower().replace(" ", "-") if ch.isalnum() or ch == "-")
         lines += ["", f"**{r['title']}** ([details](docs/results.md#{anchor}); code `{r['code_version']}`, "
                       f"{r['date']}). {r['summary']}", ""]
-        lines += _table(r["columns"], r["rows"])
+        rows = [r["rows"][i] for i in r.get("readme_rows", range(len(r["rows"])))]  # a headline subset
+        lines += _table(r["columns"], rows)
     return "\n".join([*lines, "", END])
 
 

@@ -46,8 +46,12 @@ def test_a_preset_sets_its_keys_and_an_explicit_value_wins(preset: str) -> None:
 
 
 def _other(value: object) -> object:
-    return (not value) if isinstance(value, bool) else {"last_flight": "fused"}.get(value, 0.5) \
-        if isinstance(value, str | float) else value
+    """Another valid value of a preset's key."""
+    if isinstance(value, bool):
+        return not value
+    if isinstance(value, str):
+        return {"last_flight": "fused", "cut": "disk"}[value]
+    return 0.5
 
 
 def test_an_unknown_preset_is_one_line_naming_the_choices() -> None:

@@ -1,4 +1,5 @@
-"""The recovery re-plan (mission.recovery): a hop short of an unknown ring instead of the mission's end."""
+"""The mission's planners: the recovery re-plan (mission.recovery), a hop short of an unknown ring instead of
+the mission's end, and the last hop's annulus (mission.goal_approach)."""
 
 from __future__ import annotations
 
@@ -45,3 +46,17 @@ def test_a_ring_with_a_target_is_not_a_recovery() -> None:
     cloud = terrain_cloud(flat_ground, 150_000, radius=9.0, seed=4)
     mp = plan_with_recovery(_planners("mission.recovery=true"), cloud, POS, GOAL, None)
     assert mp.plan.status == OK and mp.recovery is None and mp.plan.distance_m >= 2.0
+
+
+def test_near_the_goal_the_annulus_spans_the_goal_disk() -> None:
+    """flat-rocky's goal disk has r = 2 m: from 2.5 m away, 'disk' searches 1.5-3.5 m (no shorter than
+    short_hop_min_m), 'cut' the 0.5 m ring 2.0-2.5 m it had before; far from the goal both keep d_min..d_max."""
+    goal = np.array([20.0, 0.0])
+    disk, cut = _planners(), _planners("mission.goal_approach=cut")
+    assert disk.annulus(np.array([17.5, 0.0, 0.0]), goal) == (1.5, 3.5)
+    assert cut.annulus(np.array([17.5, 0.0, 0.0]), goal) == (2.0, 2.5)
+    assert disk.annulus(np.array([15.0, 0.0, 0.0]), goal) == (2.0, 6.0)  # from d_min to dist + r/2
+    assert disk.annulus(np.zeros(3), goal) == cut.annulus(np.zeros(3), goal) == (2.0, 7.0)
+    cloud = terrain_cloud(flat_ground, 150_000, center=(17.5, 0.0), radius=6.0, seed=5)
+    mp = plan_with_recovery(disk, cloud, np.array([17.5, 0.0, 0.0]), goal, None)
+    assert mp.plan.status == OK and np.hypot(*(mp.plan.target[:2] - goal)) <= 1.0  # the disk's inner half
