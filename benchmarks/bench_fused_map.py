@@ -1,12 +1,12 @@
-"""The fused map and recovery hops against the last flight's map, on the same seeds, paired.
+"""The map and last-hop rules against the behaviour before them (legacy), on the same seeds, paired.
 
     S="flat-rocky rolling-hills valley-plateau crater-field terraced-hill crater-exit mesa-goal mars-hirise apollo15"
     B="--planners normal,protrusion --seeds 100-105 --workers 2 --no-artifacts"
-    .venv/bin/hopsim batch $S $B --set mapping.mode=last_flight --out runs/map-last
-    .venv/bin/hopsim batch $S $B --set mapping.mode=fused --out runs/map-fused
-    .venv/bin/hopsim batch $S $B --set mapping.mode=fused --set mission.recovery=true --out runs/map-fused-rec
-    .venv/bin/python benchmarks/bench_fused_map.py --seeds 100-105 --json benchmarks/results/fused_map.json \
-        "last flight=runs/map-last" "fused=runs/map-fused" "fused + recovery=runs/map-fused-rec"
+    .venv/bin/hopsim batch $S $B --set mission.preset=legacy --out runs/map-last
+    .venv/bin/hopsim batch $S $B --set mission.preset=legacy --set mapping.mode=fused --out runs/map-fused
+    .venv/bin/hopsim batch $S $B --out runs/goal-disk
+    .venv/bin/python benchmarks/bench_fused_map.py --seeds 100-105 --json benchmarks/results/fused_map.json \\
+        "legacy=runs/map-last" "legacy + fused map=runs/map-fused" "default=runs/goal-disk"
 
 Per scenario class and planner: each arm's successes (Wilson 95 %) and missions ending ``no_safe_target``,
 and the exact McNemar p of each arm against the first, seed by seed; over the fused arms' hops: the next
@@ -84,6 +84,7 @@ def main() -> None:
     ap.add_argument("arms", nargs="+", help="LABEL=RUN_DIR, the baseline first")
     ap.add_argument("--seeds", required=True, help="the seeds every run holds, e.g. 100-105")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
+    ap.add_argument("--provenance", default="measured with the commands above", help="for the result file")
     args = ap.parse_args()
     seeds = set(parse_seeds(args.seeds))
     labels = [a.split("=", 1)[0] for a in args.arms]
@@ -118,12 +119,15 @@ def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: lis
         f"{lab} {nums[lab]['plan_s_median']:.2f} s" for lab in labels)
         + " (two missions at a time on 2 cores: compare them with each other only).")
     out = {
-        "order": 6, "title": "Fused map and recovery hops against the last flight's map (oracle)",
-        "summary": "Planning on every flight so far, and a shorter hop where the ring is unknown, against the "
-                   "paper's per-hop map: 9 scenarios × 2 planners, paired seed by seed.",
+        "order": 6, "title": "The fused map and the last hop into the goal disk, against legacy (oracle)",
+        "summary": "Against the behaviour before 2026-12-21 (legacy), paired seed by seed on 9 scenarios: "
+                   "the default's last hop into the goal disk (mission.goal_approach=disk) removed every "
+                   "no_safe_target of the normal planner on the procedural scenarios; the fused map "
+                   "(mapping.mode=fused) gained nothing for normal and cost protrusion 6 missions.",
+        "readme_rows": [0, 1],
         "command": __doc__.split("\n\n")[1].strip().replace("    ", ""),
         "seeds": args.seeds, "code_version": code_version(), "date": _today(),
-        "machine": machine_facts()["cpu_model"], "provenance": "measured with the commands above",
+        "machine": machine_facts()["cpu_model"], "provenance": args.provenance,
         "columns": columns, "rows": rows, "notes": notes,
     }
     args.json.write_text(json.dumps(out, indent=2, ensure_ascii=False) + "\n")
