@@ -21,17 +21,19 @@ difference_checked: []
 rugged: []
 not_worse_alpha: 0.05
 reference:
-  date: '2026-12-18'
+  date: '2026-12-21'
   code_versions:
-  - 3651c9970bb25667
+  - 0b3d38c3bf2d79ff
   run_dirs:
-  - runs/vision-reference/code-3651c9970bb25667
+  - runs/vision-reference/code-0b3d38c3bf2d79ff
   machine:
     cpu_model: AMD EPYC
     arch: x86_64
     n_cpus: 2
     numpy_simd:
     - X86_V3
+    - X86_V4
+    - AVX512_ICL
     blas:
     - library: openblas
       version: 0.3.15
@@ -40,12 +42,12 @@ reference:
       file: libopenblasp-r0-59ffcd50.3.15.so
     - library: openblas
       version: 0.3.30
-      core_type: Haswell
+      core_type: SkylakeX
       threads: 2
       file: libscipy_openblas-6cdc3b4a.so
     - library: openblas
       version: 0.3.31.188.0
-      core_type: Haswell
+      core_type: SkylakeX
       threads: 2
       file: libscipy_openblas64_-32a4b2a6.so
     libc: glibc 2.36
@@ -58,17 +60,17 @@ reference:
       normal:
         0: collision
         1: reached_goal
-        2: collision
+        2: unsafe_landing
       protrusion:
         0: reached_goal
-        1: collision
+        1: reached_goal
         2: reached_goal
     valley-plateau:
       normal:
         0: reached_goal
         1: reached_goal
-        2: reached_goal
+        2: no_safe_target
       protrusion:
         0: reached_goal
         1: reached_goal
-        2: no_safe_target
+        2: reached_goal
