@@ -3,16 +3,15 @@
     S="flat-rocky rolling-hills valley-plateau crater-field terraced-hill crater-exit mesa-goal mars-hirise apollo15"
     B="--planners normal,protrusion --seeds 100-105 --workers 2 --no-artifacts"
     .venv/bin/hopsim batch $S $B --set mission.preset=legacy --out runs/map-last
-    .venv/bin/hopsim batch $S $B --set mission.preset=legacy --set mapping.mode=fused --out runs/map-fused
+    .venv/bin/hopsim batch $S $B --set mission.preset=legacy --set mapping.mode=fused --out runs/map-fused-clean
     .venv/bin/hopsim batch $S $B --out runs/goal-disk
     .venv/bin/python benchmarks/bench_fused_map.py --seeds 100-105 --json benchmarks/results/fused_map.json \\
-        "legacy=runs/map-last" "legacy + fused map=runs/map-fused" "default=runs/goal-disk"
+        "legacy=runs/map-last" "legacy + fused map=runs/map-fused-clean" "default=runs/goal-disk"
 
 Per scenario class and planner: each arm's successes (Wilson 95 %) and missions ending ``no_safe_target``,
 and the exact McNemar p of each arm against the first, seed by seed; over the fused arms' hops: the next
 hop's annulus covered by the fused map against the flight's own cloud (the same hops), the map's size,
-and the planning time per hop (medians; the batches ran two missions at a time on 2 cores, so the times
-compare only with each other).
+and the planning time per hop (medians, printed only: batches run beside other work are no timing).
 """
 
 from __future__ import annotations
@@ -115,9 +114,8 @@ def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: lis
                          f"around where the rover came to rest) is {100 * n['cover_fused']:.1f} % covered by the "
                          f"fused map against {100 * n['cover_flight']:.1f} % by the flight's own cloud; the map's "
                          f"largest: {n['max_points']:,} points, {n['max_mb']:.1f} MB.")
-    notes.append("Planning time per planned hop, median: " + ", ".join(
-        f"{lab} {nums[lab]['plan_s_median']:.2f} s" for lab in labels)
-        + " (two missions at a time on 2 cores: compare them with each other only).")
+    notes.append("Planning time is not compared here: the arms ran at different times beside other work "
+                 "(benchmarks/bench_planner.py times the planner alone).")
     out = {
         "order": 6, "title": "The fused map and the last hop into the goal disk, against legacy (oracle)",
         "summary": "Against the behaviour before 2026-12-21 (legacy), paired seed by seed on 9 scenarios: "

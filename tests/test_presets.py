@@ -3,6 +3,7 @@ values, ``legacy`` replays the records of before the fused map to the bit, ``pap
 
 from __future__ import annotations
 
+import gzip
 import json
 import re
 import subprocess
@@ -70,12 +71,14 @@ def _fly(tmp: Path, name: str, args: list[str]) -> dict:
 @pytest.mark.slow
 @pytest.mark.parametrize("path", LEGACY, ids=[p.stem for p in LEGACY])
 def test_legacy_replays_the_records_of_before_the_fused_map(path: Path, tmp_path: Path) -> None:
-    """References written by the code before issue 23 (tests/data/legacy: command and code version in
-    each); every key and value, trajectories to the bit, timings and versions aside."""
-    ref = json.loads(path.read_text())
-    command = ref["provenance"]["command"].split()[2:]  # hopsim run ...
-    got = _fly(tmp_path, path.stem, [*command, "--set", "mission.preset=legacy"])
-    assert compact(got, path.name) == ref["record"]
+    """record.json files written by the code before issue 23 (tests/data/legacy: command and code version
+    beside each), migrated to this schema: every key and value, trajectories to the bit, timings and
+    versions aside."""
+    meta = json.loads(path.read_text())
+    raw = json.loads(gzip.decompress((path.parent / meta["record"]).read_bytes()))
+    assert raw["schema_version"] == meta["schema_version"] and raw["code_version"] == meta["code_version"]
+    got = _fly(tmp_path, path.stem, [*meta["command"].split()[2:], "--set", "mission.preset=legacy"])
+    assert compact(got, "fresh") == compact(raw, meta["record"])
 
 
 @pytest.mark.slow
