@@ -84,6 +84,15 @@ def main() -> None:
     ap.add_argument("--seeds", required=True, help="the seeds every run holds, e.g. 100-105")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
     ap.add_argument("--provenance", default="measured with the commands above", help="for the result file")
+    ap.add_argument("--command", help="the commands that made the runs (default: the oracle ones above)")
+    ap.add_argument("--order", type=int, default=6, help="the result file's place on the page")
+    ap.add_argument("--title", default="The fused map and the last hop into the goal disk, against legacy (oracle)")
+    ap.add_argument("--summary", default=(
+        "Against the behaviour before 2026-12-21 (legacy), paired seed by seed on 9 scenarios: the default's "
+        "last hop into the goal disk (mission.goal_approach=disk) removed every no_safe_target of the normal "
+        "planner on the procedural scenarios; the fused map (mapping.mode=fused) gained nothing for normal and "
+        "cost protrusion 6 missions."))
+    ap.add_argument("--readme-rows", type=int, nargs="*", default=[0, 1], help="rows the README shows")
     args = ap.parse_args()
     seeds = set(parse_seeds(args.seeds))
     labels = [a.split("=", 1)[0] for a in args.arms]
@@ -117,13 +126,8 @@ def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: lis
     notes.append("Planning time is not compared here: the arms ran at different times beside other work "
                  "(benchmarks/bench_planner.py times the planner alone).")
     out = {
-        "order": 6, "title": "The fused map and the last hop into the goal disk, against legacy (oracle)",
-        "summary": "Against the behaviour before 2026-12-21 (legacy), paired seed by seed on 9 scenarios: "
-                   "the default's last hop into the goal disk (mission.goal_approach=disk) removed every "
-                   "no_safe_target of the normal planner on the procedural scenarios; the fused map "
-                   "(mapping.mode=fused) gained nothing for normal and cost protrusion 6 missions.",
-        "readme_rows": [0, 1],
-        "command": __doc__.split("\n\n")[1].strip().replace("    ", ""),
+        "order": args.order, "title": args.title, "summary": args.summary, "readme_rows": args.readme_rows,
+        "command": args.command or __doc__.split("\n\n")[1].strip().replace("    ", ""),
         "seeds": args.seeds, "code_version": code_version(), "date": _today(),
         "machine": machine_facts()["cpu_model"], "provenance": args.provenance,
         "columns": columns, "rows": rows, "notes": notes,
