@@ -208,17 +208,18 @@ def test_the_masks_tell_unknown_ground_from_unsafe(rock_cloud: PointCloud, name:
     """Against the cloud's truth: a strip no flight saw is UNKNOWN, the rock UNSAFE, and SAFE is the safe
     mask; a flat pixel whose ellipse reaches into the strip is unknown, never safe (the paper's rule)."""
     from hopsim.planning.masks import SAFE, UNKNOWN, UNSAFE
+    from hopsim.planning.pipeline import safe_class
 
     seen = (rock_cloud.points[:, 1] < 2.0) | (rock_cloud.points[:, 1] > 3.0)  # the strip 2 < y < 3 m unseen
     cloud = PointCloud(rock_cloud.points[seen], rock_cloud.normals[seen], rock_cloud.colors[seen])
     res = _plan(name, cloud)
-    m = res.maps
+    m, sc = res.maps, safe_class(res)
     x, y = res.geometry.pixel_centers_world()
-    assert set(np.unique(m["safe_class"]).tolist()) == {UNKNOWN, UNSAFE, SAFE}
-    assert np.array_equal(m["safe_class"] == SAFE, m["safe"])
+    assert set(np.unique(sc).tolist()) == {UNKNOWN, UNSAFE, SAFE}
+    assert np.array_equal(sc == SAFE, m["safe"])
     strip = (y > 2.3) & (y < 2.7) & (np.hypot(x, y) < 7.0)  # clear of the coarse levels' 0.17 m fill
-    assert np.all(m["flat_class"][strip] == UNKNOWN) and np.all(m["safe_class"][strip] == UNKNOWN)
+    assert np.all(m["flat_class"][strip] == UNKNOWN) and np.all(sc[strip] == UNKNOWN)
     flank = np.abs(np.hypot(x - ROCK[0], y - ROCK[1]) - 0.7 * ROCK[2]) < 0.05  # steep for either criterion
-    assert np.all(m["safe_class"][flank] == UNSAFE)
+    assert np.all(sc[flank] == UNSAFE)
     edge = (y > 1.85) & (y < 1.95) & (np.hypot(x, y) > 2.5) & (np.hypot(x, y) < 4.0)  # 1.5 m clear of the rock
-    assert np.all(m["safe_class"][edge] == UNKNOWN)  # flat, seen, but its ellipse reaches the strip
+    assert np.all(sc[edge] == UNKNOWN)  # flat, seen, but its ellipse reaches the strip

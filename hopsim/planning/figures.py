@@ -16,6 +16,7 @@ from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.factory import make_planner
 from hopsim.planning.masks import UNKNOWN
+from hopsim.planning.pipeline import safe_class
 from hopsim.planning.pyramid import COLOR_CHANNELS, build_pyramid
 from hopsim.status import OK
 
@@ -135,8 +136,8 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
     imgs["fig08_levels.png"] = lvl
     dim = (colour * 0.6).astype(np.uint8)
     safe_img = _overlay(dim, m["safe"], (0, 255, 0), 0.6)
-    if "safe_class" in m:  # unknown ground in its own colour: no landing site, but not a hazard either
-        safe_img = _overlay(safe_img, m["safe_class"] == UNKNOWN, UNKNOWN_BGR, 0.45)
+    if "ellipse_field" in result.details:  # unknown ground in its own colour: no landing site, not a hazard
+        safe_img = _overlay(safe_img, safe_class(result) == UNKNOWN, UNKNOWN_BGR, 0.45)
     safe_img = _rings(safe_img, result, *d_range)
     imgs["fig10_safe_areas.png"] = safe_img
     imgs["fig11_distance_transform.png"] = _gray(m["safety"], cv2.COLORMAP_INFERNO)

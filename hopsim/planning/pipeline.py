@@ -48,7 +48,6 @@ class _Stages:
     fm: FlatMask
     ef: EllipseField
     sm: SafeMask
-    open_site: np.ndarray  # (n, n) bool: no known hazard under the pixel's ellipse (unknown ground aside)
     safe: np.ndarray
     path_stats: dict[str, int]
     sel: Selection
@@ -114,8 +113,6 @@ class ImagePlanner:
         clock.lap("ellipse")
         sm = safe_mask(fm.flat, ef)
         clock.lap("safe_mask")
-        open_site = safe_mask(fm.flat | ~pyr.valid, ef).safe  # tells unknown from unsafe (the masks' third value)
-        clock.lap("unknown_mask")
         safe = sm.safe
         path_stats: dict[str, int] = {}
         if cfg.flight_path.enabled:
@@ -126,7 +123,7 @@ class ImagePlanner:
             clock.lap("flight_path")
         sel = select(safe, self.polar, cfg, self.static_maps)
         clock.lap("selection")
-        return _Stages(geom, pyr, fm, ef, sm, open_site, safe, path_stats, sel)
+        return _Stages(geom, pyr, fm, ef, sm, safe, path_stats, sel)
 
     def _result(self, cloud: PointCloud, st: _Stages, clock: _StageClock) -> PlanResult:
         """The plan without a target yet: every stage's map, the numbers and the figures' sources."""
@@ -137,10 +134,8 @@ class ImagePlanner:
             "level": pyr.level, "valid": pyr.valid, "flat": fm.flat, "candidate": ef.candidate,
             "ellipse_major_m": ef.full("major_m"), "ellipse_minor_m": ef.full("minor_m"),
             "safe": safe, "landing_site_safe": sm.safe, "selection": sel.score, **sel.maps,
-            # three-valued (masks.SAFE / UNSAFE / UNKNOWN): unknown = no data, or no known hazard under
-            # the ellipse but ground no flight has seen
+            # three-valued (masks.SAFE / UNSAFE / UNKNOWN): unknown = no data; the safe mask's: safe_class()
             "flat_class": three_valued(fm.flat, ~pyr.valid),
-            "safe_class": three_valued(safe, ~sm.safe & (st.open_site | ~pyr.valid)),
         }
         diagnostics: dict[str, Any] = {
             "timing_s": clock.timing, "cpu_s": clock.cpu,
@@ -186,3 +181,15 @@ class ImagePlanner:
             "ellipse_orientation_bin": int(ef.o_q[i]), "ellipse_scale_k": cfg.ellipse_scale,
             "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
         })
+
+
+def safe_class(result: PlanResult) -> np.ndarray:
+    """(n, n) int8, the three-valued safe mask of an image planner's result (masks.SAFE / UNSAFE / UNKNOWN).
+
+    Unknown: no data, or no known hazard under the pixel's ellipse but ground no flight has seen. It takes
+    a second pass of the safe mask (about as long as the first), and only the figures read it, so it is
+    computed on demand rather than in every plan.
+    """
+    m = result.maps
+    open_site = safe_mask(m["flat"] | ~m["valid"], result.details["ellipse_field"]).safe
+    return three_valued(m["safe"], ~m["landing_site_safe"] & (open_site | ~m["valid"]))
