@@ -128,6 +128,12 @@ def cmd_dispersion(args: argparse.Namespace) -> int:
               f"bias along {s['bias_along_m']:+.3f} m, across {s['bias_across_m']:+.3f} m; "
               f"rest - touchdown p50/p90 {s['rest_minus_touchdown_m']['p50']:.2f}/"
               f"{s['rest_minus_touchdown_m']['p90']:.2f} m; failed launches {s['failed_launches']}")
+        f = s["failures"]
+        print(f"failed hops {f['n_failed']} of {s['n_hops']} flown ({100 * f['per_hop_risk']:.1f} %)"
+              + "".join(f"; {n} {cause}" for cause, n in f["causes"].items()))
+    short = "; stopped short: too many starts refused" if s["hops_executed"] < s["requested_hops"] else ""
+    print(f"{s['starts']} starts, {sum(s['refused'].values())} refused ({100 * (s['refused_fraction'] or 0):.1f} %); "
+          f"{s['hops_executed']} of {s['requested_hops']} requested hops executed, {s['n_hops']} launched{short}")
     print(f"outputs: {out}/dispersion.json, {out}/dispersion.png")
     return 0
 

@@ -56,6 +56,9 @@ def test_dispersion_cli_end_to_end(tmp_path, capsys) -> None:
             assert len(h[key]) == 3 and np.all(np.isfinite(h[key]))
         assert h["ellipse"]["axes"] == "1-sigma" and h["ellipse"]["major_m"] > 0
         assert h["touchdown_r"] >= 0
+        assert "failure" in h and (h["failure"] is None) == (h["outcome"] == "landed" or not h["launched"])
+    assert s["hops_executed"] == 3 and s["starts"] >= 3 and "refused" in s
+    assert s["failures"]["n_failed"] == sum(1 for h in data["hops"] if h["failure"])
     assert (out / "dispersion.png").is_file()
     assert "touchdown coverage" in capsys.readouterr().out
 
@@ -71,3 +74,90 @@ def test_bad_hop_count_is_one_line(capsys) -> None:
     assert main(["dispersion", "flat-rocky", "--hops", "0"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "--hops" in err[0]
+
+
+# --- why hops failed (hopsim.batch.dispersion_failures) ---------------------------------------------
+
+
+def test_phase_counts_ground_contacts() -> None:
+    from hopsim.batch.dispersion_failures import phase_of
+
+    contacts = (1.20, 1.55, 1.80)  # touchdown, then two bounce landings
+    assert phase_of(1.0, contacts) == "flight"
+    assert phase_of(1.20, contacts) == "first impact"  # the touchdown step itself
+    assert phase_of(1.54, contacts) == "first impact"
+    assert phase_of(1.55, contacts) == "bounce 1"
+    assert phase_of(2.5, contacts) == "bounce 2"
+    assert phase_of(float("nan"), contacts) == "unknown"
+    assert phase_of(1.0, ()) == "flight"
+
+
+def test_first_tip_time_reads_the_body_tilt() -> None:
+    from hopsim.batch.dispersion_failures import first_tip_time_s
+
+    t = np.linspace(0.0, 1.0, 11)
+    tilt = np.radians(np.linspace(0.0, 100.0, 11))  # 10 deg per sample about the x axis
+    traj = np.zeros((11, 8))
+    traj[:, 0], traj[:, 4], traj[:, 5] = t, np.cos(tilt / 2), np.sin(tilt / 2)
+    assert first_tip_time_s(traj, 60.0) == pytest.approx(0.7)  # 70 deg is the first sample over 60
+    assert np.isnan(first_tip_time_s(traj, 120.0)) and np.isnan(first_tip_time_s(np.zeros((0, 8)), 60.0))
+
+
+def _failed(outcome: str, phase: str, inside: bool) -> dict:
+    cause = f"{outcome}, {phase}, touchdown {'inside' if inside else 'outside'} the ellipse"
+    return {"launched": True, "failure": {"outcome": outcome, "phase": phase, "touchdown_in_ellipse": inside,
+                                          "cause": cause, "hit": None}}
+
+
+def test_failure_summary_splits_by_cause_phase_and_ellipse() -> None:
+    from hopsim.batch.dispersion_failures import summarise_failures
+
+    hops = [{"launched": True, "failure": None}] * 6 + [
+        _failed("collision", "first impact", True), _failed("collision", "bounce 2", False),
+        _failed("collision", "first impact", True), _failed("tipped", "bounce 1", True)]
+    f = summarise_failures(hops)
+    assert f["n_failed"] == 4 and f["per_hop_risk"] == pytest.approx(0.4)
+    assert f["by_outcome_and_phase"] == {"collision": {"first impact": 2, "bounce 2": 1}, "tipped": {"bounce 1": 1}}
+    assert f["touchdown_in_ellipse"] == {"inside": 3, "outside": 1}
+    assert next(iter(f["causes"])) == "collision, first impact, touchdown inside the ellipse"
+    assert sum(f["causes"].values()) == 4
+
+
+def test_rock_hit_names_the_terrain_rock(tmp_path) -> None:
+    """The geom id a rock contact reports maps back to the terrain's rock (ground truth: its radius, top)."""
+    import mujoco
+
+    from hopsim.batch.dispersion_failures import _rock_hit
+    from hopsim.config import load_scenario
+    from hopsim.mission.execute import build_mission_world
+
+    cfg = load_scenario("flat-rocky", [s for s in SMALL if s != "--set"])
+    mw = build_mission_world(cfg)
+    rock = len(mw.terrain.rocks) // 2
+    geom = mujoco.mj_name2id(mw.world.model, mujoco.mjtObj.mjOBJ_GEOM, f"rock_{rock}")
+    hit = _rock_hit(mw.terrain, mw.world.model, geom, lambda xyz: 1.5)
+    assert hit["rock"] == rock and hit["radius_m"] == pytest.approx(mw.terrain.rocks[rock].radius)
+    assert 0.2 * hit["radius_m"] < hit["height_m"] < 3.0 * hit["radius_m"] and hit["centre_r"] == 1.5
+    assert _rock_hit(mw.terrain, mw.world.model, -1, lambda xyz: 0.0) is None
+    assert _rock_hit(mw.terrain, mw.world.model, mw.world.ids.terrain_geom, lambda xyz: 0.0) is None
+
+
+def test_refused_starts_are_counted_and_replaced(tmp_path, monkeypatch) -> None:
+    """--hops N flies N hops: a start the planner refuses is counted in summary.refused, not in the hops."""
+    import hopsim.batch.dispersion as disp
+    from hopsim.config import load_scenario
+
+    real = disp._fly_planned_hop
+    calls = []
+
+    def every_other(*args, **kwargs):
+        calls.append(1)
+        return None if len(calls) % 2 == 1 else real(*args, **kwargs)
+
+    monkeypatch.setattr(disp, "_fly_planned_hop", every_other)
+    cfg = load_scenario("flat-rocky", [s for s in SMALL if s != "--set"] + ["seed=5"])
+    s = disp.run_dispersion(cfg, 2, tmp_path / "d")["summary"]
+    assert s["hops_executed"] == 2 and s["starts"] == 4
+    assert s["refused"] == {"no_safe_target": 2} and s["refused_fraction"] == 0.5
+    assert s["requested_hops"] == 2 and "failures" in s and isinstance(s["outcomes"], dict)
+    assert all(isinstance(v, int) for v in s["outcomes"].values())  # flat outcome -> count

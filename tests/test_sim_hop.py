@@ -59,6 +59,11 @@ def test_launch_accuracy_on_flat_ground(flat, d: float) -> None:
     q = r.trajectory[r.trajectory[:, 0] < t_td, 4:8]
     up_z = 1 - 2 * (q[:, 1] ** 2 + q[:, 2] ** 2)
     assert np.degrees(np.arccos(np.clip(up_z.min(), -1.0, 1.0))) < 2.0
+    # ground phases: the first begins at touchdown, then one per bounce; no rock on the plane
+    assert r.ground_contact_times_s[0] == pytest.approx(t_td, abs=1e-9)
+    assert len(r.ground_contact_times_s) == r.n_bounces + 1
+    assert list(r.ground_contact_times_s) == sorted(r.ground_contact_times_s)
+    assert r.rock_impact_geom == -1 and r.rock_impact_speed_mps == 0.0
 
 
 @pytest.mark.parametrize("block_m", [-0.8, 0.0, 0.8])

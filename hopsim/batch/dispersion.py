@@ -28,6 +28,7 @@ from typing import Any
 
 import numpy as np
 
+from hopsim.batch.dispersion_failures import failure_entry, summarise_failures
 from hopsim.config import ScenarioConfig, dump_scenario
 from hopsim.machine import machine_facts
 from hopsim.numerics import dot, norm
@@ -38,6 +39,7 @@ from hopsim.status import NO_SAFE_TARGET, OK
 COVERAGE_LEVELS = (0.3935, 0.5, 0.9, 0.95, 0.99)  # 0.3935 = the paper's 1-σ ellipse
 MAP_SPACING_M = 0.04  # grid of the perfect map (the planner's top level is ~2 cm; levels fill the rest)
 PLACEMENT_TRIES = 20
+MAX_ATTEMPTS_PER_HOP = 3  # a run stops after 3 N attempts (placements and starts) even when fewer than N flew
 
 
 def no_noise_overrides() -> list[str]:
@@ -120,9 +122,11 @@ def _fly_planned_hop(cfg: ScenarioConfig, mw: Any, planner: Any, rng: np.random.
     return plan, ex, attitude, start_true, estimate, ground
 
 
-def _hop_entry(index: int, plan: Any, ex: Any, attitude: Any, start_true: np.ndarray, estimate: np.ndarray,
-               ground: np.ndarray, scale_k: float, footprint_m: float) -> dict[str, Any]:
-    """One flown hop's line of ``dispersion.json``: touchdown and rest in the planned ellipse's frame."""
+def _hop_entry(index: int, flown: tuple[Any, ...], mw: Any, cfg: ScenarioConfig) -> dict[str, Any]:
+    """One flown hop's line of ``dispersion.json``: touchdown and rest in the planned ellipse's frame, and
+    for a failed hop its ``failure`` (:mod:`hopsim.batch.dispersion_failures`)."""
+    plan, ex, attitude, start_true, estimate, ground = flown
+    scale_k, footprint_m = cfg.planner.ellipse_scale, mw.ctx.footprint_radius_m
     hop = ex.hop
     target = plan.target  # the map is in the true frame: the target is a true ground point
     major, minor = plan.ellipse_major_m, plan.ellipse_minor_m
@@ -158,12 +162,20 @@ def _hop_entry(index: int, plan: Any, ex: Any, attitude: Any, start_true: np.nda
                   "azimuth_deg": float(np.degrees(ex.noise.azimuth_error_rad)),
                   "position_m": ex.noise.position_error_m[:2].tolist()},
         "liftoff_time_s": hop.liftoff_time_s, "compression_m": hop.compression_m,
+        "failure": failure_entry(hop, terrain=mw.terrain, model=mw.world.model, max_tip_deg=mw.world.rover.max_tip_deg,
+                                 scale_k=scale_k, touchdown_r=td_r, rest_r=rs_r, judge_slope=mw.judge_slope,
+                                 in_ellipse_r=lambda xyz: _ellipse_frame(ground, target, xyz, major, minor)[2]),
     }
 
 
 def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
                    progress: Callable[[str], None] | None = None) -> dict[str, Any]:
-    """Fly ``n_hops`` independent planned hops; write ``dispersion.json`` and ``dispersion.png``."""
+    """Fly ``n_hops`` independent planned hops; write ``dispersion.json`` and ``dispersion.png``.
+
+    ``n_hops`` counts hops flown. A start where the planner found no target is refused, counted in
+    ``summary.refused`` and replaced by the next seeded start, up to ``MAX_ATTEMPTS_PER_HOP`` attempts per
+    requested hop (a planner that refuses most starts ends the run short, and the summary says so).
+    """
     from hopsim.mission.execute import build_mission_world
     from hopsim.planning.factory import make_planner
 
@@ -177,22 +189,28 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
     if half_place <= 0:
         raise ValueError(f"terrain.size_m = {mw.terrain.size_m} m is too small for a {2 * half_map:.1f} m map")
     hops: list[dict[str, Any]] = []
-    skipped = {NO_SAFE_TARGET: 0, "placement": 0}
-    for i in range(n_hops):
-        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4242, i]))
+    refused = {NO_SAFE_TARGET: 0}
+    placement_failures, starts, attempt = 0, 0, 0
+    while len(hops) < n_hops and attempt < MAX_ATTEMPTS_PER_HOP * n_hops:
+        # one seeded stream per attempt: the first N attempts are the same whatever N is
+        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4242, attempt]))
+        attempt += 1
         if not _place(mw.world, rng, half_place):
-            skipped["placement"] += 1
+            placement_failures += 1
             continue
+        starts += 1
         flown = _fly_planned_hop(cfg, mw, planner, rng, half_map)
         if flown is None:
-            skipped[NO_SAFE_TARGET] += 1
+            refused[NO_SAFE_TARGET] += 1
             continue
-        hops.append(_hop_entry(i, *flown, cfg.planner.ellipse_scale, mw.ctx.footprint_radius_m))
+        hops.append(_hop_entry(attempt - 1, flown, mw, cfg))
         if progress is not None and (len(hops) % 25 == 0):
-            progress(f"{len(hops)} hops flown ({i + 1} tried)")
+            progress(f"{len(hops)} hops flown ({starts} starts, {sum(refused.values())} refused)")
     summary = summarise(hops, cfg.planner.ellipse.confidence)
-    summary.update({"skipped": skipped, "scenario": cfg.name, "planner": cfg.planner.name, "seed": cfg.seed,
-                    "wall_time_s": time.perf_counter() - t0})
+    summary.update({"requested_hops": n_hops, "hops_executed": len(hops), "starts": starts, "refused": refused,
+                    "refused_fraction": sum(refused.values()) / starts if starts else None,
+                    "placement_failures": placement_failures, "scenario": cfg.name, "planner": cfg.planner.name,
+                    "seed": cfg.seed, "wall_time_s": time.perf_counter() - t0})
     result = {"machine": machine_facts(), "summary": summary, "hops": hops}
     (out_dir / "dispersion.json").write_text(json.dumps(result, indent=1))
     try:
@@ -238,20 +256,33 @@ def summarise(hops: list[dict[str, Any]], confidence: float) -> dict[str, Any]:
         | {"max": float(bounce.max())} if n else {},
         "failed_launches": int(sum(h["launch_attempts"] - 1 for h in hops) + sum(not h["launched"] for h in hops)),
         "outcomes": outcomes,
+        "failures": summarise_failures(hops),
     }
 
 
+FAILURE_COLOURS = {"collision": "tab:red", "tipped": "tab:orange", "unsafe_landing": "tab:purple"}
+
+
 def plot_dispersion(hops: list[dict[str, Any]], confidence: float, path: Path) -> None:
+    """Touchdowns and rests in ellipse-normalised coordinates (failed hops coloured by outcome), and the
+    failed hops by cause (outcome, phase, touchdown inside or outside the ellipse)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(10, 5), sharex=True, sharey=True)
+    flown = [h for h in hops if h["launched"]]
+    fig, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 1, 1.3]})
     for ax, key, title in ((axes[0], "touchdown", "touchdowns"), (axes[1], "rest", "rests")):
-        a = [h[f"{key}_along_m"] / h["ellipse"]["major_m"] for h in hops if h["launched"]]
-        c = [h[f"{key}_across_m"] / h["ellipse"]["minor_m"] for h in hops if h["launched"]]
-        ax.scatter(c, a, s=6, alpha=0.6)
+        for outcome in (None, *FAILURE_COLOURS, "other"):
+            sel = [h for h in flown if _failure_group(h) == outcome]
+            if not sel:
+                continue
+            a = [h[f"{key}_along_m"] / h["ellipse"]["major_m"] for h in sel]
+            c = [h[f"{key}_across_m"] / h["ellipse"]["minor_m"] for h in sel]
+            ax.scatter(c, a, s=6 if outcome is None else 22, alpha=0.6 if outcome is None else 0.9,
+                       color="tab:blue" if outcome is None else FAILURE_COLOURS.get(outcome, "k"),
+                       marker="o" if outcome is None else "x", label="landed" if outcome is None else outcome)
         t = np.linspace(0, 2 * np.pi, 200)
         for p, style in ((0.3935, "--"), (confidence, "-")):
             kk = ellipse_scale(p)
@@ -262,7 +293,31 @@ def plot_dispersion(hops: list[dict[str, Any]], confidence: float, path: Path) -
         ax.set_xlim(-6, 6)
         ax.set_ylim(-6, 6)
     axes[0].set_ylabel("along range / σ_major")
-    axes[0].legend(loc="upper right", fontsize=8)
+    axes[0].legend(loc="upper right", fontsize=7)
+    _plot_causes(axes[2], flown)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _failure_group(hop: dict[str, Any]) -> str | None:
+    f = hop.get("failure")
+    if not f:
+        return None
+    return f["outcome"] if f["outcome"] in FAILURE_COLOURS else "other"
+
+
+def _plot_causes(ax: Any, flown: list[dict[str, Any]]) -> None:
+    causes = summarise_failures(flown)["causes"]
+    n_failed = sum(causes.values())
+    risk = 100 * n_failed / max(len(flown), 1)
+    ax.set_title(f"failed hops by cause: {n_failed} of {len(flown)} flown ({risk:.1f} %)")
+    if not causes:
+        ax.text(0.5, 0.5, "no failed hop", ha="center", va="center", transform=ax.transAxes)
+        ax.set_axis_off()
+        return
+    labels = list(causes)[::-1]
+    colours = [FAILURE_COLOURS.get(label.split(",")[0], "0.4") for label in labels]
+    ax.barh(range(len(labels)), [causes[label] for label in labels], color=colours)
+    ax.set_yticks(range(len(labels)), [label.replace(", touchdown", ",\ntouchdown") for label in labels], fontsize=7)
+    ax.set_xlabel("hops")

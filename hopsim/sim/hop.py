@@ -63,6 +63,10 @@ class HopResult:
     rock_impact_time_s: float = float("nan")  # when (s after release)
     resting_on_rock: bool = False  # a rock carries the rover at rest
     support_slope_deg: float = float("nan")  # slope of the surface the rover rests on, from its contact normals
+    rock_impact_geom: int = -1  # MuJoCo geom id of the rock face behind rock_impact_speed_mps (-1: none)
+    # s after release when each ground phase began: the first touchdown, then each bounce's landing
+    # (an impact's bounce index is how many of these precede it, minus one)
+    ground_contact_times_s: tuple[float, ...] = ()
 
 
 def launch_errors(world: World, speed_error_mps: float, d_elevation_rad: float, d_azimuth_rad: float) -> LaunchErrors:
@@ -87,7 +91,7 @@ class _RockContacts:
         self.is_rock = np.zeros(world.model.ngeom, bool)
         self.is_rock[list(world.ids.rock_geoms)] = True
         self.cos_face = float(np.cos(np.deg2rad(max_slope_deg)))
-        self.worst_speed, self.worst_time = 0.0, float("nan")
+        self.worst_speed, self.worst_time, self.worst_geom = 0.0, float("nan"), -1
         self._dof = world.ids.free_dof
         self.v_prev = np.zeros(6)
 
@@ -114,9 +118,12 @@ class _RockContacts:
         w = matmul(R, self.v_prev[3:6])  # the free joint's angular velocity is body-local
         p = d.contact.pos[hit[face]]
         v_point = self.v_prev[:3] + np.cross(w, p - origin)
-        speed = float(np.max(np.abs(np.sum(v_point * normals[face], axis=1))))
-        if speed > self.worst_speed:
-            self.worst_speed, self.worst_time = speed, t_rel
+        speeds = np.abs(np.sum(v_point * normals[face], axis=1))
+        j = int(np.argmax(speeds))
+        if speeds[j] > self.worst_speed:
+            k = hit[face][j]
+            rock = int(g1[k]) if self.is_rock[g1[k]] else int(g2[k])
+            self.worst_speed, self.worst_time, self.worst_geom = float(speeds[j]), t_rel, rock
 
 
 def _support(world: World) -> tuple[bool, float]:
@@ -161,6 +168,7 @@ class _Run:
     touchdown: np.ndarray | None = None  # (3,) CoG at the first contact after lift-off
     t_touch: float = float("nan")  # s after release
     bounces: int = 0
+    contact_times: list[float] = field(default_factory=list)  # s after release: each ground phase's start
 
     @property
     def failed(self) -> bool:
@@ -260,6 +268,7 @@ def _fly(run: _Run, frame_interval_s: float, on_frame: Callable[[int, float], No
         if n == 1 and d.ncon > 0:  # contacts and subtree_com both describe the pre-step state
             run.touchdown = d.subtree_com[ids.rover_body].copy()
             run.t_touch = d.time - dt - run.t_rel
+            run.contact_times.append(run.t_touch)
             return
 
 
@@ -282,6 +291,7 @@ def _settle(run: _Run) -> None:
         else:
             if airborne_s >= MIN_BOUNCE_AIRTIME_S:
                 run.bounces += 1
+                run.contact_times.append(d.time - chunk * dt - run.t_rel)  # the chunk it landed in began here
             airborne_s = 0.0
         still = still + 1 if ro.settle_speed(world) < p.settle_speed_mps else 0
         if still >= need_still:
@@ -332,6 +342,8 @@ def _result(launch: _Launch, run: _Run, rest: _Rest, speed_mps: float, outcome: 
         rock_impact_time_s=run.rocks.worst_time,
         resting_on_rock=rest.on_rock,
         support_slope_deg=rest.support_slope_deg,
+        rock_impact_geom=run.rocks.worst_geom,
+        ground_contact_times_s=tuple(float(t) for t in run.contact_times),
     )
 
 
