@@ -1,63 +1,128 @@
-"""The landing-model coverage table: `hopsim dispersion` on a flat plane and every shipped scenario,
-at the default confidence and at the paper's 1 σ (p = 0.3935), and a markdown table of the results.
+"""The landing-model table: `hopsim dispersion` on every shipped scenario at two or more terrain seeds
+(perfect map, oracle), with coverage, refused starts and per-hop risk by cause.
 
-    python benchmarks/bench_dispersion.py [--hops 200] [--workers 2] [--out runs/dispersion]
+    python benchmarks/bench_dispersion.py [--hops 200] [--seeds 0,1] [--workers 2] [--out runs/dispersion-v3] \
+        [--json benchmarks/results/dispersion_coverage.json]
 
-Each cell is one `hopsim dispersion` command (printed), run in its own process; cells already done
-(their dispersion.json exists) are read, not re-run.
+Each cell is one `hopsim dispersion SCENARIO --seed S --hops N` command (printed), in its own process; a cell
+whose dispersion.json exists is read, not re-run. The hops are planned at the scenario's confidence; the
+1-σ coverage is read from the same hops (each touchdown's radius is in units of the planned 1-σ axes, so
+"inside 1 σ" does not depend on the confidence the target was cleared at).
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
+from typing import Any
 
-FLAT = ["--set", "terrain.generator=incline", "--set", "terrain.incline.slope_deg=0",
-        "--set", "terrain.rocks.density=0"]
-CELLS = {"flat plane": ("flat-rocky", FLAT), "flat-rocky": ("flat-rocky", []),
-         "rolling-hills": ("rolling-hills", []), "valley-plateau": ("valley-plateau", []),
-         "crater-field": ("crater-field", [])}
-CONFIDENCES = (0.9, 0.3935)
+ROOT = Path(__file__).resolve().parents[1]
+RISK_OUTCOMES = ("collision", "tipped", "unsafe_landing")
+
+
+def _cells(args: argparse.Namespace) -> list[tuple[str, int, Path, list[str]]]:
+    scenarios = args.scenarios or sorted(p.stem for p in (ROOT / "scenarios").glob("*.yaml"))
+    jobs = []
+    for scenario in scenarios:
+        for seed in (int(s) for s in args.seeds.split(",")):
+            out = Path(args.out) / f"{scenario}-seed{seed}"
+            cmd = [sys.executable, "-m", "hopsim.cli", "dispersion", scenario, "--hops", str(args.hops),
+                   "--seed", str(seed), "--out", str(out)]
+            jobs.append((scenario, seed, out, cmd))
+    return jobs
+
+
+def _risk(s: dict[str, Any]) -> str:
+    f = s["failures"]
+    counts = [s["outcomes"].get(o, 0) for o in RISK_OUTCOMES]
+    return f"{sum(counts)} ({100 * sum(counts) / max(s['n_hops'], 1):.1f} %): " + " / ".join(map(str, counts)) + (
+        f"; inside the ellipse {f['touchdown_in_ellipse']['inside']}" if f["n_failed"] else "")
+
+
+def _phases(s: dict[str, Any]) -> str:
+    parts = []
+    for outcome, phases in s["failures"]["by_outcome_and_phase"].items():
+        parts.append(f"{outcome}: " + ", ".join(f"{p} {n}" for p, n in sorted(phases.items())))
+    return "; ".join(parts) or "–"
+
+
+def _row(scenario: str, seed: int, s: dict[str, Any]) -> list[str]:
+    one = s["touchdown_coverage_by_level"]["0.3935"]
+    refused = sum(s["refused"].values())
+    return [scenario, str(seed), str(s["n_hops"]), f"{refused} ({100 * (s['refused_fraction'] or 0):.1f} %)",
+            f"{s['touchdown_coverage']:.3f}", f"{one:.3f}", f"{s['rest_coverage']:.3f}",
+            f"{s['std_along_over_sigma']:.2f} / {s['std_across_over_sigma']:.2f}", _risk(s), _phases(s)]
+
+
+COLUMNS = ["scenario", "terrain seed", "hops flown", "refused starts", "touchdown coverage (p = 0.9)",
+           "1-σ coverage (0.394)", "rest coverage", "spread along / across (σ)",
+           "failed hops: collision / tipped / unsafe", "when they failed"]
 
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--hops", type=int, default=200)
+    ap.add_argument("--seeds", default="0,1", help="terrain seeds, comma-separated")
+    ap.add_argument("--scenarios", nargs="*", help="default: every shipped scenario")
     ap.add_argument("--workers", type=int, default=2)
-    ap.add_argument("--out", default="runs/dispersion")
+    ap.add_argument("--out", default="runs/dispersion-v3")
+    ap.add_argument("--json", type=Path, help="write the result file the results page renders")
     args = ap.parse_args()
-    jobs = []
-    for label, (scenario, sets) in CELLS.items():
-        for p in CONFIDENCES:
-            out = Path(args.out) / f"{label.replace(' ', '_')}-p{p:g}"
-            cmd = [sys.executable, "-m", "hopsim.cli", "dispersion", scenario, "--hops", str(args.hops),
-                   *sets, "--set", f"planner.ellipse.confidence={p}", "--out", str(out)]
-            jobs.append((label, p, out, cmd))
+    jobs = _cells(args)
 
     def run(job: tuple) -> None:
-        _, _, out, cmd = job
+        out, cmd = job[2], job[3]
         if not (out / "dispersion.json").exists():
             print(" ".join(cmd[2:]), flush=True)
             subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
 
     with ThreadPoolExecutor(args.workers) as pool:
         list(pool.map(run, jobs))
-    print("| terrain | p | hops | touchdown coverage | 1-σ coverage | rest coverage | bias along / across (m) | "
-          "spread along / across (σ) | rest − touchdown p50 / p90 (m) | failed launches |")
-    print("|---|---|---|---|---|---|---|---|---|---|")
-    for label, p, out, _ in jobs:
-        s = json.loads((out / "dispersion.json").read_text())["summary"]
-        one = s["touchdown_coverage_by_level"]["0.3935"]
-        b = s["rest_minus_touchdown_m"]
-        print(f"| {label} | {p:g} | {s['n_hops']} | {s['touchdown_coverage']:.3f} | {one:.3f} | "
-              f"{s['rest_coverage']:.3f} | {s['bias_along_m']:+.3f} / {s['bias_across_m']:+.3f} | "
-              f"{s['std_along_over_sigma']:.2f} / {s['std_across_over_sigma']:.2f} | {b['p50']:.2f} / {b['p90']:.2f} | "
-              f"{s['failed_launches']} |")
+    summaries = [json.loads((out / "dispersion.json").read_text())["summary"] for _, _, out, _ in jobs]
+    rows = [_row(sc, seed, s) for (sc, seed, _, _), s in zip(jobs, summaries, strict=True)]
+    print("| " + " | ".join(COLUMNS) + " |\n|" + "---|" * len(COLUMNS))
+    for r in rows:
+        print("| " + " | ".join(r) + " |")
+    if args.json:
+        _write(args, rows, summaries)
     return 0
+
+
+def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict[str, Any]]) -> None:
+    from hopsim.machine import machine_facts
+    from hopsim.version import code_version
+
+    flown = sum(s["n_hops"] for s in summaries)
+    failed = sum(s["outcomes"].get(o, 0) for s in summaries for o in RISK_OUTCOMES)
+    starts = sum(s["starts"] for s in summaries)
+    refused = sum(sum(s["refused"].values()) for s in summaries)
+    td = [s["touchdown_coverage"] for s in summaries]
+    out = {
+        "order": 3, "title": "The landing model on every shipped scenario (hopsim dispersion, perfect map)",
+        "summary": (f"Over {flown} perfectly mapped hops on {len(summaries)} (scenario, terrain seed) cells, "
+                    f"{failed} ({100 * failed / flown:.1f} %) ended the mission (collision, tipped, unsafe "
+                    f"landing); {refused} of {starts} starts ({100 * refused / starts:.1f} %) were refused; "
+                    f"touchdown coverage {min(td):.3f}–{max(td):.3f} against 0.9."),
+        "command": f"python benchmarks/bench_dispersion.py --hops {args.hops} --seeds {args.seeds} "
+                   f"--workers {args.workers} --out {args.out} --json {args.json}",
+        "seeds": f"terrain seeds {args.seeds} of each scenario, {args.hops} flown hops per cell",
+        "code_version": code_version(), "date": datetime.date.today().isoformat(),
+        "machine": machine_facts()["cpu_model"], "provenance": "measured with the command above",
+        "columns": COLUMNS, "rows": rows,
+        "notes": ["Coverage: fraction of flown hops whose touchdown (rest) lies inside the cleared ellipse "
+                  "(predicted rest region); 1-σ coverage from the same hops. Refused: starts where the planner "
+                  "found no target (not flown, replaced by the next seeded start). Failed hops: outcome counts, "
+                  "the number whose touchdown was inside the planned ellipse, and the phase of the failure "
+                  "(first impact = the ground phase touchdown began; bounce k = after the k-th bounce; at rest = "
+                  "came to rest on a slope over α). Each failed hop's rock, rest slope and tilt are in its "
+                  "dispersion.json (hops[].failure)."],
+    }
+    args.json.write_text(json.dumps(out, indent=2, ensure_ascii=False) + "\n")
 
 
 if __name__ == "__main__":
