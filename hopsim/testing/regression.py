@@ -88,7 +88,7 @@ def _successes(seeds: dict[int, str]) -> int:
     return sum(status == SUCCESS for status in seeds.values())
 
 
-RULE_DEFAULTS = {"cell_alpha": 0.005, "batch_alpha": 0.01, "difference_alpha": 0.05}
+RULE_DEFAULTS = {"cell_alpha": 0.005, "batch_alpha": 0.01, "difference_alpha": 0.05, "not_worse_alpha": 0.05}
 _RETIRED_RULES = {"max_cell_loss": "cell_alpha", "max_total_loss": "batch_alpha",
                   "max_difference_drop": "difference_alpha"}
 
@@ -193,6 +193,37 @@ def difference_failure(scenario: str, ref: Outcomes, now: Outcomes, seeds: list[
     if p < alpha:
         return (f"{scenario}: {a} - {b} successes fell from {d_ref:+d} (reference) to {d_now:+d} "
                 f"(p = {p:.3f} < difference_alpha {alpha})")
+    return None
+
+
+MIN_REFERENCE_DIFFERENCE = 2  # a difference_checked scenario's normal - protrusion successes in the reference
+
+
+def difference_check_problem(scenario: str, ref: Outcomes, seeds: list[int], definition: dict[str, Any],
+                             a: str = NORMAL_PLANNER, b: str = PROTRUSION_PLANNER) -> str | None:
+    """Why the difference check on ``scenario`` cannot bite (None: it can): a reference difference under
+    ``MIN_REFERENCE_DIFFERENCE``, or one that no outcome of these seeds could take significantly lower
+    (the worst case, ``a`` losing every success and ``b`` winning every seed, not below difference_alpha)."""
+    alpha = rule_alphas(definition)["difference_alpha"]
+    ra = _successes({k: v for k, v in ref.get(scenario, {}).get(a, {}).items() if k in seeds})
+    rb = _successes({k: v for k, v in ref.get(scenario, {}).get(b, {}).items() if k in seeds})
+    if ra - rb < MIN_REFERENCE_DIFFERENCE:
+        return (f"{scenario}: reference {a} - {b} successes are {ra - rb:+d}, under +{MIN_REFERENCE_DIFFERENCE}: "
+                f"a drop could never show")
+    worst = _difference_p(ra, 0, rb, len(seeds), len(seeds))
+    if worst >= alpha:
+        return (f"{scenario}: with {len(seeds)} seeds even the worst outcome has p = {worst:.3f} >= "
+                f"difference_alpha {alpha}: the check cannot fire (add seeds)")
+    return None
+
+
+def paired_check_problem(n_seeds: int, definition: dict[str, Any]) -> str | None:
+    """Why the paired "normal not worse" check cannot fire with ``n_seeds`` seeds (None: it can: protrusion
+    alone reaching the goal on every seed gives p = 0.5^n < not_worse_alpha)."""
+    alpha = rule_alphas(definition)["not_worse_alpha"]
+    if 0.5 ** n_seeds >= alpha:
+        return (f"with {n_seeds} seeds the paired test's smallest p is {0.5 ** n_seeds:.3f} >= not_worse_alpha "
+                f"{alpha}: it cannot fire (add seeds)")
     return None
 
 

@@ -19,8 +19,10 @@ from hopsim.batch.spec import parse_seeds
 from hopsim.testing.regression import (
     cell_failures,
     check_cell,
+    difference_check_problem,
     difference_failure,
     load_definition,
+    paired_check_problem,
     outcomes_from_run,
     reference_outcomes,
     run_definition,
@@ -65,19 +67,47 @@ def test_reference_is_recorded(name: str) -> None:
                          f"run `python benchmarks/set_thresholds.py --file tests/regression/{name}.yaml`")
 
 
+CHECK_LISTS = ("difference_checked", "rugged")
+
+
+def _checked(name: str, key: str) -> list[str]:
+    """The scenarios a definition lists under ``key``; an empty list fails loudly unless the definition
+    says why under ``unchecked.<key>`` (then the test is skipped with that reason, never passed)."""
+    scenarios = list(DEFS[name].get(key) or [])
+    if not scenarios:
+        reason = (DEFS[name].get("unchecked") or {}).get(key)
+        if not reason:
+            pytest.fail(f"{name}.yaml: {key} is empty, so this test would check nothing: list a scenario or "
+                        f"state why under unchecked.{key}")
+        pytest.skip(f"{name}.yaml: nothing under {key}: {reason}")
+    return scenarios
+
+
+@pytest.mark.parametrize("name", sorted(DEFS))
+@pytest.mark.parametrize("key", CHECK_LISTS)
+def test_every_listed_check_can_fire(name: str, key: str) -> None:
+    """A listed scenario whose check no outcome of the batch's seeds could fail is a test that cannot fail."""
+    ref, seeds = reference_outcomes(DEFS[name]), _seeds(name)
+    problems = [difference_check_problem(s, ref, seeds, DEFS[name]) if key == "difference_checked"
+                else paired_check_problem(len(seeds), DEFS[name]) for s in _checked(name, key)]
+    problems = [p for p in problems if p]
+    assert not problems, f"{name}.yaml {key}: " + "; ".join(problems)
+
+
 def test_no_cell_and_not_the_batch_lost_successes(batch) -> None:
     name, run = batch
     definition = DEFS[name]
     ref = reference_outcomes(definition)
     b = definition["batch"]
     cells = [check_cell(s, p, _seeds(name), ref, run) for s in b["scenarios"] for p in b["planners"]]
+    assert cells, f"{name}.yaml: the batch has no (scenario, planner) cell to check"
     failures = cell_failures(cells, definition)
     assert not failures, f"{name}:\n" + "\n".join(failures)
 
 
 def test_normal_minus_protrusion_holds(batch) -> None:
     name, run = batch
-    for scenario in DEFS[name].get("difference_checked") or []:
+    for scenario in _checked(name, "difference_checked"):
         msg = difference_failure(scenario, reference_outcomes(DEFS[name]), run, _seeds(name), DEFS[name])
         assert msg is None, f"{name}: {msg}"
 
@@ -88,7 +118,7 @@ def test_normal_not_worse_than_protrusion_on_rugged(batch) -> None:
     from hopsim.batch.stats import one_sided_worse_p
 
     name, run = batch
-    for scenario in DEFS[name].get("rugged") or []:
+    for scenario in _checked(name, "rugged"):
         normal, protrusion = run[scenario]["normal"], run[scenario]["protrusion"]
         seeds = _seeds(name)
         a_only = sum(normal[s] == "reached_goal" and protrusion[s] != "reached_goal" for s in seeds)

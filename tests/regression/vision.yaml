@@ -1,6 +1,8 @@
 # Vision success regression (tests/regression/test_success_rates.py; the same rules as thresholds.yaml,
 # hopsim/testing/regression.py): the camera pipeline end to end (SfM, parabola scale, dense, ICP, the
-# bad-map checks) on two procedural scenarios. reference.outcomes is recorded by
+# bad-map checks) on two procedural scenarios, 5 seeds each (5 so that the paired "normal not worse" test on
+# the rugged one can fire: 0.5^5 < not_worse_alpha). A list left empty must say why under `unchecked`
+# (its test is then skipped with that reason, never passed). reference.outcomes is recorded by
 # `python benchmarks/set_thresholds.py --file tests/regression/vision.yaml [--from-run RUN_DIR]` from
 # one run of the code version it names.
 batch:
@@ -10,7 +12,7 @@ batch:
   planners:
   - normal
   - protrusion
-  seeds: 0-2
+  seeds: 0-4
   perception: vision
   overrides: []
   timeout_s: 1800
@@ -18,7 +20,12 @@ cell_alpha: 0.005
 batch_alpha: 0.01
 difference_alpha: 0.05
 difference_checked: []
-rugged: []
+rugged:
+- valley-plateau
+unchecked:
+  difference_checked: >-
+    no climbing world has a normal - protrusion difference in vision mode to hold: both planners reached 0 of 9
+    goals on terraced-hill, crater-exit and mesa-goal (seeds 0-2, 2026-12-21; issue 23)
 not_worse_alpha: 0.05
 reference:
   date: '2026-12-21'
