@@ -161,3 +161,21 @@ def test_refused_starts_are_counted_and_replaced(tmp_path, monkeypatch) -> None:
     assert s["refused"] == {"no_safe_target": 2} and s["refused_fraction"] == 0.5
     assert s["requested_hops"] == 2 and "failures" in s and isinstance(s["outcomes"], dict)
     assert all(isinstance(v, int) for v in s["outcomes"].values())  # flat outcome -> count
+
+
+def test_flat_in_plan_reads_the_planners_own_map() -> None:
+    """A rock the plan's flat map marks is 'marked'; one in flat pixels is 'called flat' (a missed hazard)."""
+    from types import SimpleNamespace
+
+    from hopsim.batch.dispersion_failures import flat_in_plan
+    from hopsim.planning.geometry import MapGeometry
+
+    geom = MapGeometry.facing(np.zeros(3), np.array([10.0, 0.0]), half_size_m=5.0, n_px=100)  # 0.1 m pixels
+    flat = np.ones((100, 100), bool)
+    u, v = geom.world_to_pixel(2.0, 1.0)
+    flat[int(v), int(u)] = False  # one unflat pixel at (2, 1)
+    plan = SimpleNamespace(geometry=geom, maps={"flat": flat})
+    assert flat_in_plan(plan, np.array([2.0, 1.0, 0.0]), 0.15) is False
+    assert flat_in_plan(plan, np.array([-2.0, 1.0, 0.0]), 0.15) is True
+    assert flat_in_plan(plan, np.array([20.0, 0.0, 0.0]), 0.15) is None  # off the map
+    assert flat_in_plan(SimpleNamespace(geometry=None, maps={}), np.zeros(3), 0.1) is None

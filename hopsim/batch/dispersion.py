@@ -162,8 +162,9 @@ def _hop_entry(index: int, flown: tuple[Any, ...], mw: Any, cfg: ScenarioConfig)
                   "azimuth_deg": float(np.degrees(ex.noise.azimuth_error_rad)),
                   "position_m": ex.noise.position_error_m[:2].tolist()},
         "liftoff_time_s": hop.liftoff_time_s, "compression_m": hop.compression_m,
-        "failure": failure_entry(hop, terrain=mw.terrain, model=mw.world.model, max_tip_deg=mw.world.rover.max_tip_deg,
-                                 scale_k=scale_k, touchdown_r=td_r, rest_r=rs_r, judge_slope=mw.judge_slope,
+        "failure": failure_entry(hop, plan=plan, terrain=mw.terrain, model=mw.world.model,
+                                 max_tip_deg=mw.world.rover.max_tip_deg, scale_k=scale_k, touchdown_r=td_r,
+                                 rest_r=rs_r, judge_slope=mw.judge_slope,
                                  in_ellipse_r=lambda xyz: _ellipse_frame(ground, target, xyz, major, minor)[2]),
     }
 
@@ -318,6 +319,8 @@ def _plot_causes(ax: Any, flown: list[dict[str, Any]]) -> None:
         return
     labels = list(causes)[::-1]
     colours = [FAILURE_COLOURS.get(label.split(",")[0], "0.4") for label in labels]
-    ax.barh(range(len(labels)), [causes[label] for label in labels], color=colours)
-    ax.set_yticks(range(len(labels)), [label.replace(", touchdown", ",\ntouchdown") for label in labels], fontsize=7)
+    ax.barh(range(len(labels)), [causes[label] for label in labels], color=colours, height=0.6)
+    ax.set_yticks(range(len(labels)), [label.replace(", touchdown", ",\ntouchdown").replace(", rock", ",\nrock")
+                                       for label in labels], fontsize=7)
+    ax.set_ylim(-0.5, max(len(labels), 6) - 0.5)
     ax.set_xlabel("hops")
