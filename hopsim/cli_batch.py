@@ -16,12 +16,20 @@ from hopsim.status import EXECUTORS, LOCAL_EXECUTOR, ORACLE, PERCEPTION_MODES
 
 
 def _batch(args: argparse.Namespace) -> int:
-    from hopsim.batch.runner import run_batch
+    import shlex
+    import sys
 
-    summary = run_batch(args.scenarios, args.planners, args.seeds, perception=args.perception,
-                        workers=args.workers, executor=args.executor, timeout_s=args.timeout, out=args.out,
-                        overrides=args.overrides or [], address=args.address, retry_failed=args.retry_failed,
-                        save_artifacts=not args.no_artifacts, progress=not args.no_progress)
+    from hopsim.batch.runner import BatchInterrupted, run_batch
+
+    try:
+        summary = run_batch(args.scenarios, args.planners, args.seeds, perception=args.perception,
+                            workers=args.workers, executor=args.executor, timeout_s=args.timeout, out=args.out,
+                            overrides=args.overrides or [], address=args.address, retry_failed=args.retry_failed,
+                            save_artifacts=not args.no_artifacts, progress=not args.no_progress)
+    except BatchInterrupted as stop:
+        resume = "hopsim " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["batch"] else "the same hopsim batch command"
+        print(f"hopsim batch: {stop.line()}; resume: {resume}", file=sys.stderr)
+        return 143 if stop.signal_name == "SIGTERM" else 130
     print(summary.line())
     return 0
 

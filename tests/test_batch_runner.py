@@ -152,3 +152,95 @@ def test_partial_mission_fn_preloads_its_module() -> None:
 
     assert _module_of(functools.partial(fakes.fake_mission, delay_s=1)) == ("hopsim.testing.fakes",)
     assert _module_of(None) == ("hopsim.mission.loop",)
+
+
+_SLOW_BATCH_REPORTING = """
+import functools, sys
+from hopsim.testing import fakes
+from hopsim.batch.runner import BatchInterrupted, run_batch
+try:
+    s = run_batch(["valley-plateau"], ["normal", "protrusion"], "0-9", workers=2, out=sys.argv[1], progress=False,
+                  valid_planners=["normal", "protrusion"],
+                  mission_fn=functools.partial(fakes.fake_mission, delay_s=0.3))
+    print("DONE", s.n_run, s.n_skipped, flush=True)
+except BatchInterrupted as stop:
+    print("STOPPED", stop.signal_name, stop.summary.n_run, stop.line(), flush=True)
+    sys.exit(143)
+except Exception as exc:
+    print("ERROR", type(exc).__name__, exc, flush=True)
+    sys.exit(2)
+"""
+
+
+def _wait_rows(db: Path, n: int, proc: subprocess.Popen | None = None) -> None:
+    """Until the store holds ``n`` missions, ``proc`` has ended, or 90 s have passed."""
+    deadline = time.monotonic() + 90
+    while time.monotonic() < deadline:
+        if (db.is_file() and len(_rows(db)) >= n) or (proc is not None and proc.poll() is not None):
+            return
+        time.sleep(0.05)
+
+
+def test_a_second_batch_on_a_directory_in_use_stops_at_once(tmp_path: Path) -> None:
+    """Two real batch processes on one --out: the second stops before any work, naming the first; once the
+    first is gone (even SIGKILLed: the kernel drops its lock) the directory can be resumed."""
+    out = tmp_path / "r"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    first = subprocess.Popen([sys.executable, "-c", _SLOW_BATCH_REPORTING, str(out)], env=env,
+                             stdout=subprocess.PIPE, text=True)
+    try:
+        _wait_rows(out / "results.sqlite", 1, first)
+        t0 = time.monotonic()
+        second = subprocess.run([sys.executable, "-c", _SLOW_BATCH_REPORTING, str(out)], env=env,
+                                capture_output=True, text=True, timeout=60)
+        assert time.monotonic() - t0 < 20
+        assert second.returncode == 2, second.stdout + second.stderr
+        line = second.stdout.strip()
+        assert line.startswith("ERROR UserError") and "in use by another hopsim batch" in line
+        assert f"pid {first.pid}" in line and "\n" not in line
+    finally:
+        first.send_signal(signal.SIGKILL)
+        first.wait(30)
+    n_before = len(_rows(out / "results.sqlite"))
+    again = subprocess.run([sys.executable, "-c", _SLOW_BATCH_REPORTING, str(out)], env=env,
+                           capture_output=True, text=True, timeout=120)
+    assert again.returncode == 0 and again.stdout.startswith("DONE"), again.stdout + again.stderr
+    keys = [r[:3] for r in _rows(out / "results.sqlite")]
+    assert len(keys) == len(set(keys)) == 20 and n_before < 20  # every mission once, none twice
+
+
+def test_sigterm_says_what_finished_and_a_plain_rerun_completes(tmp_path: Path) -> None:
+    out = tmp_path / "r"
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    proc = subprocess.Popen([sys.executable, "-c", _SLOW_BATCH_REPORTING, str(out)], env=env,
+                            stdout=subprocess.PIPE, text=True)
+    _wait_rows(out / "results.sqlite", 4, proc)
+    proc.send_signal(signal.SIGTERM)
+    stdout, _ = proc.communicate(timeout=30)
+    assert proc.returncode == 143, stdout
+    assert stdout.startswith("STOPPED SIGTERM") and "of 20 in the grid" in stdout and "plain re-run" in stdout
+    before = _rows(out / "results.sqlite")
+    assert 4 <= len(before) < 20
+    res = subprocess.run([sys.executable, "-c", _SLOW_BATCH_REPORTING, str(out)], env=env,
+                         capture_output=True, text=True, timeout=120)
+    assert res.returncode == 0 and res.stdout.split()[:3] == ["DONE", str(20 - len(before)), str(len(before))]
+    keys = [r[:3] for r in _rows(out / "results.sqlite")]
+    assert len(keys) == len(set(keys)) == 20 and set(before) <= set(_rows(out / "results.sqlite"))
+
+
+def test_the_cli_prints_one_line_with_the_resume_command(tmp_path: Path, monkeypatch, capsys) -> None:
+    """hopsim batch on an interrupt: one stderr line with what finished and the command to resume."""
+    import hopsim.batch.runner as runner
+    from hopsim.batch.runner import BatchInterrupted, BatchSummary
+    from hopsim.cli import main
+
+    def stopped(*args, **kwargs):
+        raise BatchInterrupted(BatchSummary(tmp_path, 20, 3, 5, {"success": 5}), "SIGTERM")
+
+    monkeypatch.setattr(runner, "run_batch", stopped)
+    argv = ["batch", "valley-plateau", "--seeds", "0-9", "--out", str(tmp_path)]
+    monkeypatch.setattr(sys, "argv", ["hopsim", *argv])
+    assert main(argv) == 143
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "stopped by SIGTERM: 5 missions finished in this call, 8 of 20" in err[0]
+    assert err[0].endswith(f"resume: hopsim batch valley-plateau --seeds 0-9 --out {tmp_path}")

@@ -8,12 +8,15 @@ can exist, so a SIGKILL at any moment loses only the missions that were still ru
 from __future__ import annotations
 
 import functools
+import signal
 import sys
-from collections import Counter, defaultdict
-from collections.abc import Sequence
+from collections import defaultdict
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from hopsim.batch.lock import exclusive_run_dir
 from hopsim.batch.spec import DEFAULT_TIMEOUT_S, BatchSpec, MissionKey, make_spec, mission_overrides
 from hopsim.batch.store import SUCCESS, Store
 from hopsim.batch.worker import MissionFn, MissionOutcome, MissionTask
@@ -37,6 +40,40 @@ class BatchSummary:
         st = ", ".join(f"{k} {v}" for k, v in sorted(self.statuses.items())) or "nothing to run"
         return (f"{self.run_dir}: {self.n_run} run, {self.n_skipped} already done, "
                 f"{self.n_total} in the grid ({st})")
+
+
+class BatchInterrupted(KeyboardInterrupt):
+    """SIGINT or SIGTERM stopped the batch: what finished is in the store, the missions it interrupted are
+    not (a plain re-run runs them). ``summary`` is what this call did; ``signal_name`` what stopped it."""
+
+    def __init__(self, summary: BatchSummary, signal_name: str) -> None:
+        super().__init__(signal_name)
+        self.summary, self.signal_name = summary, signal_name
+
+    def line(self) -> str:
+        s = self.summary
+        done = s.n_skipped + s.n_run
+        return (f"stopped by {self.signal_name}: {s.n_run} missions finished in this call, {done} of {s.n_total} "
+                f"in the grid are in {s.run_dir}; the {s.n_total - done} others (those interrupted included) "
+                f"run on a plain re-run of the same command")
+
+
+@contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """SIGTERM raises KeyboardInterrupt in the main thread, so a stopped batch unwinds like Ctrl-C: the
+    running missions are killed, the store is closed, and the caller can say what finished."""
+    def raise_interrupt(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt("SIGTERM")
+
+    try:
+        previous = signal.signal(signal.SIGTERM, raise_interrupt)
+    except ValueError:  # not the main thread: leave signals alone
+        yield
+        return
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 class _Progress:
@@ -98,7 +135,9 @@ def build_tasks(spec: BatchSpec, done: set[MissionKey]) -> list[MissionTask]:
 
 def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progress: bool = True,
                  threads_per_worker: int = 1) -> BatchSummary:
-    """Run (or resume) a validated batch."""
+    """Run (or resume) a validated batch, holding the run directory's lock (:mod:`hopsim.batch.lock`).
+
+    SIGINT or SIGTERM raises :class:`BatchInterrupted` with what this call finished."""
     if spec.executor == RAY_EXECUTOR:
         from hopsim.batch.ray_executor import require_ray
 
@@ -108,11 +147,24 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
         from hopsim.render.gl import select_gl_backend
 
         select_gl_backend()  # the workers (forkserver, Ray) inherit MUJOCO_GL before importing mujoco
+    summary = BatchSummary(spec.run_dir, len(spec.grid()), 0, 0, {})
+    try:
+        with _sigterm_as_interrupt(), exclusive_run_dir(spec.run_dir):
+            _execute(spec, summary, mission_fn, progress, threads_per_worker)
+    except KeyboardInterrupt as exc:
+        raise BatchInterrupted(summary, "SIGTERM" if str(exc) == "SIGTERM" else "SIGINT") from None
+    return summary
+
+
+def _execute(spec: BatchSpec, summary: BatchSummary, mission_fn: MissionFn | None, progress: bool,
+             threads_per_worker: int) -> None:
+    """Resume from the store and run the rest, counting into ``summary`` as missions finish."""
     with Store(spec.run_dir) as store:
         store.bind_spec(spec)
         done = store.done_keys(retry_failed=spec.retry_failed)
         grid = spec.grid()
         in_grid_done = [k for k in grid if k in done]
+        summary.n_skipped = len(in_grid_done)
         done_here = set(in_grid_done)
         prior: dict[str, list[int]] = defaultdict(lambda: [0, 0])
         for row in store.missions():  # the bar's success rates start from the resumed results
@@ -121,12 +173,12 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
                 prior[k.planner][0] += int(row["success"])
                 prior[k.planner][1] += 1
         tasks = build_tasks(spec, done)
-        statuses: Counter[str] = Counter()
         bar = _Progress(len(grid), len(in_grid_done), spec.planners, progress, prior)
 
         def on_done(outcome: MissionOutcome) -> None:
             store.put(outcome, spec.perception, str(outcome.key.rel_dir()))
-            statuses[outcome.status] += 1
+            summary.statuses[outcome.status] = summary.statuses.get(outcome.status, 0) + 1
+            summary.n_run += 1
             bar.update(outcome)
 
         try:
@@ -144,7 +196,6 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
                           preload=_module_of(mission_fn), threads_per_worker=threads_per_worker)
         finally:
             bar.close()
-    return BatchSummary(spec.run_dir, len(grid), len(in_grid_done), sum(statuses.values()), dict(statuses))
 
 
 def run_batch(scenarios: Sequence[str], planners: str | Sequence[str] = "normal,protrusion",
