@@ -137,6 +137,38 @@ def test_cli_plan_on_a_cloud_file(tmp_path: Path) -> None:
     assert any(out.rglob("*.png"))
 
 
+def test_a_cloud_with_some_nan_points_plans_like_the_clean_one(tmp_path: Path) -> None:
+    """NaN points are dropped on load: the plan equals the clean cloud's, and no warning is printed."""
+    import json
+    import warnings
+
+    import numpy as np
+
+    from hopsim.cli import main
+    from hopsim.perception.cloud import PointCloud
+    from hopsim.testing.clouds import flat_ground, terrain_cloud
+
+    clean = terrain_cloud(flat_ground, 20_000, radius=9.0, seed=0)
+    rng = np.random.default_rng(1)
+    bad = rng.random(len(clean.points)) < 0.1
+    pts, nrm = clean.points.copy(), clean.normals.copy()
+    pts[bad[:] & (rng.random(len(pts)) < 0.5), 2] = np.nan
+    nrm[bad, :] = np.where(rng.random((int(bad.sum()), 1)) < 0.5, np.nan, nrm[bad, :])
+    PointCloud(pts, nrm, clean.colors).save_ply(tmp_path / "dirty.ply")
+    ok = np.isfinite(pts).all(axis=1) & np.isfinite(nrm).all(axis=1)
+    PointCloud(pts[ok], nrm[ok], clean.colors[ok]).save_ply(tmp_path / "clean.ply")
+    plans = []
+    for name in ("dirty", "clean"):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            assert main(["plan", str(tmp_path / f"{name}.ply"), "--position", "0,0,0", "--goal", "20,0",
+                         "--out", str(tmp_path / name)]) == 0
+        plan = json.loads((tmp_path / name / "plan.json").read_text())
+        plans.append({k: plan[k] for k in ("status", "target", "distance_m", "deviation_deg", "launch_speed",
+                                           "ellipse")})
+    assert plans[0] == plans[1]
+
+
 def test_cli_plan_missing_file_and_bad_position(tmp_path: Path) -> None:
     res = _cli("plan", str(tmp_path / "none.ply"), "--position", "0,0,0", "--goal", "1,0", "--out", str(tmp_path))
     assert res.returncode == 2 and "none.ply: no such file" in res.stderr

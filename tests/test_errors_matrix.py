@@ -9,6 +9,7 @@ import types
 from pathlib import Path
 from typing import Any, get_args
 
+import numpy as np
 import pytest
 from configwalk import config_leaves
 
@@ -23,13 +24,22 @@ def fx(tmp_path: Path) -> dict[str, str]:
     (tmp_path / "dir").mkdir()
     (tmp_path / "latin1.yaml").write_bytes("description: caf\xe9\n".encode("latin-1"))
     (tmp_path / "cloud.ply").write_text("ply\n")
+    write_ascii_ply(tmp_path / "nan.ply", np.full((50, 3), np.nan), np.tile([0.0, 0.0, 1.0], (50, 1)))
     mdir = tmp_path / "mission"
     mdir.mkdir()
     (mdir / "record.json").write_text('{"status": "reached_goal", "hops": [')
     (mdir / "config.yaml").write_text("name: x\n")
     return {"file": str(tmp_path / "file"), "dir": str(tmp_path / "dir"), "latin1": str(tmp_path / "latin1.yaml"),
             "cloud": str(tmp_path / "cloud.ply"), "mission": str(mdir), "sub": str(tmp_path / "file" / "sub"),
-            "run": str(tmp_path / "norun")}
+            "run": str(tmp_path / "norun"), "nancloud": str(tmp_path / "nan.ply")}
+
+
+def write_ascii_ply(path: Path, points: np.ndarray, normals: np.ndarray) -> None:
+    """A PLY with x y z nx ny nz per vertex (NaN written as 'nan', as numpy prints it)."""
+    rows = "\n".join(" ".join(f"{v:.6f}" for v in (*p, *n)) for p, n in zip(points, normals, strict=True))
+    path.write_text("ply\nformat ascii 1.0\n" f"element vertex {len(points)}\n"
+                    + "".join(f"property float {c}\n" for c in ("x", "y", "z", "nx", "ny", "nz"))
+                    + "end_header\n" + rows + "\n")
 
 
 S = "flat-rocky"
@@ -66,6 +76,8 @@ CASES: list[tuple[str, str]] = [
     (f"dispersion {S} --planner ''", "planner.name"),
     ("report {run} --sample-seeds -1", "report: --sample-seeds: must be >= 0, got -1"),
     ("plan {cloud} --position nan,0,0 --goal 5,0 --out {dir}", "--position and --goal must be finite"),
+    ("plan {nancloud} --position 0,0,0 --goal 5,0 --out {dir}/p",
+     "nan.ply: none of its 50 points has a finite position and normal"),
     # part 2: numbers
     (f"run {S} --set gravity_mps2=.nan", "gravity_mps2: must be a finite number"),
     (f"run {S} --set gravity_mps2=.inf", "gravity_mps2: must be a finite number"),
@@ -95,6 +107,7 @@ CASES: list[tuple[str, str]] = [
 ]
 
 
+@pytest.mark.filterwarnings("error::RuntimeWarning")  # no numpy warning may reach a user on the way
 @pytest.mark.parametrize(("line", "expected"), CASES, ids=[c[0] for c in CASES])
 def test_one_line_exit_2(fx: dict[str, str], line: str, expected: str, capsys: pytest.CaptureFixture[str]) -> None:
     import shlex

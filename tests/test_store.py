@@ -76,3 +76,21 @@ def test_export_errors(run_dir: Path, tmp_path: Path) -> None:
     (tmp_path / "empty").mkdir()
     with pytest.raises(UserError, match="not a batch run directory"):
         export_run(tmp_path / "empty")
+
+
+@pytest.mark.parametrize("command", ["compare", "report", "export"])
+@pytest.mark.parametrize("content", [b"this is not sqlite", b""])
+def test_a_store_alone_is_not_a_batch(tmp_path: Path, command: str, content: bytes, capsys) -> None:
+    """A directory holding only a (corrupt or empty) results.sqlite is an error for every reader, and the
+    file is left where it is (a reader does not quarantine or rebuild what is not a run)."""
+    from hopsim.cli import main
+
+    d = tmp_path / "notabatch"
+    d.mkdir()
+    (d / "results.sqlite").write_bytes(content)
+    argv = [command, str(d)] + (["--out", str(tmp_path / "x")] if command != "compare" else [])
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a batch run directory" in err[0] and str(d) in err[0]
+    assert sorted(p.name for p in d.iterdir()) == ["results.sqlite"]
+    assert (d / "results.sqlite").read_bytes() == content

@@ -129,8 +129,11 @@ class Store:
         self.path = self.run_dir / DB_NAME
         on_disk = mission_records(self.run_dir) if self.run_dir.is_dir() else {}
         existed = self.path.is_file()
-        if not create and not existed and not on_disk:
-            raise UserError(f"{self.run_dir}: not a batch run directory (no {DB_NAME})")
+        if not create and not on_disk and not (self.run_dir / META_NAME).is_file():
+            # a store alone (even a corrupt one) is not a batch: nothing says what grid it was, and a
+            # reader must not quarantine or rebuild a file in a directory that is not a run
+            what = f"no {DB_NAME}" if not existed else f"a {DB_NAME} but no {META_NAME} and no mission records"
+            raise UserError(f"{self.run_dir}: not a batch run directory ({what})")
         self.run_dir.mkdir(parents=True, exist_ok=True)
         why = "missing" if not existed else ("empty" if self.path.stat().st_size == 0 else "incomplete")
         try:

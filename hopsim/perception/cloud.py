@@ -55,4 +55,9 @@ class PointCloud:
         pts = np.asarray(pcd.points, dtype=np.float64)
         nrm = np.asarray(pcd.normals, dtype=np.float64)
         col = np.asarray(pcd.colors, dtype=np.float64) if pcd.has_colors() else np.full_like(pts, 0.5)
-        return PointCloud(pts, nrm, col)
+        # a point is usable when its position and normal are finite and the normal has a length; the
+        # others are dropped here, so no stage meets a NaN (and no numpy warning reaches the user)
+        keep = np.isfinite(pts).all(axis=1) & np.isfinite(nrm).all(axis=1) & (np.abs(nrm).sum(axis=1) > 0)
+        if not keep.any():
+            raise UserError(f"{path}: none of its {len(pts)} points has a finite position and normal")
+        return PointCloud(pts[keep], nrm[keep], col[keep])
