@@ -179,3 +179,15 @@ def test_flat_in_plan_reads_the_planners_own_map() -> None:
     assert flat_in_plan(plan, np.array([-2.0, 1.0, 0.0]), 0.15) is True
     assert flat_in_plan(plan, np.array([20.0, 0.0, 0.0]), 0.15) is None  # off the map
     assert flat_in_plan(SimpleNamespace(geometry=None, maps={}), np.zeros(3), 0.1) is None
+
+
+def test_the_figure_draws_without_noise(tmp_path) -> None:
+    """--no-noise gives 1-σ axes of 0: the figure falls back to metres instead of dividing by zero."""
+    from hopsim.batch.dispersion import plot_dispersion
+
+    hops = [_hop(0.0, 0.0, 0.01, -0.02) for _ in range(5)]
+    for h in hops:
+        h["ellipse"] = {"major_m": 0.0, "minor_m": 0.0}
+        h["rest_along_m"], h["rest_across_m"] = 0.1, 0.0
+    plot_dispersion(hops, 0.9, tmp_path / "d.png")
+    assert (tmp_path / "d.png").stat().st_size > 1000

@@ -273,27 +273,30 @@ def plot_dispersion(hops: list[dict[str, Any]], confidence: float, path: Path) -
     import matplotlib.pyplot as plt
 
     flown = [h for h in hops if h["launched"]]
+    # without injected noise (--no-noise) the 1-σ axes are 0: offsets are drawn in metres instead
+    sigma = all(h["ellipse"]["major_m"] > 0 and h["ellipse"]["minor_m"] > 0 for h in flown)
+    unit_a, unit_c = ("σ_major", "σ_minor") if sigma else ("m", "m")
     fig, axes = plt.subplots(1, 3, figsize=(16, 5), gridspec_kw={"width_ratios": [1, 1, 1.3]})
     for ax, key, title in ((axes[0], "touchdown", "touchdowns"), (axes[1], "rest", "rests")):
         for outcome in (None, *FAILURE_COLOURS, "other"):
             sel = [h for h in flown if _failure_group(h) == outcome]
             if not sel:
                 continue
-            a = [h[f"{key}_along_m"] / h["ellipse"]["major_m"] for h in sel]
-            c = [h[f"{key}_across_m"] / h["ellipse"]["minor_m"] for h in sel]
+            a = [h[f"{key}_along_m"] / (h["ellipse"]["major_m"] if sigma else 1.0) for h in sel]
+            c = [h[f"{key}_across_m"] / (h["ellipse"]["minor_m"] if sigma else 1.0) for h in sel]
             ax.scatter(c, a, s=6 if outcome is None else 22, alpha=0.6 if outcome is None else 0.9,
                        color="tab:blue" if outcome is None else FAILURE_COLOURS.get(outcome, "k"),
                        marker="o" if outcome is None else "x", label="landed" if outcome is None else outcome)
         t = np.linspace(0, 2 * np.pi, 200)
-        for p, style in ((0.3935, "--"), (confidence, "-")):
+        for p, style in ((0.3935, "--"), (confidence, "-")) if sigma else ():
             kk = ellipse_scale(p)
             ax.plot(kk * np.cos(t), kk * np.sin(t), style, color="k", lw=1, label=f"p = {p:g} (k = {kk:.2f})")
-        ax.set_title(f"{title} in ellipse-normalised coordinates")
-        ax.set_xlabel("across range / σ_minor")
+        ax.set_title(f"{title} in ellipse-normalised coordinates" if sigma else f"{title}, offsets (no noise)")
+        ax.set_xlabel(f"across range / {unit_c}")
         ax.set_aspect("equal")
         ax.set_xlim(-6, 6)
         ax.set_ylim(-6, 6)
-    axes[0].set_ylabel("along range / σ_major")
+    axes[0].set_ylabel(f"along range / {unit_a}")
     axes[0].legend(loc="upper right", fontsize=7)
     _plot_causes(axes[2], flown)
     fig.tight_layout()
