@@ -53,7 +53,8 @@ def main() -> int:
             "summary": (f"{rec['n_hops']} hops, {rec['status']}: the map held {last[1]} points ({last[2]} MB) when the "
                         f"last hop was planned, at most {peak[2]} MB (after hop {peak[0]}); the window of "
                         f"{cfg.window_m:g} m around the rover drops what lies behind it, and mapping.max_points "
-                        f"({cfg.max_points:,}) bounds it at {bound_mb:.0f} MB (tests/test_mapping.py checks the bound)."),
+                        f"({cfg.max_points:,}) bounds it at {bound_mb:.0f} MB (tests/test_mapping.py checks the "
+                        "bound)."),
             "command": f"python benchmarks/bench_map_memory.py --out {args.out} --json {args.json}",
             "seeds": "valley-plateau seed 0 (terrain 130 m, goal 62 m away, max_hops 12)",
             "code_version": rec["code_version"], "date": datetime.date.today().isoformat(),

@@ -20,7 +20,7 @@ from hopsim.testing.regression import (
 )
 
 SEEDS = list(range(10))
-DEF = {"cell_alpha": 0.005, "batch_alpha": 0.01, "difference_alpha": 0.05}
+DEF = {"cell_alpha": 0.005, "batch_alpha": 0.01, "difference_alpha": 0.05, "not_worse_alpha": 0.05}
 OK, BAD = "reached_goal", "collision"
 DEFINITIONS = sorted((Path(__file__).parent / "regression").glob("*.yaml"))
 
@@ -148,3 +148,18 @@ def test_retired_seed_count_keys_name_their_successors() -> None:
     with pytest.raises(ValueError, match="batch_alpha must be in"):
         rule_alphas({"batch_alpha": 0})
     assert rule_alphas({}) == DEF
+
+
+def test_a_check_that_cannot_fire_is_named() -> None:
+    """difference_check_problem / paired_check_problem: a listed check no outcome could fail is a problem."""
+    from hopsim.testing.regression import difference_check_problem, paired_check_problem
+
+    seeds = list(range(10))
+    ref = {"hill": {"normal": _cell({0, 1, 2, 3, 4, 5, 6, 7}), "protrusion": _cell({0})}}  # +7 over 10 seeds
+    assert difference_check_problem("hill", ref, seeds, DEF) is None
+    small = {"hill": {"normal": _cell({0, 1}), "protrusion": _cell({0})}}  # +1: a drop could never show
+    assert "under +2" in difference_check_problem("hill", small, seeds, DEF)
+    # +2 on as few as 3 seeds can fire (normal losing both, protrusion winning all: p = 0.01)
+    three = {"hill": {"normal": _cell({0, 1}, [0, 1, 2]), "protrusion": _cell(set(), [0, 1, 2])}}
+    assert difference_check_problem("hill", three, [0, 1, 2], DEF) is None
+    assert paired_check_problem(5, DEF) is None and "cannot fire" in paired_check_problem(4, DEF)
