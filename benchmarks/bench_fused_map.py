@@ -22,6 +22,8 @@ import statistics
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from hopsim.batch.spec import parse_seeds
 from hopsim.batch.stats import mcnemar_exact, wilson_interval
 from hopsim.batch.store import open_run
@@ -72,10 +74,33 @@ def _hop_numbers(records: dict) -> dict[str, float]:
             if t is not None and h["planner_used"] != "blind":
                 plan.append(t)
     out = {"plan_s_median": statistics.median(plan) if plan else float("nan")}
+    out.update(_position_numbers(records))
     if fused:
         out.update(cover_flight=statistics.mean(flight), cover_fused=statistics.mean(fused), hops=len(fused),
                    max_points=max(points), max_mb=max(mbytes) / 1e6)
     return out
+
+
+def _position_numbers(records: dict) -> dict[str, float]:
+    """The rover's position error against the truth (vision: the estimate after each landing, ICP
+    included), over all perceived hops and at each mission's last landing; and the hops where ICP left
+    the launch position more than 5 cm worse than dead reckoning."""
+    per_hop, last, worse, icp = [], [], 0, 0
+    for r in records.values():
+        errs = [h["perception"]["position_error_m"] for h in r["hops"]
+                if (h.get("perception") or {}).get("position_error_m") is not None]
+        per_hop += errs
+        if errs:
+            last.append(errs[-1])
+        for h in r["hops"]:
+            p = h.get("perception") or {}
+            if p.get("icp_applied") and p.get("launch_error_after_icp_m") is not None:
+                icp += 1
+                worse += p["launch_error_after_icp_m"] > p["launch_error_before_icp_m"] + 0.05
+    if not per_hop:
+        return {}
+    return {"pos_err_median_m": statistics.median(per_hop), "pos_err_p90_m": float(np.percentile(per_hop, 90)),
+            "pos_err_last_mean_m": statistics.mean(last), "icp_hops": icp, "icp_worse_5cm": worse}
 
 
 def main() -> None:
@@ -123,6 +148,14 @@ def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: lis
                          f"around where the rover came to rest) is {100 * n['cover_fused']:.1f} % covered by the "
                          f"fused map against {100 * n['cover_flight']:.1f} % by the flight's own cloud; the map's "
                          f"largest: {n['max_points']:,} points, {n['max_mb']:.1f} MB.")
+    for lab in labels:
+        n = nums[lab]
+        if "pos_err_median_m" in n:
+            notes.append(f"{lab}: position error against the truth after each landing, median "
+                         f"{100 * n['pos_err_median_m']:.1f} cm, p90 {100 * n['pos_err_p90_m']:.1f} cm, at the "
+                         f"missions' last landing {100 * n['pos_err_last_mean_m']:.1f} cm on average; ICP left the "
+                         f"launch position > 5 cm worse than dead reckoning on {n['icp_worse_5cm']} of its "
+                         f"{n['icp_hops']} hops.")
     notes.append("Planning time is not compared here: the arms ran at different times beside other work "
                  "(benchmarks/bench_planner.py times the planner alone).")
     out = {

@@ -183,3 +183,27 @@ def test_frames_are_current_and_on_the_grid(flat) -> None:
         # the camera rides rigidly on the CoG frame (the retracted foot moves the CoG by < 1 mm)
         assert np.allclose(np.linalg.inv(world_from_cog) @ pose, r.cog_from_cam, atol=1e-3)
     assert mujoco.mj_name2id(flat.model, mujoco.mjtObj.mjOBJ_CAMERA, "body_cam") == flat.ids.camera
+
+
+@pytest.mark.parametrize("heading_deg", [0.0, 90.0, 180.0])
+def test_azimuth_error_on_tilted_ground_matches_the_planners_gain(heading_deg: float) -> None:
+    """The launcher's azimuth error turns about the body's up axis: on a 15° plane the world azimuth moves
+    by δ·cosΘ/cosθ (θ the launch's world elevation), the gain planner.ellipse.tilted_azimuth uses."""
+    world = _world(plane_terrain(size_m=30.0, n=121, slope_deg=15.0))
+    delta = np.deg2rad(3.0)
+    az = {}
+    for sign in (-1.0, 1.0):
+        place_rover(world, 0.0, 0.0, np.deg2rad(heading_deg))
+        r = _hop(world, 2.5, LaunchErrors(0.0, 0.0, sign * delta))
+        az[sign] = r.heading_actual_rad
+        theta = r.launch_angle_actual_rad
+    measured = ((az[1.0] - az[-1.0] + np.pi) % (2 * np.pi) - np.pi) / (2 * delta)
+    from hopsim.physics.launch_geometry import LaunchAttitude
+
+    place_rover(world, 0.0, 0.0, np.deg2rad(heading_deg))
+    att = LaunchAttitude.from_up(world.data.xmat[world.ids.rover_body].reshape(3, 3)[:, 2], THETA)
+    mean_az = np.arctan2(np.sin(az[1.0]) + np.sin(az[-1.0]), np.cos(az[1.0]) + np.cos(az[-1.0]))
+    predicted = float(att.azimuth_error_gain(mean_az))
+    assert measured == pytest.approx(predicted, rel=0.03)
+    assert predicted == pytest.approx(np.cos(THETA) / np.cos(theta), rel=0.06)  # the first-order form
+    assert float(LaunchAttitude.level(THETA).azimuth_error_gain(0.3)) == pytest.approx(1.0, abs=1e-12)

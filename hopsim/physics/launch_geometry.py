@@ -31,6 +31,9 @@ class LaunchAttitude:
     azimuth_rad: np.ndarray  # (K,) unwrapped, increasing launch azimuth for each tabulated heading
     elevation_rad: np.ndarray  # (K,)
     heading_rad: np.ndarray  # (K,) body heading φ
+    # (K,) ∂(launch azimuth)/∂δ for a rotation δ of the launch direction about the body's up axis (the
+    # launcher's azimuth error, hopsim.sim.launch): 1 on level ground (see azimuth_error_gain)
+    azimuth_gain: np.ndarray | None = None
 
     @staticmethod
     def level(theta_body_rad: float) -> LaunchAttitude:
@@ -55,7 +58,11 @@ class LaunchAttitude:
         # monotone in φ while the tilt stays below 90° - Θ (checked: the inverse needs it)
         if np.any(np.diff(az) <= 0):
             raise ValueError("launch azimuth is not monotone in the heading at this tilt")
-        return LaunchAttitude(n, float(theta_body_rad), az, el, phi)
+        # rotating d about n by δ moves it by δ·cosΘ·(n × x); the azimuth atan2(d_y, d_x) then moves by
+        # cosΘ·(d_x y_y − d_y y_x) / (d_x² + d_y²) per unit δ, y = n × x (exact to first order in δ)
+        y = np.cross(n, x)
+        gain = np.cos(theta_body_rad) * (d[:, 0] * y[:, 1] - d[:, 1] * y[:, 0]) / (d[:, 0] ** 2 + d[:, 1] ** 2)
+        return LaunchAttitude(n, float(theta_body_rad), az, el, phi, gain)
 
     @property
     def tilt_rad(self) -> float:
@@ -67,6 +74,15 @@ class LaunchAttitude:
         b = a0 + np.mod(np.asarray(beta_rad, float) - a0, 2 * np.pi)
         return np.interp(b, np.r_[self.azimuth_rad, a0 + 2 * np.pi],
                          np.r_[self.elevation_rad, self.elevation_rad[0]])
+
+    def azimuth_error_gain(self, beta_rad: np.ndarray | float) -> np.ndarray:
+        """World launch-azimuth error per unit body-frame azimuth error when launching toward azimuth β:
+        cosΘ/cosθ to first order in the tilt (θ the world elevation), exactly 1 on level ground."""
+        if self.azimuth_gain is None:
+            return np.ones_like(np.asarray(beta_rad, float))
+        a0 = self.azimuth_rad[0]
+        b = a0 + np.mod(np.asarray(beta_rad, float) - a0, 2 * np.pi)
+        return np.interp(b, np.r_[self.azimuth_rad, a0 + 2 * np.pi], np.r_[self.azimuth_gain, self.azimuth_gain[0]])
 
     def heading_for_azimuth(self, beta_rad: float) -> float:
         """Body heading (rad, ccw from +x) that launches toward azimuth β."""

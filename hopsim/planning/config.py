@@ -41,6 +41,11 @@ class EllipseConfig(Section):
         doc="scale Eq. (2)'s along-range axis by tanγ/(tanγ + s) for the map's slope s = dz/dr of the landing "
             "site along range (γ the descent angle): the level-ground Eq. (2) under-covers landings on ground "
             "falling away from the rover; off for the paper's Eq. (2)")
+    tilted_azimuth: bool = param(
+        False, unit="bool",
+        doc="Eq. (3) with the world-frame azimuth error of a tilted rover: the launcher's error is a rotation "
+            "about the body's up axis, so the launch azimuth errs by Δθ·cosΘ/cosθ (θ the launch's elevation in "
+            "the world, from the sensed attitude); off: Δθ as on level ground (the paper's Eq. 3)")
     add_footprint: bool = param(
         True, unit="bool", doc="add the rover's shell radius (read from the model) to both semi-axes; off for "
                                "the paper's bare ellipse")

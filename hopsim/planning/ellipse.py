@@ -50,6 +50,24 @@ def landing_sigma_axes(d: np.ndarray, v: np.ndarray, theta: np.ndarray | float, 
     return major, minor
 
 
+def tilted_minor_axis(d: np.ndarray, gain: np.ndarray, ctx: PlanContext) -> np.ndarray:
+    """Eq. (3) for a rover resting tilted: the cross-range 1-σ axis with the world-frame azimuth error.
+
+    The launcher's direction error is a rotation about the BODY's up axis (``hopsim.sim.launch``: the
+    mechanism's error, which turns with the body). Rotating the launch direction d (elevation Θ in the
+    body) by δ about the body's up axis n moves it by δ·(n × d) = δ·cosΘ·y, with y the body's lateral
+    axis; its world azimuth then changes by ``gain``·δ, gain = cosΘ·(d_x y_y − d_y y_x)/(d_x² + d_y²)
+    (:meth:`hopsim.physics.launch_geometry.LaunchAttitude.azimuth_error_gain`; ≈ cosΘ/cosθ, θ the launch's
+    world elevation). On level ground gain = 1 and this is the paper's Eq. (3); on a tilted rover
+    launching uphill θ > Θ and the cross-range error is wider (×1.41 at θ = 60°, Θ = 45°: a 15° tilt),
+    downhill narrower. Measured in ``hopsim dispersion`` (issue 24): without this the launch-azimuth
+    error beyond the planned σ grew with the tilt on apollo15 (0.3° below 8°, 1.3–1.6° above 14°).
+    The elevation error's gain stays within 5 % of 1 up to a 20° tilt, so Eq. (2) keeps Δθ.
+    """
+    sigma_az = ctx.sigma_azimuth_rad * np.abs(gain)
+    return np.sqrt(np.asarray(d, float) ** 2 * np.sin(sigma_az) ** 2 + ctx.sigma_position_m**2)
+
+
 # The along-range factor tanγ/(tanγ + s) grows without bound as the ground falls away as steeply as
 # the descent; beyond this the ellipse is no longer a useful model and the pixel drops out via planner.ellipse.max_m.
 MAX_SLOPE_FACTOR = 3.0
@@ -162,7 +180,8 @@ def ring_geometry(polar: PolarGrids, px_m: float, cfg: PlannerConfig, ctx: PlanC
 
 def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m: float, z_launch: float,
                   cfg: PlannerConfig, ctx: PlanContext, ring: Ring | None = None,
-                  theta_rad: np.ndarray | float | None = None, n_v: np.ndarray | None = None) -> EllipseField:
+                  theta_rad: np.ndarray | float | None = None, n_v: np.ndarray | None = None,
+                  azimuth_gain: np.ndarray | None = None) -> EllipseField:
     """Eqs. (1)-(3) at every pixel of the annulus with data, then the conservative quantisation.
 
     ``ring`` (from :func:`ring_geometry`) may be passed to reuse the hop-independent part.
@@ -171,6 +190,8 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     default Θ (level ground). A pixel no speed within the spring's range reaches is no candidate.
     With ``planner.ellipse.bounce_aware`` (and ``ctx.bounce``, ``n_v`` = the map's vertical normal component)
     the cleared region also holds the predicted rest region (``hopsim.physics.bounce``).
+    ``azimuth_gain`` (shape of ``ring.idx``; planner.ellipse.tilted_azimuth) scales Eq. (3)'s azimuth error
+    to the world frame of a tilted rover (:func:`tilted_minor_axis`).
     """
     n = height.shape[0]
     ring = ring or ring_geometry(polar, px_m, cfg, ctx)
@@ -182,6 +203,9 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     th, g = theta_all[sel], ctx.gravity_mps2
     v = launch_speed(d, th, g, h)
     major, minor = landing_sigma_axes(d, v, th, g, h, ctx)
+    tilted = azimuth_gain is not None
+    if tilted:
+        minor = tilted_minor_axis(d, np.broadcast_to(np.asarray(azimuth_gain, float), ring.idx.shape)[sel], ctx)
     k, foot = cfg.ellipse_scale, ctx.footprint_radius_m
     slope_factor = np.ones_like(d)
     if cfg.ellipse.landing_slope and idx.size:
@@ -206,8 +230,9 @@ def ellipse_field(height: np.ndarray, valid: np.ndarray, polar: PolarGrids, px_m
     idx, d, h, v, major, th = idx[ok], d[ok], h[ok], v[ok], major[ok], th[ok]
     cand = np.zeros(n * n, bool)
     cand[idx] = True
-    b_q = _quantise_cleared(across[ok], px_m, cfg, ctx) if bounce else ring.b_q[keep]
-    return EllipseField(cand.reshape(n, n), idx, d, h, v, th, major, ring.minor_m[keep], shift[ok], rest_major[ok],
+    b_q = _quantise_cleared(across[ok], px_m, cfg, ctx) if bounce or tilted else ring.b_q[keep]
+    minor_kept = minor[ok] if tilted else ring.minor_m[keep]
+    return EllipseField(cand.reshape(n, n), idx, d, h, v, th, major, minor_kept, shift[ok], rest_major[ok],
                         rest_minor[ok], _quantise_cleared(along[ok], px_m, cfg, ctx), b_q, ring.o_q[keep],
                         cfg.ellipse.axis_step_px, cfg.ellipse.orientations,
                         slope_factor[ok] if cfg.ellipse.landing_slope else None)

@@ -104,12 +104,14 @@ class ImagePlanner:
         fm = self.flat_mask(cloud, pyr, geom, position)
         clock.lap("flat_mask")
         z_launch = float(position[2]) - ctx.ground_offset_m
-        theta = None
+        theta = gain = None
         if attitude is not None:  # pixel azimuth in the world = goal heading - bearing (bearing is clockwise)
             bearing = self.polar.bearing_rad.ravel()[self.ring.idx]
             theta = attitude.elevation_for_azimuth(geom.goal_heading_rad - bearing)
+            if cfg.ellipse.tilted_azimuth:
+                gain = attitude.azimuth_error_gain(geom.goal_heading_rad - bearing)
         ef = ellipse_field(pyr.height, pyr.valid, self.polar, geom.px_m, z_launch, cfg, ctx, self.ring, theta,
-                           pyr.n_v)
+                           pyr.n_v, gain)
         clock.lap("ellipse")
         sm = safe_mask(fm.flat, ef)
         clock.lap("safe_mask")
