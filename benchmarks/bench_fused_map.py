@@ -29,7 +29,6 @@ from hopsim.batch.stats import mcnemar_exact, wilson_interval
 from hopsim.batch.store import open_run
 from hopsim.machine import machine_facts
 from hopsim.status import NO_SAFE_TARGET, REACHED_GOAL
-from hopsim.version import code_version
 
 CLASSES = {"procedural": ("flat-rocky", "rolling-hills", "valley-plateau", "crater-field"),
            "climbing": ("terraced-hill", "crater-exit", "mesa-goal"), "real DEM": ("mars-hirise", "apollo15")}
@@ -135,10 +134,13 @@ def main() -> None:
         print("| " + " | ".join(r) + " |")
     print(json.dumps(nums, indent=1))
     if args.json:
-        _write(args, columns, rows, labels, nums)
+        _write(args, columns, rows, labels, nums, arms)
 
 
-def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: list[str], nums: dict) -> None:
+def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: list[str], nums: dict,
+           arms: list[dict]) -> None:
+    # the code that made the runs (their records say), not the code that reads them
+    versions = ", ".join(sorted({r["code_version"] for a in arms for r in a.values()}))
     notes = ["Each cell: successes (95 % Wilson interval), missions ending no_safe_target (nst), and against "
              f"the first arm ({labels[0]}) the exact McNemar p (first only / this only)."]
     for lab in labels:
@@ -161,7 +163,7 @@ def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: lis
     out = {
         "order": args.order, "title": args.title, "summary": args.summary, "readme_rows": args.readme_rows,
         "command": args.command or __doc__.split("\n\n")[1].strip().replace("    ", ""),
-        "seeds": args.seeds, "code_version": code_version(), "date": _today(),
+        "seeds": args.seeds, "code_version": versions, "date": _today(),
         "machine": machine_facts()["cpu_model"], "provenance": args.provenance,
         "columns": columns, "rows": rows, "notes": notes,
     }

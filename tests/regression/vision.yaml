@@ -23,16 +23,17 @@ difference_checked: []
 rugged:
 - valley-plateau
 unchecked:
-  difference_checked: >-
-    no climbing world has a normal - protrusion difference in vision mode to hold: both planners reached 0 of 9
-    goals on terraced-hill, crater-exit and mesa-goal (seeds 0-2, 2026-12-21; issue 23)
+  difference_checked: 'no climbing world has a normal - protrusion difference in vision
+    mode to hold: both planners reached 0 of 9 goals on terraced-hill, crater-exit
+    and mesa-goal (seeds 0-2, 2026-12-21), with the last-flight map and with the fused
+    map (docs/results.md, "Vision on the climbing worlds"; issue 23)'
 not_worse_alpha: 0.05
 reference:
   date: '2026-12-21'
   code_versions:
-  - 0b3d38c3bf2d79ff
+  - e6cee7d1a0ac3a2f
   run_dirs:
-  - runs/vision-reference/code-0b3d38c3bf2d79ff
+  - /tmp/runs/vision-reference-5/code-e6cee7d1a0ac3a2f
   machine:
     cpu_model: AMD EPYC
     arch: x86_64
@@ -68,16 +69,24 @@ reference:
         0: collision
         1: reached_goal
         2: unsafe_landing
+        3: reached_goal
+        4: reached_goal
       protrusion:
         0: reached_goal
         1: reached_goal
         2: reached_goal
+        3: reached_goal
+        4: reached_goal
     valley-plateau:
       normal:
         0: reached_goal
         1: reached_goal
         2: no_safe_target
+        3: reached_goal
+        4: reached_goal
       protrusion:
         0: reached_goal
         1: reached_goal
         2: reached_goal
+        3: no_safe_target
+        4: reached_goal
