@@ -60,7 +60,7 @@ def main() -> int:
             "code_version": rec["code_version"], "date": datetime.date.today().isoformat(),
             "machine": rec.get("machine", {}).get("cpu_model", "unknown"),
             "provenance": "measured with the command above (the mission's record)",
-            "columns": ["after hop", "points", "MB", "flights in the map"], "rows": rows,
+            "columns": ["after hop", "points", "MB", "flights in the map"], "rows": rows, "readme_rows": [],
             "notes": [f"Bytes: {BYTES_PER_POINT} per point (position, normal, colour in float64; hop, observation "
                       "count and σ) as hopsim.mapping.fused.FusedMap.nbytes counts them."],
         }

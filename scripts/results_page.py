@@ -73,7 +73,8 @@ def readme_block(results: list[dict[str, Any]]) -> str:
         lines += ["", f"**{r['title']}** ([details](docs/results.md#{anchor}); code `{r['code_version']}`, "
                       f"{r['date']}). {r['summary']}", ""]
         rows = [r["rows"][i] for i in r.get("readme_rows", range(len(r["rows"])))]  # a headline subset
-        lines += _table(r["columns"], rows)
+        if rows:  # readme_rows [] keeps only the summary line in the README
+            lines += _table(r["columns"], rows)
     return "\n".join([*lines, "", END])
 
 
