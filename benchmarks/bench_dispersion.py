@@ -41,7 +41,8 @@ def _risk(s: dict[str, Any]) -> str:
     f = s["failures"]
     counts = [s["outcomes"].get(o, 0) for o in RISK_OUTCOMES]
     return f"{sum(counts)} ({100 * sum(counts) / max(s['n_hops'], 1):.1f} %): " + " / ".join(map(str, counts)) + (
-        f"; inside the ellipse {f['touchdown_in_ellipse']['inside']}" if f["n_failed"] else "")
+        f"; of all {f['n_failed']} failed, touchdown inside the ellipse {f['touchdown_in_ellipse']['inside']}"
+        if f["n_failed"] else "")
 
 
 def _phases(s: dict[str, Any]) -> str:
@@ -72,6 +73,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/dispersion-v3")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
+    ap.add_argument("--note", action="append", default=[], help="a further note for the result file (repeatable)")
     args = ap.parse_args()
     jobs = _cells(args)
 
@@ -83,17 +85,42 @@ def main() -> int:
 
     with ThreadPoolExecutor(args.workers) as pool:
         list(pool.map(run, jobs))
-    summaries = [json.loads((out / "dispersion.json").read_text())["summary"] for _, _, out, _ in jobs]
+    results = [json.loads((out / "dispersion.json").read_text()) for _, _, out, _ in jobs]
+    summaries = [r["summary"] for r in results]
+    # the code that flew the hops (dispersion.json says since 2026-12-21); else the code reading them
+    args.code_versions = sorted({r.get("code_version", "") for r in results} - {""})
     rows = [_row(sc, seed, s) for (sc, seed, _, _), s in zip(jobs, summaries, strict=True)]
     print("| " + " | ".join(COLUMNS) + " |\n|" + "---|" * len(COLUMNS))
     for r in rows:
         print("| " + " | ".join(r) + " |")
     if args.json:
-        _write(args, rows, summaries)
+        _write(args, rows, summaries, _breakdown(results))
     return 0
 
 
-def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict[str, Any]]) -> None:
+def _breakdown(results: list[dict[str, Any]]) -> str:
+    """One line over every cell: failed hops by outcome and phase, touchdown inside the ellipse, and for
+    collisions whether the plan's own flat map had called the struck rock flat."""
+    from collections import Counter
+
+    phase, inside, rock = Counter(), Counter(), Counter()
+    for r in results:
+        for h in r["hops"]:
+            f = h.get("failure") if h["launched"] else None
+            if not f:
+                continue
+            ph = "bounce k" if f["phase"].startswith("bounce") else f["phase"]
+            phase[f"{f['outcome']} ({ph})"] += 1
+            inside[f["touchdown_in_ellipse"]] += 1
+            if f["outcome"] == "collision" and f.get("planner_map"):
+                seen = f["planner_map"]["hit_rock_flat"]
+                rock["called flat" if seen else ("marked" if seen is False else "off")] += 1
+    return (f"All cells: {sum(phase.values())} failed hops: " + ", ".join(f"{k} {v}" for k, v in phase.most_common())
+            + f"; touchdown inside the planned ellipse {inside[True]}, outside {inside[False]}; the rock a collision "
+            "struck was, in the plan's own flat map: " + ", ".join(f"{k} {v}" for k, v in rock.most_common()) + ".")
+
+
+def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict[str, Any]], breakdown: str) -> None:
     from hopsim.machine import machine_facts
     from hopsim.version import code_version
 
@@ -111,7 +138,7 @@ def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict
         "command": f"python benchmarks/bench_dispersion.py --hops {args.hops} --seeds {args.seeds} "
                    f"--workers {args.workers} --out {args.out} --json {args.json}",
         "seeds": f"terrain seeds {args.seeds} of each scenario, {args.hops} flown hops per cell",
-        "code_version": code_version(), "date": datetime.date.today().isoformat(),
+        "code_version": ", ".join(args.code_versions) or code_version(), "date": datetime.date.today().isoformat(),
         "machine": machine_facts()["cpu_model"], "provenance": "measured with the command above",
         "columns": COLUMNS, "rows": rows,
         "notes": ["Coverage: fraction of flown hops whose touchdown (rest) lies inside the cleared ellipse "
@@ -120,7 +147,7 @@ def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict
                   "the number whose touchdown was inside the planned ellipse, and the phase of the failure "
                   "(first impact = the ground phase touchdown began; bounce k = after the k-th bounce; at rest = "
                   "came to rest on a slope over α). Each failed hop's rock, rest slope and tilt are in its "
-                  "dispersion.json (hops[].failure)."],
+                  "dispersion.json (hops[].failure).", breakdown, *args.note],
     }
     args.json.write_text(json.dumps(out, indent=2, ensure_ascii=False) + "\n")
 

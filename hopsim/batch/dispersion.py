@@ -35,6 +35,7 @@ from hopsim.numerics import dot, norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import ellipse_scale
 from hopsim.status import NO_SAFE_TARGET, OK
+from hopsim.version import code_version
 
 COVERAGE_LEVELS = (0.3935, 0.5, 0.9, 0.95, 0.99)  # 0.3935 = the paper's 1-σ ellipse
 MAP_SPACING_M = 0.04  # grid of the perfect map (the planner's top level is ~2 cm; levels fill the rest)
@@ -212,7 +213,7 @@ def run_dispersion(cfg: ScenarioConfig, n_hops: int, out_dir: Path,
                     "refused_fraction": sum(refused.values()) / starts if starts else None,
                     "placement_failures": placement_failures, "scenario": cfg.name, "planner": cfg.planner.name,
                     "seed": cfg.seed, "wall_time_s": time.perf_counter() - t0})
-    result = {"machine": machine_facts(), "summary": summary, "hops": hops}
+    result = {"code_version": code_version(), "machine": machine_facts(), "summary": summary, "hops": hops}
     (out_dir / "dispersion.json").write_text(json.dumps(result, indent=1))
     try:
         plot_dispersion(hops, cfg.planner.ellipse.confidence, out_dir / "dispersion.png")
