@@ -34,7 +34,7 @@ from hopsim.machine import machine_facts
 from hopsim.numerics import dot, norm
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.config import ellipse_scale
-from hopsim.status import NO_SAFE_TARGET, OK
+from hopsim.status import COLLISION, LANDED, NO_SAFE_TARGET, OK, TIPPED, UNSAFE_LANDING
 from hopsim.version import code_version
 
 COVERAGE_LEVELS = (0.3935, 0.5, 0.9, 0.95, 0.99)  # 0.3935 = the paper's 1-σ ellipse
@@ -262,7 +262,7 @@ def summarise(hops: list[dict[str, Any]], confidence: float) -> dict[str, Any]:
     }
 
 
-FAILURE_COLOURS = {"collision": "tab:red", "tipped": "tab:orange", "unsafe_landing": "tab:purple"}
+FAILURE_COLOURS = {COLLISION: "tab:red", TIPPED: "tab:orange", UNSAFE_LANDING: "tab:purple"}
 
 
 def plot_dispersion(hops: list[dict[str, Any]], confidence: float, path: Path) -> None:
@@ -287,7 +287,7 @@ def plot_dispersion(hops: list[dict[str, Any]], confidence: float, path: Path) -
             c = [h[f"{key}_across_m"] / (h["ellipse"]["minor_m"] if sigma else 1.0) for h in sel]
             ax.scatter(c, a, s=6 if outcome is None else 22, alpha=0.6 if outcome is None else 0.9,
                        color="tab:blue" if outcome is None else FAILURE_COLOURS.get(outcome, "k"),
-                       marker="o" if outcome is None else "x", label="landed" if outcome is None else outcome)
+                       marker="o" if outcome is None else "x", label=LANDED if outcome is None else outcome)
         t = np.linspace(0, 2 * np.pi, 200)
         for p, style in ((0.3935, "--"), (confidence, "-")) if sigma else ():
             kk = ellipse_scale(p)

@@ -2,7 +2,9 @@
 # hopsim/testing/regression.py): the camera pipeline end to end (SfM, parabola scale, dense, ICP, the
 # bad-map checks) on two procedural scenarios, 5 seeds each (5 so that the paired "normal not worse" test on
 # the rugged one can fire: 0.5^5 < not_worse_alpha). A list left empty must say why under `unchecked`
-# (its test is then skipped with that reason, never passed). reference.outcomes is recorded by
+# (its test is then skipped with that reason, never passed). batch_alpha is 0.02, not 0.01: with 20
+# missions, two successes lost in every cell (16 -> 8) has p = 0.011 (tests/test_regression_rules.py
+# requires such a loss to fail; redrawn seeds still fail by chance in under 2 % of runs). reference.outcomes is recorded by
 # `python benchmarks/set_thresholds.py --file tests/regression/vision.yaml [--from-run RUN_DIR]` from
 # one run of the code version it names.
 batch:
@@ -17,7 +19,7 @@ batch:
   overrides: []
   timeout_s: 1800
 cell_alpha: 0.005
-batch_alpha: 0.01
+batch_alpha: 0.02
 difference_alpha: 0.05
 difference_checked: []
 rugged:
