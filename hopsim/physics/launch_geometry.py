@@ -33,7 +33,7 @@ class LaunchAttitude:
     heading_rad: np.ndarray  # (K,) body heading φ
     # (K,) ∂(launch azimuth)/∂δ for a rotation δ of the launch direction about the body's up axis (the
     # launcher's azimuth error, hopsim.sim.launch): 1 on level ground (see azimuth_error_gain)
-    azimuth_gain: np.ndarray | None = None
+    azimuth_gain: np.ndarray
 
     @staticmethod
     def level(theta_body_rad: float) -> LaunchAttitude:
@@ -68,21 +68,20 @@ class LaunchAttitude:
     def tilt_rad(self) -> float:
         return float(np.arccos(np.clip(self.up_world[2], -1.0, 1.0)))
 
-    def elevation_for_azimuth(self, beta_rad: np.ndarray | float) -> np.ndarray:
-        """Launch elevation (rad) when the rover turns so that it launches toward azimuth β."""
+    def _at_azimuth(self, table: np.ndarray, beta_rad: np.ndarray | float) -> np.ndarray:
+        """A per-heading ``table`` interpolated at launch azimuth β (periodic in β)."""
         a0 = self.azimuth_rad[0]
         b = a0 + np.mod(np.asarray(beta_rad, float) - a0, 2 * np.pi)
-        return np.interp(b, np.r_[self.azimuth_rad, a0 + 2 * np.pi],
-                         np.r_[self.elevation_rad, self.elevation_rad[0]])
+        return np.interp(b, np.r_[self.azimuth_rad, a0 + 2 * np.pi], np.r_[table, table[0]])
+
+    def elevation_for_azimuth(self, beta_rad: np.ndarray | float) -> np.ndarray:
+        """Launch elevation (rad) when the rover turns so that it launches toward azimuth β."""
+        return self._at_azimuth(self.elevation_rad, beta_rad)
 
     def azimuth_error_gain(self, beta_rad: np.ndarray | float) -> np.ndarray:
         """World launch-azimuth error per unit body-frame azimuth error when launching toward azimuth β:
         cosΘ/cosθ to first order in the tilt (θ the world elevation), exactly 1 on level ground."""
-        if self.azimuth_gain is None:
-            return np.ones_like(np.asarray(beta_rad, float))
-        a0 = self.azimuth_rad[0]
-        b = a0 + np.mod(np.asarray(beta_rad, float) - a0, 2 * np.pi)
-        return np.interp(b, np.r_[self.azimuth_rad, a0 + 2 * np.pi], np.r_[self.azimuth_gain, self.azimuth_gain[0]])
+        return self._at_azimuth(self.azimuth_gain, beta_rad)
 
     def heading_for_azimuth(self, beta_rad: float) -> float:
         """Body heading (rad, ccw from +x) that launches toward azimuth β."""
