@@ -131,6 +131,9 @@ def cmd_dispersion(args: argparse.Namespace) -> int:
         f = s["failures"]
         print(f"failed hops {f['n_failed']} of {s['n_hops']} flown ({100 * f['per_hop_risk']:.1f} %)"
               + "".join(f"; {n} {cause}" for cause, n in f["causes"].items()))
+        if s.get("predicted_failures") is not None:
+            print(f"the planner's risk model predicted {s['predicted_failures']:.1f} failed hops "
+                  f"({100 * s['predicted_failures'] / s['n_hops']:.2f} % per hop)")
     short = "; stopped short: too many starts refused" if s["hops_executed"] < s["requested_hops"] else ""
     print(f"{s['starts']} starts, {sum(s['refused'].values())} refused ({100 * (s['refused_fraction'] or 0):.1f} %); "
           f"{s['hops_executed']} of {s['requested_hops']} requested hops executed, {s['n_hops']} launched{short}")

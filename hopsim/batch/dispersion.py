@@ -163,6 +163,9 @@ def _hop_entry(index: int, flown: tuple[Any, ...], mw: Any, cfg: ScenarioConfig)
                   "azimuth_deg": float(np.degrees(ex.noise.azimuth_error_rad)),
                   "position_m": ex.noise.position_error_m[:2].tolist()},
         "liftoff_time_s": hop.liftoff_time_s, "compression_m": hop.compression_m,
+        # the planner's own expected failure of this hop (planner.risk; None without the risk model)
+        "predicted_risk": plan.diagnostics.get("hop_risk"),
+        "plan_time_s": float(sum(plan.diagnostics.get("timing_s", {}).values())),
         "failure": failure_entry(hop, plan=plan, terrain=mw.terrain, model=mw.world.model,
                                  max_tip_deg=mw.world.rover.max_tip_deg, scale_k=scale_k, touchdown_r=td_r,
                                  rest_r=rs_r, judge_slope=mw.judge_slope,
@@ -259,6 +262,11 @@ def summarise(hops: list[dict[str, Any]], confidence: float) -> dict[str, Any]:
         "failed_launches": int(sum(h["launch_attempts"] - 1 for h in hops) + sum(not h["launched"] for h in hops)),
         "outcomes": outcomes,
         "failures": summarise_failures(hops),
+        # the risk model's calibration: the sum of the planner's predicted hop risks against the failures
+        "predicted_failures": float(sum(h["predicted_risk"] for h in flown))
+        if n and all(h.get("predicted_risk") is not None for h in flown) else None,
+        "plan_time_s_median": float(np.median([h["plan_time_s"] for h in flown]))
+        if n and all("plan_time_s" in h for h in flown) else None,
     }
 
 

@@ -37,8 +37,8 @@ class MissionWorld:
 
 
 def mission_bounce_model(cfg: ScenarioConfig) -> BounceModel | None:
-    """The simulator-measured bounce model when the planner is bounce-aware (cached), else None."""
-    if not cfg.planner.ellipse.bounce_aware:
+    """The simulator-measured bounce model when the planner is bounce-aware or risk-based (cached), else None."""
+    if not (cfg.planner.ellipse.bounce_aware or cfg.planner.risk.enabled):
         return None
     from hopsim.sim.bounce import get_bounce_model
 

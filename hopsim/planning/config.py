@@ -86,6 +86,34 @@ class ProtrusionConfig(Section):
                                       "points drawn at random", ge=3)
     ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0, le=MAX_SEED)
 
+
+class RiskConfig(Section):
+    """The hop-risk model (hopsim/planning/risk.py): expected failure of a hop aimed at each pixel."""
+
+    enabled: bool = param(
+        False, unit="bool",
+        doc="keep only targets whose expected probability of failure (the predicted rest distribution over the "
+            "map's per-pixel risk: tipping by slope from the simulator-measured model, hopsim.physics.bounce, and "
+            "certain failure on unsafe or unseen ground) is under max_hop_risk, and prefer lower risk; off: the "
+            "binary safe mask alone (the paper's rule)")
+    max_hop_risk: float = param(
+        0.01, unit="probability", gt=0, le=1,
+        doc="a pixel whose expected hop failure exceeds this is no target (1 %: the per-hop rate at which a "
+            "6-hop mission succeeds 94 % of the time)")
+    weight: float = param(
+        0.5, unit="-", ge=0,
+        doc="the selection score is multiplied by exp(-weight · risk / max_hop_risk): a target at the cap must "
+            "score e^weight (1.65) times higher on the other terms than a riskless one")
+    block_px: int = param(
+        4, unit="px", ge=1, le=32,
+        doc="the risk field is averaged over blocks of this many top-level pixels before the rest distribution "
+            "is applied (it varies on the scale of that distribution, tens of centimetres)")
+    levels: int = param(
+        4, unit="-", ge=1, le=16,
+        doc="widths of the rest distribution computed per hop (geometric steps between the ring's narrowest and "
+            "widest); each candidate uses the next wider one")
+
+
 # The flat keys of the PlannerConfig before issue 22 and where each lives now (planner.<section>.<key>).
 MOVED_PLANNER_KEYS: dict[str, str] = {
     "confidence": "ellipse.confidence",
@@ -128,6 +156,7 @@ class PlannerConfig(Section):
     map_margin: float = param(1.2, unit="-", doc="map half-width as a multiple of d_max", ge=1)
     ellipse: EllipseConfig = param(EllipseConfig, unit="-", doc="the landing error ellipse")
     flight_path: FlightPathConfig = param(FlightPathConfig, unit="-", doc="the flight-path check")
+    risk: RiskConfig = param(RiskConfig, unit="-", doc="the hop-risk model")
     protrusion: ProtrusionConfig = param(ProtrusionConfig, unit="-", doc="the protrusion planner's settings")
 
     @property

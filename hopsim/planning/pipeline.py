@@ -21,6 +21,7 @@ from hopsim.planning.ellipse import EllipseField, SafeMask, ellipse_field, ring_
 from hopsim.planning.geometry import MapGeometry, polar_grids
 from hopsim.planning.masks import FlatMask, three_valued
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
+from hopsim.planning.risk import HopRisk, hop_risk
 from hopsim.planning.selection import TERMS, Selection, select, static_terms
 from hopsim.status import NO_SAFE_TARGET, OK
 
@@ -51,6 +52,7 @@ class _Stages:
     safe: np.ndarray
     path_stats: dict[str, int]
     sel: Selection
+    risk: HopRisk | None = None  # planner.risk
 
 
 class ImagePlanner:
@@ -66,6 +68,9 @@ class ImagePlanner:
         self.polar = polar_grids(self.n_px, self.half_size_m)
         self.static_maps = static_terms(self.polar, cfg)
         self.ring = ring_geometry(self.polar, 2.0 * self.half_size_m / self.n_px, cfg, ctx)
+        if cfg.risk.enabled and ctx.bounce is None:
+            raise ValueError("planner.risk.enabled needs the landing model: PlanContext.bounce is None "
+                             "(plan_context(..., bounce=hopsim.sim.bounce.get_bounce_model(...)))")
 
     def flat_mask(self, cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry,
                   position: np.ndarray) -> FlatMask:
@@ -85,7 +90,7 @@ class ImagePlanner:
         if st.sel.pixel is None:
             result.reason = ("no safe pixel" if not st.sm.safe.any()
                              else "no safe pixel the flight reaches over the ground on its way" if not st.safe.any()
-                             else "no safe pixel within 90° of the goal direction")
+                             else self._risk_reason(st) or "no safe pixel within 90° of the goal direction")
             if len(cloud) == 0:
                 result.reason = "empty cloud"
         else:
@@ -123,9 +128,24 @@ class ImagePlanner:
             safe = sm.safe & fc.clear
             path_stats = {"checked": fc.n_checked, "blocked": fc.n_blocked}
             clock.lap("flight_path")
-        sel = select(safe, self.polar, cfg, self.static_maps)
+        risk = None
+        if cfg.risk.enabled:
+            assert ctx.bounce is not None
+            risk = hop_risk(fm.flat, pyr.valid, pyr.n_v, ef, geom.px_m, cfg, ctx.bounce)
+            clock.lap("risk")
+        sel = select(safe, self.polar, cfg, self.static_maps, None if risk is None else risk.full())
         clock.lap("selection")
-        return _Stages(geom, pyr, fm, ef, sm, safe, path_stats, sel)
+        return _Stages(geom, pyr, fm, ef, sm, safe, path_stats, sel, risk)
+
+    def _risk_reason(self, st: _Stages) -> str | None:
+        """Why no target when the risk cap removed every safe pixel, else None."""
+        if st.risk is None:
+            return None
+        safe_risk = st.risk.full()[st.safe]
+        if safe_risk.size == 0 or np.nanmin(safe_risk) <= self.cfg.risk.max_hop_risk:
+            return None
+        return (f"no safe pixel with hop risk under planner.risk.max_hop_risk = {self.cfg.risk.max_hop_risk:g} "
+                f"(the lowest is {float(np.nanmin(safe_risk)):.3g})")
 
     def _result(self, cloud: PointCloud, st: _Stages, clock: _StageClock) -> PlanResult:
         """The plan without a target yet: every stage's map, the numbers and the figures' sources."""
@@ -139,6 +159,8 @@ class ImagePlanner:
             # three-valued (masks.SAFE / UNSAFE / UNKNOWN): unknown = no data; the safe mask's: safe_class()
             "flat_class": three_valued(fm.flat, ~pyr.valid),
         }
+        if st.risk is not None:
+            maps["pixel_risk"] = st.risk.pixel
         diagnostics: dict[str, Any] = {
             "timing_s": clock.timing, "cpu_s": clock.cpu,
             "n_points": len(cloud), "n_points_in_map": pyr.n_points_used,
@@ -182,6 +204,7 @@ class ImagePlanner:
             "h_m": float(ef.h_m[i]), "score": float(st.sel.score[r, c]),
             "ellipse_orientation_bin": int(ef.o_q[i]), "ellipse_scale_k": cfg.ellipse_scale,
             "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
+            "hop_risk": None if st.risk is None else float(st.risk.hop[i]),
         })
 
 

@@ -6,6 +6,9 @@ selection = Π_i t_i^(w_i / Σw) over the normalised terms t_i in [0, 1]:
   angular  -- cosine of the angle between the goal direction and the pixel's direction (Fig. 12);
   distance -- 1 - exp(-g_dist (d - d_min)/(d_max - d_min)) (Eq. 5, Fig. 13), divided by its maximum.
 The angular and distance maps are 0 outside [d_min, d_max]; the angular map is also 0 beyond 90°.
+With planner.risk (hopsim/planning/risk.py) a fourth factor exp(-w·risk/max_hop_risk) multiplies the
+score (not a weighted term of the mean: its weight is absolute), and a pixel whose hop risk exceeds
+max_hop_risk is no target.
 
 Note on Eq. (4): the printed equation defines cos Θ_h as the distance normalisation of Eq. (5)
 again, which contradicts its own text; we implement what the text says (cos of the angle to the
@@ -82,11 +85,12 @@ class Selection:
 
 
 def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
-           static_maps: dict[str, np.ndarray] | None = None) -> Selection:
+           static_maps: dict[str, np.ndarray] | None = None, risk: np.ndarray | None = None) -> Selection:
     """Weighted geometric mean of the normalised terms, restricted to safe pixels, and its argmax.
 
     ``static_maps`` may hold the hop-independent normalised angular/distance maps and their logs
     (``wlog_angular``...): they depend only on the config, as the image is rover-centred and goal-up.
+    ``risk`` (the hop-risk image, NaN off the candidates) adds the risk factor and the risk cap.
     """
     static = static_maps or static_terms(polar, cfg)
     maps = {"safety": _safety_term(safety_image(safe), polar, cfg.safety_saturation_m), "angular": static["angular"],
@@ -101,9 +105,16 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
                 log_terms[name] = static[f"wlog_{name}"]
             else:
                 log_terms[name] = _weighted_log(weights[name], maps[name])
-    # The geometric mean only on safe pixels: elsewhere the score is 0 by definition.
+    allowed = safe
+    if risk is not None:
+        cap = cfg.risk.max_hop_risk
+        r = np.nan_to_num(risk, nan=1.0)
+        maps["risk"] = np.clip(r, 0.0, 1.0).astype(np.float32)
+        log_terms["risk"] = (-cfg.risk.weight / cap * r).astype(np.float32)
+        allowed = safe & (r <= cap)
+    # The geometric mean only on allowed pixels: elsewhere the score is 0 by definition.
     score = np.zeros(safe.shape, np.float32)
-    score[safe] = exp(sum(t[safe].astype(np.float64) for t in log_terms.values())).astype(np.float32)
+    score[allowed] = exp(sum(t[allowed].astype(np.float64) for t in log_terms.values())).astype(np.float32)
     flat_idx = int(np.argmax(score))  # first maximum in row-major order: deterministic ties
     pixel = None
     if score.flat[flat_idx] > 0:

@@ -4,7 +4,10 @@ Monte Carlo landings: for each impact speed (that of a level 45° hop of 2, 4.5 
 slope (0-20°), the rover arrives level, in its launch attitude, at the ballistic impact velocity on a
 rough inclined plane (the scenario's fractal roughness, no rocks), from 12 approach directions
 relative to the fall line; it lands, bounces and settles under the mission's own physics. The
-rest-minus-touchdown displacement is tabulated along and across the incoming direction. Cached like
+rest-minus-touchdown displacement is tabulated along and across the incoming direction, and whether
+the rover came to rest tipped (tilt over ``rover.max_tip_deg``, or still sliding after 15 s) feeds
+the tipping model; two steeper
+slopes (24°, 28°), where tipping is common, anchor that fit without entering the tables. Cached like
 the launch calibration: ``$HOPSIM_CACHE/bounce_model_<hash>.json``, keyed by the rover, physics,
 gravity, hopper.xml and the roughness.
 """
@@ -20,7 +23,7 @@ import numpy as np
 
 from hopsim.atomic import atomic_file
 from hopsim.numerics import dot
-from hopsim.physics.bounce import BounceModel
+from hopsim.physics.bounce import BounceModel, fit_tip_logistic
 from hopsim.render.config import CameraConfig
 from hopsim.robot.config import RoverConfig
 from hopsim.sim import readouts as ro
@@ -28,9 +31,10 @@ from hopsim.sim.calibration import cache_dir
 from hopsim.sim.config import PhysicsConfig
 from hopsim.sim.world import HOPPER_XML, build_world
 
-BOUNCE_VERSION = 1
+BOUNCE_VERSION = 2  # 2: the tipping model (tip_logit)
 HOP_DISTANCES_M = (2.0, 4.5, 7.0)
 SLOPES_DEG = (0.0, 7.0, 14.0, 20.0)
+TIP_ONLY_SLOPES_DEG = (24.0, 28.0)  # landed on for the tipping fit only
 N_DIRECTIONS = 24
 SETTLE_LIMIT_S = 15.0
 
@@ -46,7 +50,8 @@ def bounce_key(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2: float, 
 
 
 def _land(world, xy: np.ndarray, velocity: np.ndarray) -> np.ndarray | None:
-    """Drop the rover level just above (x, y) with ``velocity``; (touchdown xy, rest xy) or None."""
+    """Drop the rover level just above (x, y) with ``velocity``; (touchdown xy, rest xy, rest tilt in degrees)
+    or None."""
     from hopsim.sim.stance import reset_joints
 
     m, d, ids = world.model, world.data, world.ids
@@ -75,7 +80,7 @@ def _land(world, xy: np.ndarray, velocity: np.ndarray) -> np.ndarray | None:
         if touchdown is not None:
             still = still + 1 if ro.settle_speed(world) < p.settle_speed_mps else 0
             if still >= need:
-                return np.r_[touchdown, ro.cog_position(world)[:2]]
+                return np.r_[touchdown, ro.cog_position(world)[:2], ro.tilt_deg(world)]
         if not ro.state_is_finite(world):
             return None
     return None
@@ -91,7 +96,9 @@ def measure_bounce_model(rover: RoverConfig, physics: PhysicsConfig, gravity_mps
     mean_a = np.zeros((len(speeds), len(SLOPES_DEG)))
     std_a, std_c = np.zeros_like(mean_a), np.zeros_like(mean_a)
     rng = np.random.default_rng(20261216)
-    for j, slope in enumerate(SLOPES_DEG):
+    tip_slopes: list[float] = []
+    tipped: list[bool] = []
+    for j, slope in enumerate(SLOPES_DEG + TIP_ONLY_SLOPES_DEG):
         tcfg = TerrainConfig.model_validate({
             "generator": "incline", "size_m": 30.0, "resolution": 129, "texture_px": 64,
             "roughness_m": roughness_m, "roughness_wavelength_m": roughness_wavelength_m,
@@ -104,21 +111,27 @@ def measure_bounce_model(rover: RoverConfig, physics: PhysicsConfig, gravity_mps
                 psi = 2 * np.pi * k / N_DIRECTIONS  # approach azimuth; the plane rises toward +x
                 vel = v * np.array([np.cos(theta) * np.cos(psi), np.cos(theta) * np.sin(psi), -np.sin(theta)])
                 res = _land(world, rng.uniform(-6.0, 6.0, 2), vel)
+                tip_slopes.append(slope)
+                # still sliding after SETTLE_LIMIT_S (steep planes) is a failed landing too
+                tipped.append(res is None or bool(res[4] > rover.max_tip_deg))
                 if res is None:
                     continue
                 u = np.array([np.cos(psi), np.sin(psi)])
-                dlt = res[2:] - res[:2]
+                dlt = res[2:4] - res[:2]
                 along.append(float(dot(dlt, u)))
                 across.append(float(-dlt[0] * u[1] + dlt[1] * u[0]))
+            if j >= len(SLOPES_DEG):
+                continue
             mean_a[i, j] = np.mean(along) if along else 0.0
             std_a[i, j] = np.std(along) if along else 0.0
             std_c[i, j] = np.sqrt(np.mean(np.square(across))) if across else 0.0
-    return BounceModel(speeds, np.array(SLOPES_DEG), mean_a, std_a, std_c)
+    return BounceModel(speeds, np.array(SLOPES_DEG), mean_a, std_a, std_c,
+                       fit_tip_logistic(np.array(tip_slopes), np.array(tipped)))
 
 
 def get_bounce_model(rover: RoverConfig, physics: PhysicsConfig, gravity_mps2: float, roughness_m: float,
                      roughness_wavelength_m: float) -> BounceModel:
-    """Cached bounce model (measured once, ~20 s)."""
+    """Cached bounce model (measured once: 432 landings, ~30 s on one core)."""
     key = bounce_key(rover, physics, gravity_mps2, roughness_m, roughness_wavelength_m)
     path = Path(cache_dir()) / f"bounce_model_{key}.json"
     try:
