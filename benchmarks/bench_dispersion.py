@@ -23,6 +23,7 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 RISK_OUTCOMES = ("collision", "tipped", "unsafe_landing")
+TITLE = "The landing model on every shipped scenario (hopsim dispersion, perfect map)"
 
 
 def _cells(args: argparse.Namespace) -> list[tuple[str, int, Path, list[str]]]:
@@ -32,7 +33,7 @@ def _cells(args: argparse.Namespace) -> list[tuple[str, int, Path, list[str]]]:
         for seed in (int(s) for s in args.seeds.split(",")):
             out = Path(args.out) / f"{scenario}-seed{seed}"
             cmd = [sys.executable, "-m", "hopsim.cli", "dispersion", scenario, "--hops", str(args.hops),
-                   "--seed", str(seed), "--out", str(out)]
+                   "--seed", str(seed), "--out", str(out)] + [a for kv in args.set for a in ("--set", kv)]
             jobs.append((scenario, seed, out, cmd))
     return jobs
 
@@ -72,6 +73,10 @@ def main() -> int:
     ap.add_argument("--scenarios", nargs="*", help="default: every shipped scenario")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="runs/dispersion-v3")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="a config override for every cell (repeatable), e.g. planner.risk.enabled=true")
+    ap.add_argument("--title", default=TITLE, help="the result file's title")
+    ap.add_argument("--order", type=int, default=3, help="the result file's place on the results page")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
     ap.add_argument("--note", action="append", default=[], help="a further note for the result file (repeatable)")
     args = ap.parse_args()
@@ -130,13 +135,16 @@ def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict
     refused = sum(sum(s["refused"].values()) for s in summaries)
     td = [s["touchdown_coverage"] for s in summaries]
     out = {
-        "order": 3, "title": "The landing model on every shipped scenario (hopsim dispersion, perfect map)",
+        "order": args.order, "title": args.title,
         "summary": (f"Over {flown} perfectly mapped hops on {len(summaries)} (scenario, terrain seed) cells, "
                     f"{failed} ({100 * failed / flown:.1f} %) ended the mission (collision, tipped, unsafe "
                     f"landing); {refused} of {starts} starts ({100 * refused / starts:.1f} %) were refused; "
                     f"touchdown coverage {min(td):.3f}–{max(td):.3f} against 0.9."),
         "command": f"python benchmarks/bench_dispersion.py --hops {args.hops} --seeds {args.seeds} "
-                   f"--workers {args.workers} --out {args.out} --json {args.json}",
+                   + (f"--scenarios {' '.join(args.scenarios)} " if args.scenarios else "")
+                   + "".join(f"--set {kv} " for kv in args.set)
+                   + (f"--title '{args.title}' --order {args.order} " if args.title != TITLE else "")
+                   + f"--workers {args.workers} --out {args.out} --json {args.json}",
         "seeds": f"terrain seeds {args.seeds} of each scenario, {args.hops} flown hops per cell",
         "code_version": ", ".join(args.code_versions) or code_version(), "date": datetime.date.today().isoformat(),
         "machine": machine_facts()["cpu_model"], "provenance": "measured with the command above",
