@@ -41,14 +41,13 @@ class BounceModel:
 
     def lookup(self, speed_mps: np.ndarray, slope_deg: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """(mean along, std along, std across) by bilinear interpolation, clamped to the grid."""
-        from scipy.interpolate import RegularGridInterpolator
-
-        pts = np.stack([np.clip(np.asarray(speed_mps, float), self.speeds_mps[0], self.speeds_mps[-1]),
-                        np.clip(np.asarray(slope_deg, float), self.slopes_deg[0], self.slopes_deg[-1])], axis=-1)
+        i, fi = _cell(self.speeds_mps, speed_mps)
+        j, fj = _cell(self.slopes_deg, slope_deg)
         out = []
-        for table in (self.mean_along_m, self.std_along_m, self.std_across_m):
-            f = RegularGridInterpolator((self.speeds_mps, self.slopes_deg), table)
-            out.append(f(pts))
+        for t in (self.mean_along_m, self.std_along_m, self.std_across_m):
+            low = t[i, j] * (1.0 - fj) + t[i, j + 1] * fj
+            high = t[i + 1, j] * (1.0 - fj) + t[i + 1, j + 1] * fj
+            out.append(low * (1.0 - fi) + high * fi)
         return out[0], out[1], out[2]
 
     def tip_probability(self, slope_deg: np.ndarray) -> np.ndarray:
@@ -66,6 +65,13 @@ class BounceModel:
 _FIELDS = ("speeds_mps", "slopes_deg", "mean_along_m", "std_along_m", "std_across_m", "tip_logit")
 _FIT_ITERATIONS = 40  # Newton steps of the two-parameter logistic fit (converged to the last bit well before)
 _FIT_RIDGE = 1e-6  # keeps the Hessian invertible when the landings never (or always) tipped
+
+
+def _cell(grid: np.ndarray, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Lower grid index and fraction of each x in its cell, clamped to the grid (≥ 2 knots)."""
+    xc = np.clip(np.asarray(x, float), grid[0], grid[-1])
+    i = np.clip(np.searchsorted(grid, xc, side="right") - 1, 0, grid.size - 2)
+    return i, (xc - grid[i]) / (grid[i + 1] - grid[i])
 
 
 def tip_probability(logit: np.ndarray, slope_deg: np.ndarray) -> np.ndarray:

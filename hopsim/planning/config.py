@@ -100,6 +100,11 @@ class RiskConfig(Section):
         0.01, unit="probability", gt=0, le=1,
         doc="a pixel whose expected hop failure exceeds this is no target (1 %: the per-hop rate at which a "
             "6-hop mission succeeds 94 % of the time)")
+    fallback: bool = param(
+        True, unit="bool",
+        doc="when no safe pixel is under max_hop_risk, aim at the best-scoring safe one anyway (the risk factor "
+            "still prefers the least risky; the plan says over_risk_cap): a refused hop ends the mission for "
+            "certain; off: no target")
     weight: float = param(
         0.5, unit="-", ge=0,
         doc="the selection score is multiplied by exp(-weight · risk / max_hop_risk): a target at the cap must "

@@ -205,6 +205,7 @@ class ImagePlanner:
             "ellipse_orientation_bin": int(ef.o_q[i]), "ellipse_scale_k": cfg.ellipse_scale,
             "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
             "hop_risk": None if st.risk is None else float(st.risk.hop[i]),
+            "over_risk_cap": st.sel.over_risk_cap,
         })
 
 

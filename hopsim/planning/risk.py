@@ -57,10 +57,17 @@ def slope_deg(n_v: np.ndarray) -> np.ndarray:
     return np.degrees(np.arccos(np.clip(np.nan_to_num(np.asarray(n_v, np.float64), nan=1.0), -1.0, 1.0)))
 
 
+N_V_KNOTS = 4097  # the tipping law is tabulated over n_v in [0, 1] (0.12° steps at 14°) and interpolated
+
+
 def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: BounceModel) -> np.ndarray:
-    """P(failure) of coming to rest on each pixel: tipping by slope where flat, 1 elsewhere."""
-    slope = slope_deg(n_v)
-    return np.where(flat & valid, model.tip_probability(slope), 1.0).astype(np.float32)
+    """P(failure) of coming to rest on each pixel: tipping by slope where flat, 1 elsewhere.
+
+    The law is evaluated at N_V_KNOTS values of the normal's vertical component and interpolated
+    linearly (np.interp), which is ~10 times cheaper than arccos and exp at every pixel of the map."""
+    knots = np.linspace(0.0, 1.0, N_V_KNOTS)
+    p = np.interp(np.nan_to_num(n_v.astype(np.float64), nan=1.0), knots, model.tip_probability(slope_deg(knots)))
+    return np.where(flat & valid, p, 1.0).astype(np.float32)
 
 
 def gaussian_weights(sigma_px: float) -> np.ndarray:

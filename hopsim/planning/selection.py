@@ -82,6 +82,7 @@ class Selection:
     log_terms: dict[str, np.ndarray]  # (w_i/Σw)·log t_i; their sum is log(score)
     score: np.ndarray  # (n, n) float32, the weighted geometric mean, 0 on non-safe pixels
     pixel: tuple[int, int] | None  # (row, col) of the maximum
+    over_risk_cap: bool = False  # no safe pixel was under planner.risk.max_hop_risk: the best one over it
 
 
 def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
@@ -105,21 +106,29 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
                 log_terms[name] = static[f"wlog_{name}"]
             else:
                 log_terms[name] = _weighted_log(weights[name], maps[name])
-    allowed = safe
+    under_cap = None
     if risk is not None:
         cap = cfg.risk.max_hop_risk
         r = np.nan_to_num(risk, nan=1.0)
         maps["risk"] = np.clip(r, 0.0, 1.0).astype(np.float32)
         log_terms["risk"] = (-cfg.risk.weight / cap * r).astype(np.float32)
-        allowed = safe & (r <= cap)
-    # The geometric mean only on allowed pixels: elsewhere the score is 0 by definition.
+        under_cap = r <= cap
+    # The geometric mean only on safe pixels: elsewhere the score is 0 by definition.
     score = np.zeros(safe.shape, np.float32)
-    score[allowed] = exp(sum(t[allowed].astype(np.float64) for t in log_terms.values())).astype(np.float32)
+    score[safe] = exp(sum(t[safe].astype(np.float64) for t in log_terms.values())).astype(np.float32)
+    over_cap = False
+    if under_cap is not None:
+        capped = np.where(under_cap, score, np.float32(0.0))
+        # no pixel under the cap: with planner.risk.fallback the best-scoring safe pixel (the risk
+        # factor still prefers the least risky), since refusing ends the mission for certain
+        over_cap = not capped.max(initial=0.0) > 0 and bool(score.max(initial=0.0) > 0)
+        if not (over_cap and cfg.risk.fallback):
+            score = capped
     flat_idx = int(np.argmax(score))  # first maximum in row-major order: deterministic ties
     pixel = None
     if score.flat[flat_idx] > 0:
         pixel = divmod(flat_idx, safe.shape[1])
-    return Selection(maps, log_terms, score, pixel)
+    return Selection(maps, log_terms, score, pixel, over_cap)
 
 
 def _weighted_log(weight: float, term: np.ndarray) -> np.ndarray:
