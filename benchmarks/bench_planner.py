@@ -1,15 +1,18 @@
 """Benchmark of the landing-site planners on a 1 M-point cloud with an 800x800 top level.
 
-    .venv/bin/python benchmarks/bench_planner.py [--points 1000000] [--repeats 5] [--no-naive]
+    .venv/bin/python benchmarks/bench_planner.py [--points 1000000] [--repeats 5] [--no-naive] [--risk]
 
 Prints per-stage timings (min and median over the repeats, after one warm-up hop that fills the
 kernel cache) for both planners, and the safe-mask stage against the naive per-pixel reference
-on the same input (the outputs must be identical).
+on the same input (the outputs must be identical). ``--risk`` times each planner a second time with
+planner.risk.enabled (the landing model measured on the simulator at this context's gravity, cached),
+side by side in the same process.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import time
 
@@ -31,15 +34,29 @@ def main() -> None:
     ap.add_argument("--points", type=int, default=1_000_000)
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--no-naive", action="store_true", help="skip the naive safe-mask reference")
+    ap.add_argument("--risk", action="store_true", help="also time each planner with planner.risk.enabled")
     args = ap.parse_args()
+    ctx_risk = None
+    if args.risk:
+        from hopsim.robot.config import RoverConfig
+        from hopsim.sim.bounce import get_bounce_model
+        from hopsim.sim.config import PhysicsConfig
+
+        t = time.perf_counter()
+        model = get_bounce_model(RoverConfig(), PhysicsConfig(), CTX.gravity_mps2, 0.05, 4.0)
+        print(f"landing model (cached, or measured now) in {time.perf_counter() - t:.1f} s")
+        ctx_risk = dataclasses.replace(CTX, bounce=model)
 
     t = time.perf_counter()
     cloud = terrain_cloud(rocky_field(300, 12.0, seed=1), args.points, radius=12.0, seed=1)
     print(f"cloud: {len(cloud)} points, generated in {time.perf_counter() - t:.1f} s")
     pos, goal = np.array([0.0, 0.0, 0.0]), np.array([20.0, 5.0])
 
-    for name in ("normal", "protrusion"):
-        planner = make_planner(PlannerConfig(name=name), CTX)
+    runs = [(name, False) for name in ("normal", "protrusion")]
+    if ctx_risk is not None:
+        runs = [(name, risk) for name in ("normal", "protrusion") for risk in (False, True)]
+    for name, risk in runs:
+        planner = make_planner(PlannerConfig(name=name, risk={"enabled": risk}), ctx_risk if risk else CTX)
         kernel.cache_clear()
         t = time.perf_counter()
         res = planner.plan(cloud, pos, goal)
@@ -55,7 +72,8 @@ def main() -> None:
             for k, v in res.diagnostics["timing_s"].items():
                 rows.setdefault(k, []).append(v)
                 cpu_rows.setdefault(k, []).append(res.diagnostics["cpu_s"][k])
-        print(f"\n{name}: status={res.status} target={np.round(res.target, 2) if res.target is not None else None} "
+        target = np.round(res.target, 2) if res.target is not None else None
+        print(f"\n{name}{' + risk' if risk else ''}: status={res.status} target={target} "
               f"d={res.distance_m or 0:.2f} m dev={res.deviation_deg or 0:+.1f} deg "
               f"safe-mask stats={res.diagnostics['safe_mask_stats']}")
         print(f"  {'stage':12s} {'wall min ms':>12s} {'wall median':>12s} {'CPU min ms':>11s}")

@@ -77,7 +77,7 @@ def test_without_risk_the_planner_lands_on_the_slope_straight_ahead(ramp_cloud: 
     res = _plan(ramp_cloud, risk=False)
     assert res.status == "ok" and res.target is not None
     assert abs(res.target[1]) < 2.0 and res.target[0] > 3.5  # on the 14° band
-    assert res.diagnostics["hop_risk"] is None
+    assert "hop_risk" not in res.diagnostics and "over_risk_cap" not in res.record_numbers()
 
 
 def test_risk_moves_the_target_off_the_slope_and_under_the_cap(ramp_cloud: PointCloud) -> None:

@@ -204,9 +204,9 @@ class ImagePlanner:
             "h_m": float(ef.h_m[i]), "score": float(st.sel.score[r, c]),
             "ellipse_orientation_bin": int(ef.o_q[i]), "ellipse_scale_k": cfg.ellipse_scale,
             "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
-            "hop_risk": None if st.risk is None else float(st.risk.hop[i]),
-            "over_risk_cap": st.sel.over_risk_cap,
         })
+        if st.risk is not None:  # planner.risk: the hop's expected failure, and whether it is over the cap
+            result.diagnostics.update({"hop_risk": float(st.risk.hop[i]), "over_risk_cap": st.sel.over_risk_cap})
 
 
 def safe_class(result: PlanResult) -> np.ndarray:
