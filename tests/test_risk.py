@@ -121,3 +121,21 @@ def test_with_fallback_the_least_risky_target_over_the_cap_is_taken(ramp_cloud: 
 def test_risk_without_a_landing_model_is_a_clear_error() -> None:
     with pytest.raises(ValueError, match=r"planner\.risk\.enabled needs the landing model"):
         make_planner(PlannerConfig(name="normal", risk={"enabled": True}), CTX)
+
+
+def test_a_risk_plan_draws_its_risk_map(ramp_cloud: PointCloud, tmp_path) -> None:
+    import cv2
+
+    from hopsim.planning.figures import RISK_FIGURES, write_plan_figures
+
+    from hopsim.planning.figures import _risk_image
+
+    res = _plan(ramp_cloud, risk=True)
+    paths = {p.name for p in write_plan_figures(res, tmp_path)}
+    assert set(RISK_FIGURES) <= paths and cv2.imread(str(tmp_path / next(iter(RISK_FIGURES)))) is not None
+    m = res.maps
+    white = (_risk_image(m["risk"], m["candidate"], res) == 255).all(axis=2)
+    assert white.sum() > 100  # the cap's contour around the band
+    res.diagnostics["risk_cap"] = 1.0  # nothing is over a 100 % cap: no contour
+    assert not (_risk_image(m["risk"], m["candidate"], res) == 255).all(axis=2).any()
+    assert not set(RISK_FIGURES) & {p.name for p in write_plan_figures(_plan(ramp_cloud, risk=False), tmp_path / "b")}

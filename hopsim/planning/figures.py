@@ -29,6 +29,9 @@ FIGURES = {
     "fig13_distance_map.png": "distance gradient map",
     "fig14_target.png": "selected landing position and its error ellipse",
 }
+# Written only by a plan with planner.risk (the hop-risk map).
+RISK_FIGURES = {"fig16_hop_risk.png": "hop risk, log scale 0.01 % (black) to 100 % (yellow); cap in white"}
+RISK_LOG10_RANGE = (-4.0, 0.0)
 # BGR colours of the pyramid levels, finest first (Fig. 8).
 UNKNOWN_BGR = (170, 120, 60)  # steel blue: ground no flight has seen (the masks' UNKNOWN)
 LEVEL_COLOURS = [(255, 80, 40), (60, 200, 60), (40, 200, 255), (40, 40, 230), (200, 60, 200), (200, 200, 200)]
@@ -144,13 +147,30 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
     imgs["fig12_angular_map.png"] = _gray(m["angular"])
     imgs["fig13_distance_map.png"] = _gray(m["distance"])
     imgs["fig14_target.png"] = _draw_target(safe_img.copy(), result)
+    if "risk" in m:
+        imgs["fig16_hop_risk.png"] = _draw_target(_risk_image(m["risk"], m["candidate"], result), result)
     paths = []
     for name, img in imgs.items():
-        _label(img, FIGURES[name])
+        _label(img, {**FIGURES, **RISK_FIGURES}[name])
         p = out_dir / name
         cv2.imwrite(str(p), img, _PNG)
         paths.append(p)
     return paths
+
+
+def _risk_image(risk: np.ndarray, candidate: np.ndarray, result: PlanResult) -> np.ndarray:
+    """log10 hop risk over the candidates (grey elsewhere), the cap's contour in white."""
+    lo, hi = RISK_LOG10_RANGE
+    with np.errstate(divide="ignore"):
+        u = (np.clip(np.log10(np.maximum(risk, 10.0**lo)), lo, hi) - lo) / (hi - lo)
+    img = cv2.applyColorMap((u * 255).astype(np.uint8), cv2.COLORMAP_INFERNO)
+    img[~candidate] = (90, 90, 90)
+    cap = result.diagnostics.get("risk_cap")
+    if cap is not None:
+        over = (candidate & (risk > cap)).astype(np.uint8)
+        edge = cv2.morphologyEx(over, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)).astype(bool)
+        img[edge & candidate] = (255, 255, 255)
+    return img
 
 
 def flat_panel(result: PlanResult, title: str) -> np.ndarray:

@@ -159,8 +159,6 @@ class ImagePlanner:
             # three-valued (masks.SAFE / UNSAFE / UNKNOWN): unknown = no data; the safe mask's: safe_class()
             "flat_class": three_valued(fm.flat, ~pyr.valid),
         }
-        if st.risk is not None:
-            maps["pixel_risk"] = st.risk.pixel
         diagnostics: dict[str, Any] = {
             "timing_s": clock.timing, "cpu_s": clock.cpu,
             "n_points": len(cloud), "n_points_in_map": pyr.n_points_used,
@@ -170,6 +168,9 @@ class ImagePlanner:
         }
         if fm.plane is not None:
             diagnostics["ground_plane"] = fm.plane.tolist()
+        if st.risk is not None:
+            maps["pixel_risk"] = st.risk.pixel
+            diagnostics["risk_cap"] = cfg.risk.max_hop_risk
         return PlanResult(NO_SAFE_TARGET, launch_angle_rad=ctx.launch_angle_rad, maps=maps, diagnostics=diagnostics,
                           ellipse_scale=cfg.ellipse_scale, d_range_m=(cfg.d_min_m, cfg.d_max_m),
                           footprint_radius_m=ctx.footprint_radius_m,

@@ -18,7 +18,7 @@ import cv2
 import numpy as np
 
 from hopsim.errors import UserError
-from hopsim.planning.figures import FIGURES
+from hopsim.planning.figures import FIGURES, RISK_FIGURES
 from hopsim.report.htmlparts import data_uri, document, figure, table
 from hopsim.report.mission_plots import mission_trajectory_plot
 from hopsim.report.plots import load_terrain
@@ -36,7 +36,7 @@ FIGURE_GROUPS = [
     ("Target selection (Fig. 14)", ["fig14_target.png"]),
     ("Planner comparison on the same cloud (Fig. 15: protrusion | normal)", ["fig15_comparison.png"]),
 ]
-CAPTIONS = {**FIGURES, "fig15_comparison.png": "flat masks and targets of both planners"}
+CAPTIONS = {**FIGURES, **RISK_FIGURES, "fig15_comparison.png": "flat masks and targets of both planners"}
 CSS = (".row{display:flex;flex-wrap:wrap;gap:12px}.row figure{margin:0;flex:1 1 340px;max-width:720px}"
        "figcaption{font-size:85%;color:#555} section{border-top:2px solid #ddd;margin-top:2em}"
        ".row figure img{width:100%;image-rendering:pixelated}.row figure.wide{max-width:1440px;flex-basis:100%}"
