@@ -126,9 +126,7 @@ def test_risk_without_a_landing_model_is_a_clear_error() -> None:
 def test_a_risk_plan_draws_its_risk_map(ramp_cloud: PointCloud, tmp_path) -> None:
     import cv2
 
-    from hopsim.planning.figures import RISK_FIGURES, write_plan_figures
-
-    from hopsim.planning.figures import _risk_image
+    from hopsim.planning.figures import RISK_FIGURES, _risk_image, write_plan_figures
 
     res = _plan(ramp_cloud, risk=True)
     paths = {p.name for p in write_plan_figures(res, tmp_path)}
