@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig
+from hopsim.mission.execute import mission_bounce_model
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import plan_context
 from hopsim.planning.factory import make_planner
@@ -27,6 +28,6 @@ def run_plan(cloud_path: Path, position: np.ndarray, goal: np.ndarray, cfg: Scen
     cloud = PointCloud.load_ply(Path(cloud_path))
     position = np.asarray(position, float)
     goal = np.asarray(goal, float)
-    result = make_planner(cfg.planner, plan_context(cfg)).plan(cloud, position, goal)
+    result = make_planner(cfg.planner, plan_context(cfg, bounce=mission_bounce_model(cfg))).plan(cloud, position, goal)
     out_dir = Path(out_dir)
     return write_plan_json(out_dir, result, position, goal, write_plan_figures(result, out_dir))

@@ -89,8 +89,8 @@ def test_risk_moves_the_target_off_the_slope_and_under_the_cap(ramp_cloud: Point
     risk_img = res.maps["risk"]
     # the band's candidates carry at least the 14° tipping risk (~2 %), the open level ground far less
     x, y = res.geometry.pixel_centers_world()
-    band = (x > 4.0) & (np.abs(y) < 1.5) & (np.hypot(x, y) < 6.5) & res.maps["candidate"]
-    level = (x < 2.9) & (np.hypot(x, y) > 2.3) & (np.abs(y) > 1.0) & res.maps["candidate"]
+    band = (x > 4.0) & (np.abs(y) < 1.5) & (np.hypot(x, y) < 6.5) & res.maps["safe"]
+    level = (x < 2.9) & (np.hypot(x, y) > 2.3) & (np.abs(y) > 1.0) & res.maps["safe"]
     assert band.any() and level.any()
     assert np.nanmin(risk_img[band]) >= 0.9 * tip_probability(TIP_LOGIT, RAMP_SLOPE_DEG)
     assert np.nanmedian(risk_img[level]) < 0.003
@@ -132,8 +132,8 @@ def test_a_risk_plan_draws_its_risk_map(ramp_cloud: PointCloud, tmp_path) -> Non
     paths = {p.name for p in write_plan_figures(res, tmp_path)}
     assert set(RISK_FIGURES) <= paths and cv2.imread(str(tmp_path / next(iter(RISK_FIGURES)))) is not None
     m = res.maps
-    white = (_risk_image(m["risk"], m["candidate"], res) == 255).all(axis=2)
+    white = (_risk_image(m["risk"], m["safe"], res) == 255).all(axis=2)
     assert white.sum() > 100  # the cap's contour around the band
     res.diagnostics["risk_cap"] = 1.0  # nothing is over a 100 % cap: no contour
-    assert not (_risk_image(m["risk"], m["candidate"], res) == 255).all(axis=2).any()
+    assert not (_risk_image(m["risk"], m["safe"], res) == 255).all(axis=2).any()
     assert not set(RISK_FIGURES) & {p.name for p in write_plan_figures(_plan(ramp_cloud, risk=False), tmp_path / "b")}

@@ -95,7 +95,8 @@ class RiskConfig(Section):
         doc="keep only targets whose expected probability of failure (the predicted rest distribution over the "
             "map's per-pixel risk: tipping by slope from the simulator-measured model, hopsim.physics.bounce, and "
             "certain failure on unsafe or unseen ground) is under max_hop_risk, and prefer lower risk; off: the "
-            "binary safe mask alone (the paper's rule)")
+            "binary safe mask alone (the paper's rule). A mission's default preset turns it on; the legacy and "
+            "paper presets, and a planner built outside a mission, leave it off")
     max_hop_risk: float = param(
         0.01, unit="probability", gt=0, le=1,
         doc="a pixel whose expected hop failure exceeds this is no target (1 %: the per-hop rate at which a "
@@ -113,10 +114,10 @@ class RiskConfig(Section):
         4, unit="px", ge=1, le=32,
         doc="the risk field is averaged over blocks of this many top-level pixels before the rest distribution "
             "is applied (it varies on the scale of that distribution, tens of centimetres)")
-    levels: int = param(
-        4, unit="-", ge=1, le=16,
-        doc="widths of the rest distribution computed per hop (geometric steps between the ring's narrowest and "
-            "widest); each candidate uses the next wider one")
+    level_ratio: float = param(
+        1.25, unit="-", gt=1.01, le=4,
+        doc="the rest distribution's width is rounded up to the next step of a geometric ladder of this ratio "
+            "(one blur of the risk field per step in use; 1.25: at most 25 % wider than computed)")
 
 
 # The flat keys of the PlannerConfig before issue 22 and where each lives now (planner.<section>.<key>).

@@ -30,7 +30,8 @@ FIGURES = {
     "fig14_target.png": "selected landing position and its error ellipse",
 }
 # Written only by a plan with planner.risk (the hop-risk map).
-RISK_FIGURES = {"fig16_hop_risk.png": "hop risk, log scale 0.01 % (black) to 100 % (yellow); cap in white"}
+RISK_FIGURES = {"fig16_hop_risk.png": "hop risk of the safe pixels, log scale 0.01 % (black) to 100 % (yellow); "
+                                      "cap in white"}
 RISK_LOG10_RANGE = (-4.0, 0.0)
 # BGR colours of the pyramid levels, finest first (Fig. 8).
 UNKNOWN_BGR = (170, 120, 60)  # steel blue: ground no flight has seen (the masks' UNKNOWN)
@@ -148,7 +149,7 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
     imgs["fig13_distance_map.png"] = _gray(m["distance"])
     imgs["fig14_target.png"] = _draw_target(safe_img.copy(), result)
     if "risk" in m:
-        imgs["fig16_hop_risk.png"] = _draw_target(_risk_image(m["risk"], m["candidate"], result), result)
+        imgs["fig16_hop_risk.png"] = _draw_target(_risk_image(m["risk"], m["safe"], result), result)
     paths = []
     for name, img in imgs.items():
         _label(img, {**FIGURES, **RISK_FIGURES}[name])
@@ -159,7 +160,7 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
 
 
 def _risk_image(risk: np.ndarray, candidate: np.ndarray, result: PlanResult) -> np.ndarray:
-    """log10 hop risk over the candidates (grey elsewhere), the cap's contour in white."""
+    """log10 hop risk over the ``candidate`` pixels (grey elsewhere), the cap's contour in white."""
     lo, hi = RISK_LOG10_RANGE
     with np.errstate(divide="ignore"):
         u = (np.clip(np.log10(np.maximum(risk, 10.0**lo)), lo, hi) - lo) / (hi - lo)

@@ -131,7 +131,7 @@ class ImagePlanner:
         risk = None
         if cfg.risk.enabled:
             assert ctx.bounce is not None
-            risk = hop_risk(fm.flat, pyr.valid, pyr.n_v, ef, geom.px_m, cfg, ctx.bounce)
+            risk = hop_risk(fm.flat, pyr.valid, pyr.n_v, ef, geom.px_m, cfg, ctx.bounce, where=safe)
             clock.lap("risk")
         sel = select(safe, self.polar, cfg, self.static_maps, None if risk is None else risk.full())
         clock.lap("selection")
@@ -171,6 +171,7 @@ class ImagePlanner:
         if st.risk is not None:
             maps["pixel_risk"] = st.risk.pixel
             diagnostics["risk_cap"] = cfg.risk.max_hop_risk
+            diagnostics["risk_evaluated_px"] = int(st.risk.idx.size)
         return PlanResult(NO_SAFE_TARGET, launch_angle_rad=ctx.launch_angle_rad, maps=maps, diagnostics=diagnostics,
                           ellipse_scale=cfg.ellipse_scale, d_range_m=(cfg.d_min_m, cfg.d_max_m),
                           footprint_radius_m=ctx.footprint_radius_m,
@@ -207,7 +208,8 @@ class ImagePlanner:
             "landing_slope_factor": None if ef.slope_factor is None else float(ef.slope_factor[i]),
         })
         if st.risk is not None:  # planner.risk: the hop's expected failure, and whether it is over the cap
-            result.diagnostics.update({"hop_risk": float(st.risk.hop[i]), "over_risk_cap": st.sel.over_risk_cap})
+            result.diagnostics.update({"hop_risk": st.risk.at(int(ef.idx[i])),
+                                       "over_risk_cap": st.sel.over_risk_cap})
 
 
 def safe_class(result: PlanResult) -> np.ndarray:

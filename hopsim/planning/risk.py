@@ -11,20 +11,23 @@ ellipse never looked at. The risk map replaces "clear or not" by a probability:
 * p_fail(x), per pixel: the tipping probability at the map's slope there, from the simulator-measured
   landing model (:meth:`hopsim.physics.bounce.BounceModel.tip_probability`, ~0.1 % at 8°, ~4 % at 16°,
   ~20 % at 20°) on ground the planner's own flat mask passes; 1 on ground it marks unsafe (rock, slope
-  over α, drop) and on ground no flight has seen (unknown is unsafe, as in the safe mask).
+  over α, drop) and on ground no flight has seen (unknown is unsafe, as in the safe mask), except a
+  gap of a few pixels between the points of a sparse map, which takes the worst value around it.
 * P(rest at x | target): the touchdown Gaussian (Eqs. 2-3, 1 σ, at the candidate's own axes)
   widened by the bounce spread and moved by the mean bounce along range (the same model), as an
   isotropic Gaussian of the two axes' RMS. Isotropy is the simplification: the along-range axis is the
   longer one, so ground beside the target is weighted a little too much, ground beyond it too little.
 
-Cost: the field is averaged over ``block_px`` blocks, blurred at ``levels`` widths (separable, scipy's
-compiled correlation, the same bits on every machine) and sampled at each candidate's rest centre.
+Cost: the field is averaged over ``block_px`` blocks, blurred once per width on a geometric ladder
+(``level_ratio``; separable, scipy's compiled correlation, the same bits on every machine) and sampled
+at each safe candidate's rest centre (only a safe pixel can be a target).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import cv2
 import numpy as np
 from scipy import ndimage
 
@@ -33,6 +36,7 @@ from hopsim.physics.bounce import BounceModel
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import EllipseField
 
+MIN_SIGMA_M = 0.02  # the ladder of rest-distribution widths starts here (every width is at least Δs)
 GAUSS_HALF_WIDTH_SIGMA = 3.0  # the blur kernel is cut at ±3 σ (0.3 % of the mass left out, renormalised)
 
 
@@ -41,12 +45,17 @@ class HopRisk:
     """The per-pixel failure field and the expected failure of a hop aimed at each candidate."""
 
     pixel: np.ndarray  # (n, n) float32: P(failure | the rover comes to rest there)
-    idx: np.ndarray  # (K,) flat indices of the candidates (those of the EllipseField)
+    idx: np.ndarray  # (K,) flat indices of the pixels evaluated (candidates of the EllipseField)
     hop: np.ndarray  # (K,) float64, expected failure of a hop aimed at each
     sigma_m: np.ndarray  # (K,) the rest distribution's isotropic 1-σ width used for each, m
 
+    def at(self, flat_index: int) -> float:
+        """The hop risk of one pixel (row-major flat index); 1 where it was not evaluated."""
+        i = int(np.searchsorted(self.idx, flat_index))
+        return float(self.hop[i]) if i < self.idx.size and self.idx[i] == flat_index else 1.0
+
     def full(self) -> np.ndarray:
-        """The hop risk as an image, NaN off the candidates."""
+        """The hop risk as an image, NaN off the evaluated pixels."""
         out = np.full(self.pixel.size, np.nan)
         out[self.idx] = self.hop
         return out.reshape(self.pixel.shape)
@@ -60,14 +69,26 @@ def slope_deg(n_v: np.ndarray) -> np.ndarray:
 N_V_KNOTS = 4097  # the tipping law is tabulated over n_v in [0, 1] (0.12° steps at 14°) and interpolated
 
 
-def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: BounceModel) -> np.ndarray:
+def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: BounceModel,
+                  hole_px: int = 1) -> np.ndarray:
     """P(failure) of coming to rest on each pixel: tipping by slope where flat, 1 elsewhere.
 
     The law is evaluated at N_V_KNOTS values of the normal's vertical component and interpolated
     linearly (np.interp), which is ~10 times cheaper than arccos and exp at every pixel of the map."""
     knots = np.linspace(0.0, 1.0, N_V_KNOTS)
     p = np.interp(np.nan_to_num(n_v.astype(np.float64), nan=1.0), knots, model.tip_probability(slope_deg(knots)))
-    return np.where(flat & valid, p, 1.0).astype(np.float32)
+    p = np.where(flat & valid, p, 1.0).astype(np.float32)
+    # A gap of one cell of the coarsest pyramid level between the points of a sparse map (~3 % of those
+    # cells are empty where a camera-like cloud is thin) is sampling, not unknown ground: a hole the
+    # closing of the valid mask by ``hole_px`` fills takes the worst value around it (beside a rock: a rock)
+    if hole_px <= 1:
+        return p
+    kernel = np.ones((hole_px, hole_px), np.uint8)
+    holes = cv2.morphologyEx(valid.astype(np.uint8), cv2.MORPH_CLOSE, kernel).astype(bool) & ~valid
+    if holes.any():
+        worst = cv2.dilate(np.where(valid, p, np.float32(0.0)), kernel)
+        p[holes] = worst[holes]
+    return p
 
 
 def gaussian_weights(sigma_px: float) -> np.ndarray:
@@ -93,44 +114,45 @@ def block_mean(field: np.ndarray, block: int) -> np.ndarray:
     return f.reshape(f.shape[0] // block, block, f.shape[1] // block, block).mean(axis=(1, 3))
 
 
-def rest_spread(ef: EllipseField, slope_deg: np.ndarray, model: BounceModel) -> tuple[np.ndarray, np.ndarray]:
+def rest_spread(speed_mps: np.ndarray, major_m: np.ndarray, minor_m: np.ndarray, slope: np.ndarray,
+                model: BounceModel) -> tuple[np.ndarray, np.ndarray]:
     """(mean bounce along range, isotropic 1-σ width) of the rest distribution of each candidate, m."""
-    mu, s_along, s_across = model.lookup(ef.speed_mps, slope_deg)
-    along2 = ef.major_m**2 + s_along**2
-    across2 = ef.minor_m**2 + s_across**2
+    mu, s_along, s_across = model.lookup(speed_mps, slope)
+    along2 = major_m**2 + s_along**2
+    across2 = minor_m**2 + s_across**2
     return np.asarray(mu, float), np.sqrt(0.5 * (along2 + across2))
 
 
 def hop_risk(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, ef: EllipseField, px_m: float,
-             cfg: PlannerConfig, model: BounceModel) -> HopRisk:
-    """The expected failure probability of a hop aimed at every candidate pixel of ``ef``."""
+             cfg: PlannerConfig, model: BounceModel, where: np.ndarray | None = None) -> HopRisk:
+    """The expected failure probability of a hop aimed at the candidate pixels of ``ef`` (those in the
+    (n, n) mask ``where`` only, e.g. the safe ones, as no other pixel can be a target)."""
     n = flat.shape[0]
-    pixel = pixel_failure(flat, valid, n_v, model)
-    hop = np.ones(ef.idx.size)
-    if ef.idx.size == 0:
-        return HopRisk(pixel, ef.idx, hop, np.zeros(0))
-    mu, sigma = rest_spread(ef, slope_deg(n_v.ravel()[ef.idx]), model)
+    pixel = pixel_failure(flat, valid, n_v, model, max(cfg.pyramid_levels) // min(cfg.pyramid_levels) + 1)
+    pos = np.arange(ef.idx.size) if where is None else np.flatnonzero(where.ravel()[ef.idx])
+    idx = ef.idx[pos]
+    hop = np.ones(idx.size)
+    if idx.size == 0:
+        return HopRisk(pixel, idx, hop, np.zeros(0))
+    mu, sigma = rest_spread(ef.speed_mps[pos], ef.major_m[pos], ef.minor_m[pos], slope_deg(n_v.ravel()[idx]), model)
     block = cfg.risk.block_px
     coarse = block_mean(pixel, block)
     coarse_px = block * px_m
     # the rest centre: the target moved by the mean bounce along range (away from the image centre)
-    row, col = np.divmod(ef.idx, n)
+    row, col = np.divmod(idx, n)
     dv, du = row + 0.5 - n / 2.0, col + 0.5 - n / 2.0
     r = np.sqrt(du * du + dv * dv)
     shift_px = mu / px_m / np.where(r > 0, r, 1.0)
     rc = np.clip(((row + 0.5 + dv * shift_px) // block).astype(np.int64), 0, coarse.shape[0] - 1)
     cc = np.clip(((col + 0.5 + du * shift_px) // block).astype(np.int64), 0, coarse.shape[1] - 1)
-    levels = _sigma_levels(sigma, cfg.risk.levels)
-    which = np.minimum(np.searchsorted(levels, sigma - 1e-12), levels.size - 1)  # next wider level
-    for i, s_m in enumerate(levels):
-        pick = which == i
-        if pick.any():
-            hop[pick] = blur(coarse, float(s_m) / coarse_px)[rc[pick], cc[pick]]
-    return HopRisk(pixel, ef.idx, np.clip(hop, 0.0, 1.0), levels[which])
-
-
-def _sigma_levels(sigma: np.ndarray, n_levels: int) -> np.ndarray:
-    lo, hi = float(np.min(sigma)), float(np.max(sigma))
-    if n_levels == 1 or hi <= lo * 1.0001:
-        return np.array([hi])
-    return lo * exp(np.arange(n_levels) / (n_levels - 1) * log(np.array(hi / lo)))
+    # each candidate's width rounded up to the next level of a fixed geometric ladder: the result of a
+    # pixel does not depend on which other pixels were evaluated
+    step = log(np.array(cfg.risk.level_ratio))
+    k = np.ceil(log(np.maximum(sigma, MIN_SIGMA_M) / MIN_SIGMA_M) / step - 1e-9).astype(np.int64)
+    width = np.zeros(idx.size)
+    for level in np.unique(k):
+        pick = k == level
+        s_m = float(MIN_SIGMA_M * exp(level * step))
+        hop[pick] = blur(coarse, s_m / coarse_px)[rc[pick], cc[pick]]
+        width[pick] = s_m
+    return HopRisk(pixel, idx, np.clip(hop, 0.0, 1.0), width)
