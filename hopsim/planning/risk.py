@@ -26,6 +26,7 @@ at each safe candidate's rest centre (only a safe pixel can be a target).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import cv2
 import numpy as np
@@ -61,22 +62,42 @@ class HopRisk:
         return out.reshape(self.pixel.shape)
 
 
+SLOPE_KNOTS_DEG = np.linspace(0.0, 90.0, 1801)  # 0.05° steps: slope <-> n_v by interpolation
+_COS_COEFFS = tuple((-1.0) ** k / float(np.prod(np.arange(1, 2 * k + 1))) for k in range(14))  # Σ (-1)^k x^2k/(2k)!
+
+
+def _cos(rad: np.ndarray) -> np.ndarray:
+    """cos on [0, π/2] from its Taylor series (degree 26, error < 1e-16), exactly rounded operations only:
+    np.cos/np.arccos are dispatched by processor (their last bit differs with AVX2 or AVX-512), and the
+    hop risk goes into the record (docs/determinism.md)."""
+    x2 = np.asarray(rad, float) ** 2
+    out = np.full_like(x2, _COS_COEFFS[-1])
+    for c in _COS_COEFFS[-2::-1]:
+        out = out * x2 + c
+    return out
+
+
+@lru_cache(maxsize=1)
+def _n_v_knots() -> np.ndarray:
+    """n_v = cos(slope) at SLOPE_KNOTS_DEG, ascending (so the slope knots descend)."""
+    return _cos(SLOPE_KNOTS_DEG[::-1] * (np.pi / 180.0))
+
+
 def slope_deg(n_v: np.ndarray) -> np.ndarray:
-    """Ground slope from the map's vertical normal component (no data: level), float64 degrees."""
-    return np.degrees(np.arccos(np.clip(np.nan_to_num(np.asarray(n_v, np.float64), nan=1.0), -1.0, 1.0)))
-
-
-N_V_KNOTS = 4097  # the tipping law is tabulated over n_v in [0, 1] (0.12° steps at 14°) and interpolated
+    """Ground slope from the map's vertical normal component (no data: level), float64 degrees,
+    interpolated on SLOPE_KNOTS_DEG (within 0.01° of arccos above 1°)."""
+    x = np.clip(np.nan_to_num(np.asarray(n_v, np.float64), nan=1.0), 0.0, 1.0)
+    return np.interp(x, _n_v_knots(), SLOPE_KNOTS_DEG[::-1])
 
 
 def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: BounceModel,
                   hole_px: int = 1) -> np.ndarray:
     """P(failure) of coming to rest on each pixel: tipping by slope where flat, 1 elsewhere.
 
-    The law is evaluated at N_V_KNOTS values of the normal's vertical component and interpolated
-    linearly (np.interp), which is ~10 times cheaper than arccos and exp at every pixel of the map."""
-    knots = np.linspace(0.0, 1.0, N_V_KNOTS)
-    p = np.interp(np.nan_to_num(n_v.astype(np.float64), nan=1.0), knots, model.tip_probability(slope_deg(knots)))
+    The law is evaluated at the slope knots and interpolated linearly in n_v (np.interp), which is ~10
+    times cheaper than arccos and exp at every pixel of the map."""
+    x = np.clip(np.nan_to_num(n_v.astype(np.float64), nan=1.0), 0.0, 1.0)
+    p = np.interp(x, _n_v_knots(), model.tip_probability(SLOPE_KNOTS_DEG[::-1]))
     p = np.where(flat & valid, p, 1.0).astype(np.float32)
     # A gap of one cell of the coarsest pyramid level between the points of a sparse map (~3 % of those
     # cells are empty where a camera-like cloud is thin) is sampling, not unknown ground: a hole the
