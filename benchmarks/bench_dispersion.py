@@ -75,6 +75,7 @@ def main() -> int:
     ap.add_argument("--out", default="runs/dispersion-v3")
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a config override for every cell (repeatable), e.g. planner.risk.enabled=true")
+    ap.add_argument("--baseline", help="an earlier run's --out: its same cells as extra columns")
     ap.add_argument("--title", default=TITLE, help="the result file's title")
     ap.add_argument("--order", type=int, default=3, help="the result file's place on the results page")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
@@ -95,12 +96,28 @@ def main() -> int:
     # the code that flew the hops (dispersion.json says since 2026-12-21); else the code reading them
     args.code_versions = sorted({r.get("code_version", "") for r in results} - {""})
     rows = [_row(sc, seed, s) for (sc, seed, _, _), s in zip(jobs, summaries, strict=True)]
-    print("| " + " | ".join(COLUMNS) + " |\n|" + "---|" * len(COLUMNS))
+    columns = list(COLUMNS)
+    if args.baseline:  # the same cells of an earlier run, side by side (same starts' seeds, other code)
+        columns += ["mean hop (m)", "predicted failures", "baseline: failed hops, refused, mean hop (m)"]
+        for row, r, (sc, seed, _, _) in zip(rows, results, jobs, strict=True):
+            base = json.loads((Path(args.baseline) / f"{sc}-seed{seed}" / "dispersion.json").read_text())
+            pred = r["summary"].get("predicted_failures")
+            row += [f"{_mean_hop(r):.2f}", "–" if pred is None else f"{pred:.1f}",
+                    f"{_risk(base['summary']).split(':')[0]}, {sum(base['summary']['refused'].values())}, "
+                    f"{_mean_hop(base):.2f}"]
+    args.columns = columns
+    print("| " + " | ".join(columns) + " |\n|" + "---|" * len(columns))
     for r in rows:
         print("| " + " | ".join(r) + " |")
     if args.json:
         _write(args, rows, summaries, _breakdown(results))
     return 0
+
+
+def _mean_hop(result: dict[str, Any]) -> float:
+    """Mean planned hop distance of the flown hops, m."""
+    flown = [h["distance_m"] for h in result["hops"] if h["launched"]]
+    return sum(flown) / max(len(flown), 1)
 
 
 def _breakdown(results: list[dict[str, Any]]) -> str:
@@ -144,11 +161,12 @@ def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict
                    + (f"--scenarios {' '.join(args.scenarios)} " if args.scenarios else "")
                    + "".join(f"--set {kv} " for kv in args.set)
                    + (f"--title '{args.title}' --order {args.order} " if args.title != TITLE else "")
+                   + (f"--baseline {args.baseline} " if args.baseline else "")
                    + f"--workers {args.workers} --out {args.out} --json {args.json}",
         "seeds": f"terrain seeds {args.seeds} of each scenario, {args.hops} flown hops per cell",
         "code_version": ", ".join(args.code_versions) or code_version(), "date": datetime.date.today().isoformat(),
         "machine": machine_facts()["cpu_model"], "provenance": "measured with the command above",
-        "columns": COLUMNS, "rows": rows,
+        "columns": args.columns, "rows": rows,
         "notes": ["Coverage: fraction of flown hops whose touchdown (rest) lies inside the cleared ellipse "
                   "(predicted rest region); 1-σ coverage from the same hops. Refused: starts where the planner "
                   "found no target (not flown, replaced by the next seeded start). Failed hops: outcome counts, "
