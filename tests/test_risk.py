@@ -137,3 +137,19 @@ def test_a_risk_plan_draws_its_risk_map(ramp_cloud: PointCloud, tmp_path) -> Non
     res.diagnostics["risk_cap"] = 1.0  # nothing is over a 100 % cap: no contour
     assert not (_risk_image(m["risk"], m["safe"], res) == 255).all(axis=2).any()
     assert not set(RISK_FIGURES) & {p.name for p in write_plan_figures(_plan(ramp_cloud, risk=False), tmp_path / "b")}
+
+
+@pytest.mark.slow
+def test_the_simulator_measured_tipping_law_matches_the_landings() -> None:
+    """The landing model of a shipped scenario (cached; measured once, ~16 s): level ground hardly ever
+    tips the rover, 24° mostly does (100 landings per slope gave 0/300 below 8°, 54-62 % at 24°)."""
+    from hopsim.config import load_scenario
+    from hopsim.mission.execute import mission_bounce_model
+
+    cfg = load_scenario("valley-plateau")
+    assert cfg.planner.risk.enabled  # the default preset's planner
+    model = mission_bounce_model(cfg)
+    assert model is not None
+    p = model.tip_probability(np.array([0.0, 8.0, 16.0, 24.0]))
+    assert p[0] < 1e-3 and p[1] < 0.01 and 0.01 < p[2] < 0.15 and 0.3 < p[3] < 0.9
+    assert model.tip_logit[1] > 0  # steeper is worse
