@@ -45,15 +45,12 @@ class GoalConfig(Section):
 
 # Presets: one switch to a whole method (issues 23, 24 extend them). A preset fills only the keys the
 # scenario file and --set leave out, so an explicit value always wins; config.yaml holds the resolved
-# values (and the preset's name). "default" is the shipped defaults plus the hop-risk planner
-# (planner.risk, 2026-12-21: a planner built on its own, outside a mission, is the paper's binary rule
-# unless told otherwise, as it needs the simulator-measured landing model); "legacy" is the behaviour
-# before the fused map (2026-12-21): each hop plans on its last flight, the binary safe region; "paper"
-# is the method as published, the Fig. 15
+# values (and the preset's name). "default" is the shipped defaults; "legacy" is the behaviour before the
+# fused map (2026-12-21): each hop plans on its last flight; "paper" is the method as published, the Fig. 15
 # settings: the bare 1-σ ellipse (p = 0.3935, no footprint), Eq. (2) for level ground, the landing site
 # checked alone (no flight path), the per-hop map.
 PRESETS: dict[str, dict[str, Any]] = {
-    "default": {"planner": {"risk": {"enabled": True}}},
+    "default": {},
     "legacy": {"mapping": {"mode": "last_flight"}, "mission": {"recovery": False, "goal_approach": "cut"}},
     "paper": {
         "mapping": {"mode": "last_flight"}, "mission": {"recovery": False, "goal_approach": "cut"},

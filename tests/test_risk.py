@@ -146,10 +146,25 @@ def test_the_simulator_measured_tipping_law_matches_the_landings() -> None:
     from hopsim.config import load_scenario
     from hopsim.mission.execute import mission_bounce_model
 
-    cfg = load_scenario("valley-plateau")
-    assert cfg.planner.risk.enabled  # the default preset's planner
+    cfg = load_scenario("valley-plateau", ["planner.risk.enabled=true"])
     model = mission_bounce_model(cfg)
     assert model is not None
     p = model.tip_probability(np.array([0.0, 8.0, 16.0, 24.0]))
     assert p[0] < 1e-3 and p[1] < 0.01 and 0.01 < p[2] < 0.15 and 0.3 < p[3] < 0.9
     assert model.tip_logit[1] > 0  # steeper is worse
+
+
+def test_risk_counts_per_metre_of_progress() -> None:
+    """A sideways hop gains nothing: at 0.5 % it costs more than a straight full hop at 1.5 %."""
+    from hopsim.planning.geometry import polar_grids
+    from hopsim.planning.selection import per_full_hop_risk
+
+    polar = polar_grids(200, 8.4)
+    n = 200
+    straight = (n // 2 - int(7.0 / (16.8 / n)), n // 2)  # 7 m toward the goal (image up)
+    sideways = (n // 2, n // 2 + int(3.0 / (16.8 / n)))  # 3 m to the right: no progress
+    risk = np.zeros((n, n))
+    risk[straight], risk[sideways] = 0.015, 0.005
+    rho = per_full_hop_risk(risk, polar, 7.0)
+    assert rho[straight] == pytest.approx(0.015, rel=0.02)
+    assert rho[sideways] > rho[straight] and rho[sideways] == pytest.approx(0.005 / 0.05, rel=1e-9)

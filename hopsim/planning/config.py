@@ -95,12 +95,13 @@ class RiskConfig(Section):
         doc="keep only targets whose expected probability of failure (the predicted rest distribution over the "
             "map's per-pixel risk: tipping by slope from the simulator-measured model, hopsim.physics.bounce, and "
             "certain failure on unsafe or unseen ground) is under max_hop_risk, and prefer lower risk; off: the "
-            "binary safe mask alone (the paper's rule). A mission's default preset turns it on; the legacy and "
-            "paper presets, and a planner built outside a mission, leave it off")
+            "binary safe mask alone (the paper's rule). Off by default: per hop it lowers the failures, but on "
+            "sloped real terrain the missions it plans wander sideways and end no_safe_target (docs/results.md)")
     max_hop_risk: float = param(
         0.01, unit="probability", gt=0, le=1,
-        doc="a pixel whose expected hop failure exceeds this is no target (1 %: the per-hop rate at which a "
-            "6-hop mission succeeds 94 % of the time)")
+        doc="a pixel whose expected hop failure, per metre of progress toward the goal and scaled to a d_max "
+            "hop (r·d_max/progress), exceeds this is no target (1 %: the per-hop rate at which a 6-hop mission "
+            "succeeds 94 % of the time)")
     fallback: bool = param(
         True, unit="bool",
         doc="when no safe pixel is under max_hop_risk, aim at the best-scoring safe one anyway (the risk factor "
@@ -108,8 +109,9 @@ class RiskConfig(Section):
             "certain; off: no target")
     weight: float = param(
         0.5, unit="-", ge=0,
-        doc="the selection score is multiplied by exp(-weight · risk / max_hop_risk): a target at the cap must "
-            "score e^weight (1.65) times higher on the other terms than a riskless one")
+        doc="the selection score is multiplied by exp(-weight · ρ / max_hop_risk), ρ the risk scaled to a full "
+            "hop as for max_hop_risk: a target at the cap must score e^weight (1.65) times higher on the other "
+            "terms than a riskless one")
     block_px: int = param(
         4, unit="px", ge=1, le=32,
         doc="the risk field is averaged over blocks of this many top-level pixels before the rest distribution "

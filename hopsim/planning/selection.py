@@ -6,9 +6,10 @@ selection = Π_i t_i^(w_i / Σw) over the normalised terms t_i in [0, 1]:
   angular  -- cosine of the angle between the goal direction and the pixel's direction (Fig. 12);
   distance -- 1 - exp(-g_dist (d - d_min)/(d_max - d_min)) (Eq. 5, Fig. 13), divided by its maximum.
 The angular and distance maps are 0 outside [d_min, d_max]; the angular map is also 0 beyond 90°.
-With planner.risk (hopsim/planning/risk.py) a fourth factor exp(-w·risk/max_hop_risk) multiplies the
-score (not a weighted term of the mean: its weight is absolute), and a pixel whose hop risk exceeds
-max_hop_risk is no target.
+With planner.risk (hopsim/planning/risk.py) the hop risk r is scaled to risk per full-length straight
+hop, ρ = r·d_max/progress (:func:`per_full_hop_risk`); a fourth factor exp(-w·ρ/max_hop_risk) multiplies
+the score (not a weighted term of the mean: its weight is absolute), and a pixel whose ρ exceeds
+max_hop_risk is no target (unless none is under it: planner.risk.fallback).
 
 Note on Eq. (4): the printed equation defines cos Θ_h as the distance normalisation of Eq. (5)
 again, which contradicts its own text; we implement what the text says (cos of the angle to the
@@ -109,10 +110,11 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
     under_cap = None
     if risk is not None:
         cap = cfg.risk.max_hop_risk
-        r = np.nan_to_num(risk, nan=1.0)
-        maps["risk"] = np.clip(r, 0.0, 1.0).astype(np.float32)
-        log_terms["risk"] = (-cfg.risk.weight / cap * r).astype(np.float32)
-        under_cap = r <= cap
+        per_hop = per_full_hop_risk(np.nan_to_num(risk, nan=1.0), polar, cfg.d_max_m)
+        maps["risk"] = np.clip(np.nan_to_num(risk, nan=1.0), 0.0, 1.0).astype(np.float32)
+        maps["risk_per_full_hop"] = np.clip(per_hop, 0.0, 1.0).astype(np.float32)
+        log_terms["risk"] = (-cfg.risk.weight / cap * per_hop).astype(np.float32)
+        under_cap = per_hop <= cap
     # The geometric mean only on safe pixels: elsewhere the score is 0 by definition.
     score = np.zeros(safe.shape, np.float32)
     score[safe] = exp(sum(t[safe].astype(np.float64) for t in log_terms.values())).astype(np.float32)
@@ -129,6 +131,22 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
     if score.flat[flat_idx] > 0:
         pixel = divmod(flat_idx, safe.shape[1])
     return Selection(maps, log_terms, score, pixel, over_cap)
+
+
+MIN_PROGRESS_FRACTION = 0.05  # progress below 5 % of d_max counts as 5 %: a hop across the goal line's normal
+
+
+def per_full_hop_risk(risk: np.ndarray, polar: PolarGrids, d_max_m: float) -> np.ndarray:
+    """A hop's risk per metre of progress toward the goal, times d_max: the risk of a full-length straight
+    hop that carried the same risk per metre.
+
+    The mission survives its hops with probability Π(1 − r_i) ≈ exp(−Σ r_i) and covers its distance D
+    in about D/Δ hops of progress Δ, so what it must keep low is risk per metre, r/Δ, not the risk of one
+    hop: a sideways hop at 0.5 % that gains nothing costs more than a straight one at 1.5 %. (Near the
+    goal the mission cuts d_max to the goal's distance, so the scale stays the hop that would reach it.)
+    """
+    progress = polar.dist_m * np.clip(polar.cos_goal, 0.0, 1.0)
+    return risk * d_max_m / np.maximum(progress, MIN_PROGRESS_FRACTION * d_max_m)
 
 
 def _weighted_log(weight: float, term: np.ndarray) -> np.ndarray:
