@@ -107,6 +107,11 @@ class RiskConfig(Section):
         doc="when no safe pixel is under max_hop_risk, aim at the best-scoring safe one anyway (the risk factor "
             "still prefers the least risky; the plan says over_risk_cap): a refused hop ends the mission for "
             "certain; off: no target")
+    min_progress_fraction: float = param(
+        0.5, unit="-", ge=0, le=1,
+        doc="a target must make at least this fraction of the progress toward the goal that the best-scoring "
+            "safe pixel makes: the risk trades distance and direction within that, but never turns the rover "
+            "sideways (0: no limit)")
     weight: float = param(
         0.5, unit="-", ge=0,
         doc="the selection score is multiplied by exp(-weight · ρ / max_hop_risk), ρ the risk scaled to a full "

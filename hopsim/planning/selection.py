@@ -107,30 +107,47 @@ def select(safe: np.ndarray, polar: PolarGrids, cfg: PlannerConfig,
                 log_terms[name] = static[f"wlog_{name}"]
             else:
                 log_terms[name] = _weighted_log(weights[name], maps[name])
-    under_cap = None
-    if risk is not None:
-        cap = cfg.risk.max_hop_risk
-        per_hop = per_full_hop_risk(np.nan_to_num(risk, nan=1.0), polar, cfg.d_max_m)
-        maps["risk"] = np.clip(np.nan_to_num(risk, nan=1.0), 0.0, 1.0).astype(np.float32)
-        maps["risk_per_full_hop"] = np.clip(per_hop, 0.0, 1.0).astype(np.float32)
-        log_terms["risk"] = (-cfg.risk.weight / cap * per_hop).astype(np.float32)
-        under_cap = per_hop <= cap
+    per_hop = None if risk is None else _risk_term(risk, polar, cfg, maps, log_terms)
     # The geometric mean only on safe pixels: elsewhere the score is 0 by definition.
     score = np.zeros(safe.shape, np.float32)
     score[safe] = exp(sum(t[safe].astype(np.float64) for t in log_terms.values())).astype(np.float32)
     over_cap = False
-    if under_cap is not None:
-        capped = np.where(under_cap, score, np.float32(0.0))
-        # no pixel under the cap: with planner.risk.fallback the best-scoring safe pixel (the risk
-        # factor still prefers the least risky), since refusing ends the mission for certain
-        over_cap = not capped.max(initial=0.0) > 0 and bool(score.max(initial=0.0) > 0)
-        if not (over_cap and cfg.risk.fallback):
-            score = capped
+    if per_hop is not None:
+        score, over_cap = _risk_gate(score, per_hop, polar, cfg)
     flat_idx = int(np.argmax(score))  # first maximum in row-major order: deterministic ties
     pixel = None
     if score.flat[flat_idx] > 0:
         pixel = divmod(flat_idx, safe.shape[1])
     return Selection(maps, log_terms, score, pixel, over_cap)
+
+
+def _risk_term(risk: np.ndarray, polar: PolarGrids, cfg: PlannerConfig, maps: dict[str, np.ndarray],
+               log_terms: dict[str, np.ndarray]) -> np.ndarray:
+    """Adds the risk maps and the factor exp(-w·ρ/cap) (as a log term); returns ρ (per_full_hop_risk)."""
+    r = np.nan_to_num(risk, nan=1.0)
+    per_hop = per_full_hop_risk(r, polar, cfg.d_max_m)
+    maps["risk"] = np.clip(r, 0.0, 1.0).astype(np.float32)
+    maps["risk_per_full_hop"] = np.clip(per_hop, 0.0, 1.0).astype(np.float32)
+    log_terms["risk"] = (-cfg.risk.weight / cfg.risk.max_hop_risk * per_hop).astype(np.float32)
+    return per_hop
+
+
+def _risk_gate(score: np.ndarray, per_hop: np.ndarray, polar: PolarGrids,
+               cfg: PlannerConfig) -> tuple[np.ndarray, bool]:
+    """The score left to the pixels a risk-based target may be: progress toward the goal at least
+    ``min_progress_fraction`` of the best scoring pixel's (risk never turns the rover sideways: a mission
+    that stops advancing ends ``max_hops`` or ``no_safe_target``) and ρ under the cap. With none under the
+    cap: planner.risk.fallback keeps the progressing ones (the risk factor still prefers the least risky),
+    since refusing ends the mission for certain. Returns (score, over the cap)."""
+    moving = score > 0
+    if not moving.any():
+        return score, False
+    progress = polar.dist_m * np.clip(polar.cos_goal, 0.0, 1.0)
+    eligible = moving & (progress >= cfg.risk.min_progress_fraction * float(progress[moving].max()))
+    capped = np.where(eligible & (per_hop <= cfg.risk.max_hop_risk), score, np.float32(0.0))
+    if capped.max(initial=0.0) > 0:
+        return capped, False
+    return (np.where(eligible, score, np.float32(0.0)) if cfg.risk.fallback else capped), True
 
 
 MIN_PROGRESS_FRACTION = 0.05  # progress below 5 % of d_max counts as 5 %: a hop across the goal line's normal
