@@ -15,6 +15,7 @@ from __future__ import annotations
 import argparse
 import datetime
 import json
+import shlex
 import subprocess
 import sys
 from concurrent.futures import ThreadPoolExecutor
@@ -76,6 +77,8 @@ def main() -> int:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="a config override for every cell (repeatable), e.g. planner.risk.enabled=true")
     ap.add_argument("--baseline", help="an earlier run's --out: its same cells as extra columns")
+    ap.add_argument("--readme-summary-only", action="store_true",
+                    help="the README shows the result's summary line only (readme_rows [])")
     ap.add_argument("--title", default=TITLE, help="the result file's title")
     ap.add_argument("--order", type=int, default=3, help="the result file's place on the results page")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
@@ -151,22 +154,26 @@ def _write(args: argparse.Namespace, rows: list[list[str]], summaries: list[dict
     starts = sum(s["starts"] for s in summaries)
     refused = sum(sum(s["refused"].values()) for s in summaries)
     td = [s["touchdown_coverage"] for s in summaries]
+    predicted = [s.get("predicted_failures") for s in summaries]
     out = {
         "order": args.order, "title": args.title,
         "summary": (f"Over {flown} perfectly mapped hops on {len(summaries)} (scenario, terrain seed) cells, "
                     f"{failed} ({100 * failed / flown:.1f} %) ended the mission (collision, tipped, unsafe "
                     f"landing); {refused} of {starts} starts ({100 * refused / starts:.1f} %) were refused; "
-                    f"touchdown coverage {min(td):.3f}–{max(td):.3f} against 0.9."),
+                    f"touchdown coverage {min(td):.3f}–{max(td):.3f} against 0.9."
+                    + (f" The planner's risk model predicted {sum(predicted):.1f} failed hops."
+                       if predicted and None not in predicted else "")),
         "command": f"python benchmarks/bench_dispersion.py --hops {args.hops} --seeds {args.seeds} "
                    + (f"--scenarios {' '.join(args.scenarios)} " if args.scenarios else "")
                    + "".join(f"--set {kv} " for kv in args.set)
-                   + (f"--title '{args.title}' --order {args.order} " if args.title != TITLE else "")
+                   + (f"--title {shlex.quote(args.title)} --order {args.order} " if args.title != TITLE else "")
                    + (f"--baseline {args.baseline} " if args.baseline else "")
+                   + ("--readme-summary-only " if args.readme_summary_only else "")
                    + f"--workers {args.workers} --out {args.out} --json {args.json}",
         "seeds": f"terrain seeds {args.seeds} of each scenario, {args.hops} flown hops per cell",
         "code_version": ", ".join(args.code_versions) or code_version(), "date": datetime.date.today().isoformat(),
         "machine": machine_facts()["cpu_model"], "provenance": "measured with the command above",
-        "columns": args.columns, "rows": rows,
+        "columns": args.columns, "rows": rows, **({"readme_rows": []} if args.readme_summary_only else {}),
         "notes": ["Coverage: fraction of flown hops whose touchdown (rest) lies inside the cleared ellipse "
                   "(predicted rest region); 1-σ coverage from the same hops. Refused: starts where the planner "
                   "found no target (not flown, replaced by the next seeded start). Failed hops: outcome counts, "
