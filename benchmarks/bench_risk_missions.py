@@ -1,0 +1,98 @@
+"""Missions with and without the hop-risk planner on the same seeds (oracle perception), paired by seed.
+
+    python benchmarks/bench_risk_missions.py [--seeds 0-9] [--workers 2] [--out /tmp/runs/risk-missions]
+        [--json benchmarks/results/risk_missions.json]
+
+Runs (or resumes) two `hopsim batch` runs of the normal planner on the regression batch's scenarios,
+one with the shipped defaults (the binary safe region) and one with `--set planner.risk.enabled=true`,
+then pairs them with `hopsim compare` (exact McNemar per scenario) and writes the result file the
+results page renders.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SCENARIOS = ("flat-rocky", "rolling-hills", "valley-plateau", "crater-field", "terraced-hill", "mars-hirise",
+             "apollo15")
+ARMS = {"binary": [], "risk": ["--set", "planner.risk.enabled=true"]}
+
+
+def _batch(out: Path, seeds: str, workers: int, extra: list[str]) -> None:
+    cmd = [sys.executable, "-m", "hopsim.cli", "batch", *SCENARIOS, "--planners", "normal", "--seeds", seeds,
+           "--perception", "oracle", "--workers", str(workers), "--no-artifacts", "--no-progress", "--out", str(out),
+           *extra]
+    print(" ".join(cmd[2:]), flush=True)
+    subprocess.run(cmd, check=True)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--seeds", default="0-9")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--out", default="/tmp/runs/risk-missions")
+    ap.add_argument("--json", type=Path, help="write the result file the results page renders")
+    args = ap.parse_args()
+    from hopsim.batch.compare import compare_stores
+
+    dirs = {arm: Path(args.out) / arm for arm in ARMS}
+    for arm, extra in ARMS.items():
+        _batch(dirs[arm], args.seeds, args.workers, extra)
+    c = compare_stores(dirs["binary"], dirs["risk"], ("binary", "risk"))
+    rows = []
+    for p in c.pairs:
+        a, b = c.row(p.scenario, p.planner, "binary"), c.row(p.scenario, p.planner, "risk")
+        fail = [s for s in c.statuses if a.failures.get(s, 0) or b.failures.get(s, 0)]
+        rows.append([p.scenario, f"{a.successes}/{a.n}", f"{b.successes}/{b.n}",
+                     f"{p.result.a_only} / {p.result.b_only}", f"{p.result.p_value:.3g}",
+                     ", ".join(f"{s} {a.failures.get(s, 0)}" for s in fail) or "–",
+                     ", ".join(f"{s} {b.failures.get(s, 0)}" for s in fail) or "–",
+                     f"{a.mean_hops_to_goal or 0:.1f} / {b.mean_hops_to_goal or 0:.1f}"])
+        print(" | ".join(rows[-1]))
+    if args.json:
+        _write(args, rows, c)
+    return 0
+
+
+def _write(args: argparse.Namespace, rows: list[list[str]], c) -> None:
+    from hopsim.machine import machine_facts
+
+    total = next(r for r in rows if r[0] == "ALL")
+    versions = sorted({json.loads(f.read_text()).get("code_version") or "" for d in c.run_dirs
+                       for f in Path(d).rglob("record.json")} - {""})  # the code that flew the missions
+    out = {
+        "order": 12, "title": "The hop-risk planner in missions: normal planner, oracle perception, paired by seed",
+        "summary": f"On the regression batch's 7 scenarios × seeds {args.seeds} the binary planner reached the goal "
+                   f"in {total[1]} missions and the risk planner in {total[2]} (discordant pairs {total[3]}, "
+                   f"McNemar p {total[4]}).",
+        "command": f"python benchmarks/bench_risk_missions.py --seeds {args.seeds} --workers {args.workers} "
+                   f"--out {args.out} --json {args.json}",
+        "seeds": f"{args.seeds} of each scenario", "code_version": ", ".join(versions) or _code_version(),
+        "date": datetime.date.today().isoformat(), "machine": machine_facts()["cpu_model"],
+        "provenance": "measured with the command above",
+        "columns": ["scenario", "binary: goals", "risk: goals", "binary only / risk only", "exact McNemar p",
+                    "binary failures", "risk failures", "hops to goal (binary / risk)"],
+        "rows": rows, "readme_rows": [],
+        "notes": ["planner.risk as of this code version: risk per metre of progress, cap 1 %, fallback, a target "
+                  "keeps half the best progress (docs/usage.md). Where it loses (mars-hirise) the missions end "
+                  "no_safe_target after sideways hops: the risk model rates nearly every goal-ward target "
+                  "there over 5 %, about five times the measured rate (the calibration result)."],
+    }
+    args.json.write_text(json.dumps(out, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
+    print(f"wrote {args.json}")
+
+
+def _code_version() -> str:
+    from hopsim.version import code_version
+
+    return code_version()
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
