@@ -102,6 +102,10 @@ class RiskConfig(Section):
         doc="a pixel whose expected hop failure, per metre of progress toward the goal and scaled to a d_max "
             "hop (r·d_max/progress), exceeds this is no target (1 %: the per-hop rate at which a 6-hop mission "
             "succeeds 94 % of the time)")
+    hazard_pixel_risk: float = param(
+        1.0, unit="probability", ge=0, le=1,
+        doc="failure probability of coming to rest on a pixel the flat mask marks unsafe (a rock, a slope "
+            "over α); ground no flight has seen counts as 1 always")
     fallback: bool = param(
         True, unit="bool",
         doc="when no safe pixel is under max_hop_risk, aim at the best-scoring safe one anyway (the risk factor "

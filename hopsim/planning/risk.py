@@ -91,14 +91,15 @@ def slope_deg(n_v: np.ndarray) -> np.ndarray:
 
 
 def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: BounceModel,
-                  hole_px: int = 1) -> np.ndarray:
-    """P(failure) of coming to rest on each pixel: tipping by slope where flat, 1 elsewhere.
+                  hole_px: int = 1, hazard: float = 1.0) -> np.ndarray:
+    """P(failure) of coming to rest on each pixel: tipping by slope where flat, at least ``hazard`` where
+    the flat mask marks it unsafe (planner.risk.hazard_pixel_risk), 1 where no flight has seen it.
 
     The law is evaluated at the slope knots and interpolated linearly in n_v (np.interp), which is ~10
     times cheaper than arccos and exp at every pixel of the map."""
     x = np.clip(np.nan_to_num(n_v.astype(np.float64), nan=1.0), 0.0, 1.0)
     p = np.interp(x, _n_v_knots(), model.tip_probability(SLOPE_KNOTS_DEG[::-1]))
-    p = np.where(flat & valid, p, 1.0).astype(np.float32)
+    p = np.where(flat & valid, p, np.where(valid, np.maximum(p, hazard), 1.0)).astype(np.float32)
     # A gap of one cell of the coarsest pyramid level between the points of a sparse map (~3 % of those
     # cells are empty where a camera-like cloud is thin) is sampling, not unknown ground: a hole the
     # closing of the valid mask by ``hole_px`` fills takes the worst value around it (beside a rock: a rock)
@@ -149,7 +150,8 @@ def hop_risk(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, ef: EllipseFi
     """The expected failure probability of a hop aimed at the candidate pixels of ``ef`` (those in the
     (n, n) mask ``where`` only, e.g. the safe ones, as no other pixel can be a target)."""
     n = flat.shape[0]
-    pixel = pixel_failure(flat, valid, n_v, model, max(cfg.pyramid_levels) // min(cfg.pyramid_levels) + 1)
+    pixel = pixel_failure(flat, valid, n_v, model, max(cfg.pyramid_levels) // min(cfg.pyramid_levels) + 1,
+                          cfg.risk.hazard_pixel_risk)
     pos = np.arange(ef.idx.size) if where is None else np.flatnonzero(where.ravel()[ef.idx])
     idx = ef.idx[pos]
     hop = np.ones(idx.size)
