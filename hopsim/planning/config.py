@@ -102,6 +102,11 @@ class RiskConfig(Section):
         doc="a pixel whose expected hop failure, per metre of progress toward the goal and scaled to a d_max "
             "hop (r·d_max/progress), exceeds this is no target (1 %: the per-hop rate at which a 6-hop mission "
             "succeeds 94 % of the time)")
+    slope_scale_m: float = param(
+        0.0, unit="m", ge=0, le=5,
+        doc="the tipping law reads the map's slope averaged (n_v box-filtered) over a square of this side: the "
+            "law was measured against a plane's nominal slope, not the slope of its roughness at one pixel "
+            "(0: the pixel's own slope)")
     hazard_pixel_risk: float = param(
         1.0, unit="probability", ge=0, le=1,
         doc="failure probability of coming to rest on a pixel the flat mask marks unsafe (a rock, a slope "

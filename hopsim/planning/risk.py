@@ -91,13 +91,15 @@ def slope_deg(n_v: np.ndarray) -> np.ndarray:
 
 
 def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: BounceModel,
-                  hole_px: int = 1, hazard: float = 1.0) -> np.ndarray:
+                  hole_px: int = 1, hazard: float = 1.0, smooth_px: int = 1) -> np.ndarray:
     """P(failure) of coming to rest on each pixel: tipping by slope where flat, at least ``hazard`` where
     the flat mask marks it unsafe (planner.risk.hazard_pixel_risk), 1 where no flight has seen it.
 
     The law is evaluated at the slope knots and interpolated linearly in n_v (np.interp), which is ~10
     times cheaper than arccos and exp at every pixel of the map."""
     x = np.clip(np.nan_to_num(n_v.astype(np.float64), nan=1.0), 0.0, 1.0)
+    if smooth_px > 1:  # the mean n_v over the square (no data counts as level there: it is 1 or 0 anyway)
+        x = ndimage.uniform_filter(x, smooth_px, mode="nearest")
     p = np.interp(x, _n_v_knots(), model.tip_probability(SLOPE_KNOTS_DEG[::-1]))
     p = np.where(flat & valid, p, np.where(valid, np.maximum(p, hazard), 1.0)).astype(np.float32)
     # A gap of one cell of the coarsest pyramid level between the points of a sparse map (~3 % of those
@@ -151,7 +153,7 @@ def hop_risk(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, ef: EllipseFi
     (n, n) mask ``where`` only, e.g. the safe ones, as no other pixel can be a target)."""
     n = flat.shape[0]
     pixel = pixel_failure(flat, valid, n_v, model, max(cfg.pyramid_levels) // min(cfg.pyramid_levels) + 1,
-                          cfg.risk.hazard_pixel_risk)
+                          cfg.risk.hazard_pixel_risk, max(1, round(cfg.risk.slope_scale_m / px_m)))
     pos = np.arange(ef.idx.size) if where is None else np.flatnonzero(where.ravel()[ef.idx])
     idx = ef.idx[pos]
     hop = np.ones(idx.size)
