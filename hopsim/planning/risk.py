@@ -92,8 +92,8 @@ def slope_deg(n_v: np.ndarray) -> np.ndarray:
 
 def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: BounceModel,
                   hole_px: int = 1, hazard: float = 1.0, smooth_px: int = 1) -> np.ndarray:
-    """P(failure) of coming to rest on each pixel: tipping by slope where flat, at least ``hazard`` where
-    the flat mask marks it unsafe (planner.risk.hazard_pixel_risk), 1 where no flight has seen it.
+    """P(failure) of coming to rest on each pixel: tipping by slope where flat, ``hazard`` where the flat
+    mask marks it unsafe (planner.risk.hazard_pixel_risk), 1 where no flight has seen it.
 
     The law is evaluated at the slope knots and interpolated linearly in n_v (np.interp), which is ~10
     times cheaper than arccos and exp at every pixel of the map."""
@@ -101,7 +101,7 @@ def pixel_failure(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, model: B
     if smooth_px > 1:  # the mean n_v over the square (no data counts as level there: it is 1 or 0 anyway)
         x = ndimage.uniform_filter(x, smooth_px, mode="nearest")
     p = np.interp(x, _n_v_knots(), model.tip_probability(SLOPE_KNOTS_DEG[::-1]))
-    p = np.where(flat & valid, p, np.where(valid, np.maximum(p, hazard), 1.0)).astype(np.float32)
+    p = np.where(flat & valid, p, np.where(valid, hazard, 1.0)).astype(np.float32)
     # A gap of one cell of the coarsest pyramid level between the points of a sparse map (~3 % of those
     # cells are empty where a camera-like cloud is thin) is sampling, not unknown ground: a hole the
     # closing of the valid mask by ``hole_px`` fills takes the worst value around it (beside a rock: a rock)
