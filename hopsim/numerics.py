@@ -67,6 +67,19 @@ def exp(x: np.ndarray) -> np.ndarray:
     return np.where(np.isnan(x), np.nan, out)
 
 
+_COS_COEFFS = tuple((-1.0) ** k / float(np.prod(np.arange(1, 2 * k + 1))) for k in range(14))  # (-1)^k/(2k)!
+
+
+def cos(rad: np.ndarray) -> np.ndarray:
+    """cos on [-π/2, π/2], float64, from its Taylor series (degree 26, within 1e-13 of libm at ±π/2):
+    numpy's element-wise cos is dispatched by processor too. Outside that range it is not accurate."""
+    x2 = np.asarray(rad, float) ** 2
+    out = np.full_like(x2, _COS_COEFFS[-1])
+    for c in _COS_COEFFS[-2::-1]:
+        out = out * x2 + c
+    return out
+
+
 def dot(a: np.ndarray, b: np.ndarray) -> np.ndarray | float:
     """Σ_k a[..., k]·b[..., k] over the last axis, accumulated k = 0, 1, … (broadcasts).
 

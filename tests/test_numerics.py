@@ -146,3 +146,10 @@ def test_the_guard_sees_what_it_guards(tmp_path: Path) -> None:
     src.write_text("import numpy as np\na = b @ c\nn = np.linalg.norm(v)\nm = np.linalg.norm(v, axis=1)\n"
                    "x = np.linalg.solve(a, b)\ny = a.dot(b)\n")
     assert [c.split(": ")[1] for c in _blas_calls(src)] == ["@", "np.linalg.norm", "np.linalg.solve", "a.dot"]
+
+
+def test_cos_matches_libm_on_the_slope_range() -> None:
+    from hopsim.numerics import cos
+
+    x = np.linspace(-np.pi / 2, np.pi / 2, 2001)
+    assert np.abs(cos(x) - np.cos(x)).max() < 1e-12

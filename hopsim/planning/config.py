@@ -118,8 +118,8 @@ class RiskConfig(Section):
             "certain; off: no target")
     min_progress_fraction: float = param(
         0.5, unit="-", ge=0, le=1,
-        doc="a target must make at least this fraction of the progress toward the goal that the best-scoring "
-            "safe pixel makes: the risk trades distance and direction within that, but never turns the rover "
+        doc="a target must make at least this fraction of the most progress toward the goal any safe pixel "
+            "within 90° of it makes: the risk trades distance and direction within that, but never turns the rover "
             "sideways (0: no limit)")
     weight: float = param(
         0.5, unit="-", ge=0,

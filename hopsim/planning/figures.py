@@ -31,7 +31,7 @@ FIGURES = {
 }
 # Written only by a plan with planner.risk (the hop-risk map).
 RISK_FIGURES = {"fig16_hop_risk.png": "hop risk of the safe pixels, log scale 0.01 % (black) to 100 % (yellow); "
-                                      "cap in white"}
+                                      "cap (per full hop of progress) in white"}
 RISK_LOG10_RANGE = (-4.0, 0.0)
 # BGR colours of the pyramid levels, finest first (Fig. 8).
 UNKNOWN_BGR = (170, 120, 60)  # steel blue: ground no flight has seen (the masks' UNKNOWN)
@@ -149,7 +149,8 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
     imgs["fig13_distance_map.png"] = _gray(m["distance"])
     imgs["fig14_target.png"] = _draw_target(safe_img.copy(), result)
     if "risk" in m:
-        imgs["fig16_hop_risk.png"] = _draw_target(_risk_image(m["risk"], m["safe"], result), result)
+        imgs["fig16_hop_risk.png"] = _draw_target(_risk_image(m["risk"], m["safe"], result, m["risk_per_full_hop"]),
+                                                  result)
     paths = []
     for name, img in imgs.items():
         _label(img, {**FIGURES, **RISK_FIGURES}[name])
@@ -159,8 +160,10 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
     return paths
 
 
-def _risk_image(risk: np.ndarray, candidate: np.ndarray, result: PlanResult) -> np.ndarray:
-    """log10 hop risk over the ``candidate`` pixels (grey elsewhere), the cap's contour in white."""
+def _risk_image(risk: np.ndarray, candidate: np.ndarray, result: PlanResult,
+                capped: np.ndarray | None = None) -> np.ndarray:
+    """log10 hop risk over the ``candidate`` pixels (grey elsewhere), the cap's contour in white, drawn on
+    ``capped`` (what the cap applies to: the risk per full hop of progress; default the risk itself)."""
     lo, hi = RISK_LOG10_RANGE
     with np.errstate(divide="ignore"):
         u = (np.clip(np.log10(np.maximum(risk, 10.0**lo)), lo, hi) - lo) / (hi - lo)
@@ -168,7 +171,7 @@ def _risk_image(risk: np.ndarray, candidate: np.ndarray, result: PlanResult) -> 
     img[~candidate] = (90, 90, 90)
     cap = result.diagnostics.get("risk_cap")
     if cap is not None:
-        over = (candidate & (risk > cap)).astype(np.uint8)
+        over = (candidate & ((risk if capped is None else capped) > cap)).astype(np.uint8)
         edge = cv2.morphologyEx(over, cv2.MORPH_GRADIENT, np.ones((3, 3), np.uint8)).astype(bool)
         img[edge & candidate] = (255, 255, 255)
     return img

@@ -138,14 +138,15 @@ class ImagePlanner:
         return _Stages(geom, pyr, fm, ef, sm, safe, path_stats, sel, risk)
 
     def _risk_reason(self, st: _Stages) -> str | None:
-        """Why no target when the risk cap removed every safe pixel, else None."""
+        """Why no target when the risk cap removed every safe pixel (planner.risk.fallback off), else None.
+        The cap applies to the risk per full hop of progress (selection.per_full_hop_risk)."""
         if st.risk is None:
             return None
-        safe_risk = st.risk.full()[st.safe]
-        if safe_risk.size == 0 or np.nanmin(safe_risk) <= self.cfg.risk.max_hop_risk:
+        lowest = float(np.min(st.sel.maps["risk_per_full_hop"][st.safe]))
+        if lowest <= self.cfg.risk.max_hop_risk:
             return None
-        return (f"no safe pixel with hop risk under planner.risk.max_hop_risk = {self.cfg.risk.max_hop_risk:g} "
-                f"(the lowest is {float(np.nanmin(safe_risk)):.3g})")
+        return (f"no safe pixel with hop risk (per full hop of progress) under planner.risk.max_hop_risk = "
+                f"{self.cfg.risk.max_hop_risk:g} (the lowest is {lowest:.3g})")
 
     def _result(self, cloud: PointCloud, st: _Stages, clock: _StageClock) -> PlanResult:
         """The plan without a target yet: every stage's map, the numbers and the figures' sources."""

@@ -32,7 +32,7 @@ import cv2
 import numpy as np
 from scipy import ndimage
 
-from hopsim.numerics import exp, log
+from hopsim.numerics import cos, exp, log
 from hopsim.physics.bounce import BounceModel
 from hopsim.planning.config import PlannerConfig
 from hopsim.planning.ellipse import EllipseField
@@ -48,7 +48,6 @@ class HopRisk:
     pixel: np.ndarray  # (n, n) float32: P(failure | the rover comes to rest there)
     idx: np.ndarray  # (K,) flat indices of the pixels evaluated (candidates of the EllipseField)
     hop: np.ndarray  # (K,) float64, expected failure of a hop aimed at each
-    sigma_m: np.ndarray  # (K,) the rest distribution's isotropic 1-σ width used for each, m
 
     def at(self, flat_index: int) -> float:
         """The hop risk of one pixel (row-major flat index); 1 where it was not evaluated."""
@@ -62,25 +61,14 @@ class HopRisk:
         return out.reshape(self.pixel.shape)
 
 
-SLOPE_KNOTS_DEG = np.linspace(0.0, 90.0, 1801)  # 0.05° steps: slope <-> n_v by interpolation
-_COS_COEFFS = tuple((-1.0) ** k / float(np.prod(np.arange(1, 2 * k + 1))) for k in range(14))  # Σ (-1)^k x^2k/(2k)!
-
-
-def _cos(rad: np.ndarray) -> np.ndarray:
-    """cos on [0, π/2] from its Taylor series (degree 26, error < 1e-16), exactly rounded operations only:
-    np.cos/np.arccos are dispatched by processor (their last bit differs with AVX2 or AVX-512), and the
-    hop risk goes into the record (docs/determinism.md)."""
-    x2 = np.asarray(rad, float) ** 2
-    out = np.full_like(x2, _COS_COEFFS[-1])
-    for c in _COS_COEFFS[-2::-1]:
-        out = out * x2 + c
-    return out
-
+# 0.05° steps: slope <-> n_v by interpolation (np.arccos is dispatched by processor, its last bit differs
+# with AVX2 or AVX-512, and the hop risk goes into the record: docs/determinism.md)
+SLOPE_KNOTS_DEG = np.linspace(0.0, 90.0, 1801)
 
 @lru_cache(maxsize=1)
 def _n_v_knots() -> np.ndarray:
     """n_v = cos(slope) at SLOPE_KNOTS_DEG, ascending (so the slope knots descend)."""
-    return _cos(SLOPE_KNOTS_DEG[::-1] * (np.pi / 180.0))
+    return cos(SLOPE_KNOTS_DEG[::-1] * (np.pi / 180.0))
 
 
 def slope_deg(n_v: np.ndarray) -> np.ndarray:
@@ -158,7 +146,7 @@ def hop_risk(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, ef: EllipseFi
     idx = ef.idx[pos]
     hop = np.ones(idx.size)
     if idx.size == 0:
-        return HopRisk(pixel, idx, hop, np.zeros(0))
+        return HopRisk(pixel, idx, hop)
     mu, sigma = rest_spread(ef.speed_mps[pos], ef.major_m[pos], ef.minor_m[pos], slope_deg(n_v.ravel()[idx]), model)
     block = cfg.risk.block_px
     coarse = block_mean(pixel, block)
@@ -174,10 +162,7 @@ def hop_risk(flat: np.ndarray, valid: np.ndarray, n_v: np.ndarray, ef: EllipseFi
     # pixel does not depend on which other pixels were evaluated
     step = log(np.array(cfg.risk.level_ratio))
     k = np.ceil(log(np.maximum(sigma, MIN_SIGMA_M) / MIN_SIGMA_M) / step - 1e-9).astype(np.int64)
-    width = np.zeros(idx.size)
     for level in np.unique(k):
         pick = k == level
-        s_m = float(MIN_SIGMA_M * exp(level * step))
-        hop[pick] = blur(coarse, s_m / coarse_px)[rc[pick], cc[pick]]
-        width[pick] = s_m
-    return HopRisk(pixel, idx, np.clip(hop, 0.0, 1.0), width)
+        hop[pick] = blur(coarse, float(MIN_SIGMA_M * exp(level * step)) / coarse_px)[rc[pick], cc[pick]]
+    return HopRisk(pixel, idx, np.clip(hop, 0.0, 1.0))

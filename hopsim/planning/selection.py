@@ -135,14 +135,14 @@ def _risk_term(risk: np.ndarray, polar: PolarGrids, cfg: PlannerConfig, maps: di
 def _risk_gate(score: np.ndarray, per_hop: np.ndarray, polar: PolarGrids,
                cfg: PlannerConfig) -> tuple[np.ndarray, bool]:
     """The score left to the pixels a risk-based target may be: progress toward the goal at least
-    ``min_progress_fraction`` of the best scoring pixel's (risk never turns the rover sideways: a mission
+    ``min_progress_fraction`` of the most any scoring pixel makes (risk never turns the rover sideways: a mission
     that stops advancing ends ``max_hops`` or ``no_safe_target``) and ρ under the cap. With none under the
     cap: planner.risk.fallback keeps the progressing ones (the risk factor still prefers the least risky),
     since refusing ends the mission for certain. Returns (score, over the cap)."""
     moving = score > 0
     if not moving.any():
         return score, False
-    progress = polar.dist_m * np.clip(polar.cos_goal, 0.0, 1.0)
+    progress = progress_m(polar)
     eligible = moving & (progress >= cfg.risk.min_progress_fraction * float(progress[moving].max()))
     capped = np.where(eligible & (per_hop <= cfg.risk.max_hop_risk), score, np.float32(0.0))
     if capped.max(initial=0.0) > 0:
@@ -162,8 +162,12 @@ def per_full_hop_risk(risk: np.ndarray, polar: PolarGrids, d_max_m: float) -> np
     hop: a sideways hop at 0.5 % that gains nothing costs more than a straight one at 1.5 %. (Near the
     goal the mission cuts d_max to the goal's distance, so the scale stays the hop that would reach it.)
     """
-    progress = polar.dist_m * np.clip(polar.cos_goal, 0.0, 1.0)
-    return risk * d_max_m / np.maximum(progress, MIN_PROGRESS_FRACTION * d_max_m)
+    return risk * d_max_m / np.maximum(progress_m(polar), MIN_PROGRESS_FRACTION * d_max_m)
+
+
+def progress_m(polar: PolarGrids) -> np.ndarray:
+    """Each pixel's progress toward the goal, m: its distance along the goal direction (0 beyond 90°)."""
+    return polar.dist_m * np.clip(polar.cos_goal, 0.0, 1.0)
 
 
 def _weighted_log(weight: float, term: np.ndarray) -> np.ndarray:
