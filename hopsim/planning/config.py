@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import model_validator
@@ -95,22 +95,31 @@ class RiskConfig(Section):
         doc="keep only targets whose expected probability of failure (the predicted rest distribution over the "
             "map's per-pixel risk: tipping by slope from the simulator-measured model, hopsim.physics.bounce, and "
             "certain failure on unsafe or unseen ground) is under max_hop_risk, and prefer lower risk; off: the "
-            "binary safe mask alone (the paper's rule). Off by default: per hop it lowers the failures, but on "
-            "sloped real terrain the missions it plans wander sideways and end no_safe_target (docs/results.md)")
+            "binary safe mask alone (the paper's rule). Off by default until its missions beat the binary "
+            "rule's (docs/results.md)")
     max_hop_risk: float = param(
         0.01, unit="probability", gt=0, le=1,
         doc="a pixel whose expected hop failure, per metre of progress toward the goal and scaled to a d_max "
             "hop (r·d_max/progress), exceeds this is no target (1 %: the per-hop rate at which a 6-hop mission "
             "succeeds 94 % of the time)")
     slope_scale_m: float = param(
-        0.0, unit="m", ge=0, le=5,
-        doc="the tipping law reads the map's slope averaged (n_v box-filtered) over a square of this side: the "
-            "law was measured against a plane's nominal slope, not the slope of its roughness at one pixel "
-            "(0: the pixel's own slope)")
+        1.0, unit="m", ge=0, le=5,
+        doc="the tipping law and the downhill drift read the slope of the ground plane at this scale (the map's "
+            "height box-averaged over a square of this side, its gradient): both were measured against a "
+            "plane's nominal slope, and the rover's pads span tens of centimetres (0: the pixel's own n_v, no "
+            "downhill drift)")
     hazard_pixel_risk: float = param(
-        1.0, unit="probability", ge=0, le=1,
+        0.4, unit="probability", ge=0, le=1,
         doc="failure probability of coming to rest on a pixel the flat mask marks unsafe (a rock, a slope "
-            "over α); ground no flight has seen counts as 1 always")
+            "over α), i.e. of the rest distribution's mass there: the rover slides off a steep patch and stops "
+            "against a rock it rolls into slowly, so not every such rest is a failure. 0.4 is the calibration "
+            "on 400 perfectly mapped hops (mars-hirise, apollo15, seed 0: 12 failed, 6.6 + 12.6·h predicted; "
+            "docs/results.md), checked on the other scenarios")
+    unknown_ground: Literal["certain", "seen_mean"] = param(
+        "seen_mean", unit="-",
+        doc="failure probability of coming to rest on ground no flight has seen, inside the map or beyond its "
+            "edge: seen_mean, the mean over the ground the map has seen (the same terrain, unseen: its expected "
+            "failure); certain, 1. A target itself is always on seen, safe ground")
     fallback: bool = param(
         True, unit="bool",
         doc="when no safe pixel is under max_hop_risk, aim at the best-scoring safe one anyway (the risk factor "
