@@ -142,12 +142,13 @@ def test_the_ground_plane_reads_slope_and_fall_line_at_the_rover_scale() -> None
     valid = np.ones((n, n), bool)
     g_row, g_col = np.gradient(height, px)
     pixel_n_v = 1.0 / np.sqrt(1.0 + g_row**2 + g_col**2)
-    plane_n_v, down = ground_plane(height, valid, pixel_n_v, px, 50)
+    plane_n_v, down, plane_h = ground_plane(height, valid, pixel_n_v, px, 50)
     centre = (slice(30, 90), slice(30, 90))
     assert np.abs(plane_n_v[centre] - np.cos(np.radians(12.0))).max() < 0.003
     assert np.median(pixel_n_v[centre]) < np.cos(np.radians(12.0)) - 0.003
     assert np.abs(down[0][centre] + 1.0).max() < 0.01 and np.abs(down[1][centre]).max() < 0.1
-    same_n_v, no_dir = ground_plane(height, valid, pixel_n_v, px, 1)
+    assert np.abs(plane_h - height)[centre].max() < 0.02  # the bumps are 4 mm
+    same_n_v, no_dir, _ = ground_plane(height, valid, pixel_n_v, px, 1)
     assert np.array_equal(same_n_v, pixel_n_v) and not no_dir.any()
 
 
@@ -169,6 +170,27 @@ def test_the_slope_lookup_is_the_tipping_law_at_the_slope() -> None:
     n_v = np.cos(np.radians(np.array([[0.0, 5.0], [12.3, 19.9]])))
     law = _model().tip_probability(np.array([[0.0, 5.0], [12.3, 19.9]]), 2.0)
     assert np.allclose(SlopeLookup.of(n_v).tip(_model(), 2.0), law, rtol=2e-3)
+
+
+def test_a_flat_topped_rock_counts_when_it_stands_above_the_ground_plane() -> None:
+    """A 12 cm rock of 10 cm radius whose top the flat mask passes, 0.15 m from the target: no risk by
+    the flat mask alone, a hazard with planner.risk.rock_height_m = 0.05."""
+    from types import SimpleNamespace
+
+    n, px = 200, 0.02
+    rows, cols = np.mgrid[0:n, 0:n]
+    rock = np.hypot(rows - 100, cols - 115) * px < 0.1
+    height = np.where(rock, 0.12, 0.0)
+    flat, valid = np.ones((n, n), bool), np.ones((n, n), bool)
+    ef = SimpleNamespace(idx=np.array([100 * n + 100]), speed_mps=np.array([4.0]), major_m=np.array([0.1]),
+                         minor_m=np.array([0.1]))
+
+    def risk(rock_height_m: float) -> float:
+        cfg = PlannerConfig(name="normal", risk={"enabled": True, "hazard_pixel_risk": 1.0,
+                                                  "rock_height_m": rock_height_m})
+        return float(hop_risk(flat, valid, height, np.ones((n, n)), ef, px, cfg, _model()).hop[0])
+
+    assert risk(0.0) < 1e-3 and risk(0.05) > 0.01
 
 
 def test_the_rest_drifts_down_the_fall_line_toward_a_hazard() -> None:

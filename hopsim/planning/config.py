@@ -109,12 +109,16 @@ class RiskConfig(Section):
             "plane's nominal slope, and the rover's pads span tens of centimetres (0: the pixel's own n_v, no "
             "downhill drift)")
     hazard_pixel_risk: float = param(
-        0.4, unit="probability", ge=0, le=1,
-        doc="failure probability of coming to rest on a pixel the flat mask marks unsafe (a rock, a slope "
-            "over α), i.e. of the rest distribution's mass there: the rover slides off a steep patch and stops "
-            "against a rock it rolls into slowly, so not every such rest is a failure. 0.4 is the calibration "
-            "on 400 perfectly mapped hops (mars-hirise, apollo15, seed 0: 12 failed, 6.6 + 12.6·h predicted; "
-            "docs/results.md), checked on the other scenarios")
+        1.0, unit="probability", ge=0, le=1,
+        doc="failure probability of coming to rest on ground the flat mask marks unsafe and that is no rock "
+            "(a slope over α). 1 is the calibration: over 600 perfectly mapped hops on 6 scenarios (seed 0) "
+            "20 failed and the model predicts 14.3 + 6.0·h (docs/results.md)")
+    rock_height_m: float = param(
+        0.05, unit="m", ge=0, le=1,
+        doc="in the risk field ground more than this above the ground plane (slope_scale_m) is a rock, and a "
+            "CoG within the footprint of a rock a certain failure, whatever the flat mask says: 10-15 cm rocks "
+            "of 7-11 cm radius have tops the normal map calls flat, and the rocks struck in the dispersion runs "
+            "were 9 cm tall and more (0: off)")
     unknown_ground: Literal["certain", "seen_mean"] = param(
         "seen_mean", unit="-",
         doc="failure probability of coming to rest on ground no flight has seen, inside the map or beyond its "

@@ -131,7 +131,8 @@ class ImagePlanner:
         risk = None
         if cfg.risk.enabled:
             assert ctx.bounce is not None
-            risk = hop_risk(fm.flat, pyr.valid, pyr.height, pyr.n_v, ef, geom.px_m, cfg, ctx.bounce, where=safe)
+            risk = hop_risk(fm.flat, pyr.valid, pyr.height, pyr.n_v, ef, geom.px_m, cfg, ctx.bounce, where=safe,
+                            footprint_m=ctx.footprint_radius_m)
             clock.lap("risk")
         sel = select(safe, self.polar, cfg, self.static_maps, None if risk is None else risk.full())
         clock.lap("selection")

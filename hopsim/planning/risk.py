@@ -87,9 +87,9 @@ def slope_deg(n_v: np.ndarray) -> np.ndarray:
 
 
 def ground_plane(height: np.ndarray, support: np.ndarray, n_v: np.ndarray, px_m: float,
-                 scale_px: int) -> tuple[np.ndarray, np.ndarray]:
+                 scale_px: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The ground's plane at the rover's scale: (n_v of the plane, (2, n, n) unit downhill direction in pixel
-    axes (col, row); 0 where level or unknown).
+    axes (col, row), 0 where level or unknown; the plane's height, NaN where it has no support).
 
     The tipping law and the drift were measured against a plane's nominal slope, and the rover's pads span
     tens of centimetres, so the slope they read is that of the height box-averaged over ``scale_px``
@@ -98,7 +98,8 @@ def ground_plane(height: np.ndarray, support: np.ndarray, n_v: np.ndarray, px_m:
     the pixel's own n_v stands (scale_px ≤ 1: the pixel's own n_v, no direction). n_v = 1/√(1 + |∇h|²): square root and
     division only (the same bits on every machine)."""
     if scale_px <= 1:
-        return np.clip(np.nan_to_num(n_v.astype(np.float64), nan=1.0), 0.0, 1.0), np.zeros((2, *height.shape))
+        return (np.clip(np.nan_to_num(n_v.astype(np.float64), nan=1.0), 0.0, 1.0), np.zeros((2, *height.shape)),
+                height.astype(np.float64))
     w = support.astype(np.float64)
     num = ndimage.uniform_filter(np.where(support, np.nan_to_num(height.astype(np.float64)), 0.0), scale_px,
                                  mode="constant", cval=0.0)
@@ -110,7 +111,7 @@ def ground_plane(height: np.ndarray, support: np.ndarray, n_v: np.ndarray, px_m:
     grad = np.sqrt(g_row * g_row + g_col * g_col)
     plane_n_v = np.where(known, 1.0 / np.sqrt(1.0 + grad * grad), np.nan_to_num(n_v.astype(np.float64), nan=1.0))
     inv = np.where(grad > 1e-9, 1.0 / np.where(grad > 1e-9, grad, 1.0), 0.0)
-    return np.clip(plane_n_v, 0.0, 1.0), np.stack([-g_col * inv, -g_row * inv])
+    return np.clip(plane_n_v, 0.0, 1.0), np.stack([-g_col * inv, -g_row * inv]), smooth
 
 
 @dataclass(frozen=True)
@@ -135,14 +136,16 @@ class SlopeLookup:
 
 
 def pixel_failure(flat: np.ndarray, valid: np.ndarray, tip: np.ndarray, hole_px: int = 1, hazard: float = 1.0,
-                  unknown_ground: str = "certain") -> tuple[np.ndarray, float]:
+                  unknown_ground: str = "certain", rock: np.ndarray | None = None) -> tuple[np.ndarray, float]:
     """(P(failure) of coming to rest on each pixel, the value given to unseen ground): ``tip`` (the tipping
     law at the ground plane's slope, :class:`SlopeLookup`) where the flat mask passes, ``hazard`` where it
     marks the pixel unsafe (planner.risk.hazard_pixel_risk), on ground no flight has seen
     (planner.risk.unknown_ground) ``certain`` 1 or ``seen_mean`` the mean over the ground this map has
     seen (unseen ground is the same terrain: its expected failure is the seen ground's, neither certain
-    nor none)."""
+    nor none). A ``rock`` pixel (the body touches a rock there) is a certain failure."""
     p = np.where(flat, tip, hazard)
+    if rock is not None:
+        p = np.where(rock, 1.0, p)
     unknown = 1.0
     if unknown_ground == "seen_mean" and valid.any():
         unknown = float(np.mean(p[valid], dtype=np.float64))
@@ -194,6 +197,19 @@ def rest_spread(speed_mps: np.ndarray, major_m: np.ndarray, minor_m: np.ndarray,
             np.clip(np.asarray(fraction, float), 0.0, 1.0), np.sqrt(touchdown2 + tail**2))
 
 
+def _rocks(height: np.ndarray, plane_height: np.ndarray, valid: np.ndarray, rock_height_m: float,
+           radius_px: int) -> np.ndarray | None:
+    """Where the rover's body would touch a rock: ground more than ``rock_height_m`` above the ground plane
+    (a rock whose top the normal map calls flat still stands above it), dilated by the footprint."""
+    if rock_height_m <= 0:
+        return None
+    rock = valid & (np.nan_to_num(height - plane_height, nan=0.0) > rock_height_m)
+    if radius_px > 0 and rock.any():
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (2 * radius_px + 1, 2 * radius_px + 1))
+        rock = cv2.dilate(rock.astype(np.uint8), disc).astype(bool) & valid
+    return rock
+
+
 def _rest_centres(idx: np.ndarray, n: int, px_m: float, drift_along: np.ndarray, drift_down: np.ndarray,
                   downhill: np.ndarray, block: int, shape: tuple[int, ...]) -> tuple[np.ndarray, np.ndarray]:
     """(row, col) in the block-averaged field of each candidate's rest centre: the target moved by the drift
@@ -211,14 +227,20 @@ def _rest_centres(idx: np.ndarray, n: int, px_m: float, drift_along: np.ndarray,
 
 
 def hop_risk(flat: np.ndarray, valid: np.ndarray, height: np.ndarray, n_v: np.ndarray, ef: EllipseField,
-             px_m: float, cfg: PlannerConfig, model: BounceModel, where: np.ndarray | None = None) -> HopRisk:
+             px_m: float, cfg: PlannerConfig, model: BounceModel, where: np.ndarray | None = None,
+             footprint_m: float = 0.0) -> HopRisk:
     """The expected failure probability of a hop aimed at the candidate pixels of ``ef`` (those in the
     (n, n) mask ``where`` only, e.g. the safe ones, as no other pixel can be a target).
+
+    The field is that of the rover's CoG: a CoG within ``footprint_m`` of a rock puts the body against it,
+    so the rocks are dilated by the footprint (as the binary safe mask's ellipse is widened by it).
 
     The tipping law depends on the impact speed, so the field is built at the landing model's speed knots
     that bracket the candidates' speeds, and each candidate's risk interpolated linearly between them."""
     rc = cfg.risk
-    plane_n_v, downhill = ground_plane(height, valid & flat, n_v, px_m, max(1, round(rc.slope_scale_m / px_m)))
+    plane_n_v, downhill, plane_height = ground_plane(height, valid & flat, n_v, px_m,
+                                                     max(1, round(rc.slope_scale_m / px_m)))
+    rock = _rocks(height, plane_height, valid, rc.rock_height_m, round(footprint_m / px_m))
     pos = np.arange(ef.idx.size) if where is None else np.flatnonzero(where.ravel()[ef.idx])
     idx = ef.idx[pos]
     speed = ef.speed_mps[pos]
@@ -238,7 +260,7 @@ def hop_risk(flat: np.ndarray, valid: np.ndarray, height: np.ndarray, n_v: np.nd
         if k != shown and not (weight > 0).any():
             continue
         pixel, unknown = pixel_failure(flat, valid, lookup.tip(model, float(model.speeds_mps[k])), hole_px,
-                                       rc.hazard_pixel_risk, rc.unknown_ground)
+                                       rc.hazard_pixel_risk, rc.unknown_ground, rock)
         if k == shown:
             pixel_shown = pixel
         use = weight > 0

@@ -1,0 +1,134 @@
+"""The hop-risk model's calibration without flying again: re-plan the flown hops of dispersion runs.
+
+    python benchmarks/bench_risk_calibration.py RUN_DIR [RUN_DIR ...] [--variant "KEY=VALUE;KEY=VALUE"]... \
+        [--json benchmarks/results/risk_calibration.json]
+
+Each RUN_DIR is a `hopsim dispersion` output flown with the risk model computed but not choosing
+(`--set planner.risk.enabled=true --set planner.risk.max_hop_risk=1 --set planner.risk.weight=0
+--set planner.risk.min_progress_fraction=0`): its targets are the binary planner's whatever the risk
+settings, so every variant of the risk model can be scored on the same flown hops. For each flown hop
+the start is replayed from its seeded stream (placement, noise, goal), the perfect map rebuilt and the
+plan made again with each variant; the variant's predicted failures (the sum of its hop risks) stand
+beside the hops that failed (collision, tipped, unsafe landing). The replayed start can differ from the
+flown one by millimetres (the world's contact state after earlier hops), so a replayed target may be a
+neighbouring pixel: its risk, not the flown one's, is what is summed.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+RISK_OUTCOMES = ("collision", "tipped", "unsafe_landing")
+SCORING_ONLY = ["planner.risk.enabled=true", "planner.risk.max_hop_risk=1", "planner.risk.weight=0",
+                "planner.risk.min_progress_fraction=0"]
+
+
+def replay(run: Path, variants: list[list[str]]) -> dict[str, Any]:
+    """Per flown hop of ``run``: its outcome and the hop risk of the replanned target under each variant."""
+    from hopsim.batch import dispersion as disp
+    from hopsim.config import load_scenario
+    from hopsim.mission.execute import build_mission_world, mission_bounce_model, start_estimator
+    from hopsim.mission.noise import NoiseStreams
+    from hopsim.planning.base import plan_context
+    from hopsim.planning.factory import make_planner
+    from hopsim.sim.aim import sensed_launch_attitude
+    from hopsim.sim.readouts import heading_rad
+
+    flown = json.loads((run / "dispersion.json").read_text())
+    cfg = load_scenario(str(run / "config.yaml"), SCORING_ONLY)
+    mw = build_mission_world(cfg)
+    planners = []
+    for v in variants:
+        c = load_scenario(str(run / "config.yaml"), SCORING_ONLY + v)
+        ctx = plan_context(c, footprint_radius_m=mw.world.footprint_radius_m, max_speed_mps=mw.max_speed_mps,
+                           bounce=mission_bounce_model(c))
+        planners.append(make_planner(c.planner, ctx))
+    half_map = cfg.planner.map_margin * cfg.planner.d_max_m
+    half_place = mw.terrain.size_m / 2 - half_map - 1.0
+    world, hops = mw.world, []
+    for h in flown["hops"]:  # the stream of _fly_planned_hop, up to the plan
+        rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4242, h["index"]]))
+        if not disp._place(world, rng, half_place):
+            continue
+        streams = NoiseStreams(int(rng.integers(2**31)), cfg.noise)
+        start = world.cog_position()
+        estimate = start + streams.draw().position_error_m
+        estimator = start_estimator(world, cfg, streams.imu_rng(), heading_rad(world))
+        ground = estimate - np.array([0.0, 0.0, world.standing_cog_height])
+        cloud = disp.perfect_map(mw.terrain, start[:2], half_map, cfg.perception.normal_radius_m)
+        goal_dir = float(rng.uniform(-np.pi, np.pi))
+        goal = ground[:2] + 30.0 * np.array([np.cos(goal_dir), np.sin(goal_dir)])
+        attitude = sensed_launch_attitude(world, estimator)
+        risks = [p.plan(cloud, ground, goal, attitude).diagnostics.get("hop_risk") for p in planners]
+        hops.append({"index": h["index"], "outcome": h["outcome"], "risks": risks})
+    return {"scenario": flown["summary"]["scenario"], "seed": flown["summary"]["seed"], "hops": hops}
+
+
+def _row(cell: dict[str, Any], n_variants: int) -> list[str]:
+    hops = cell["hops"]
+    failed = sum(h["outcome"] in RISK_OUTCOMES for h in hops)
+    predicted = [sum(h["risks"][k] or 0.0 for h in hops) for k in range(n_variants)]
+    return [cell["scenario"], str(cell["seed"]), str(len(hops)), str(failed)] + [f"{p:.1f}" for p in predicted]
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("runs", nargs="+", type=Path, help="hopsim dispersion output directories")
+    ap.add_argument("--variant", action="append", default=None,
+                    help="';'-separated --set items of one risk model variant (default: the shipped settings)")
+    ap.add_argument("--json", type=Path, help="write the result file the results page renders")
+    ap.add_argument("--title", default="The hop-risk model's calibration: predicted against failed hops on the "
+                                        "binary planner's own targets (hopsim dispersion, perfect map)")
+    ap.add_argument("--order", type=int, default=10)
+    ap.add_argument("--note", action="append", default=[])
+    args = ap.parse_args()
+    names = args.variant or [""]
+    variants = [[kv for kv in v.split(";") if kv] for v in names]
+    cells = []
+    for run in args.runs:
+        if not (run / "dispersion.json").is_file():
+            print(f"error: {run / 'dispersion.json'} not found", file=sys.stderr)
+            return 2
+        cells.append(replay(run, variants))
+        print(" | ".join(_row(cells[-1], len(variants))), flush=True)
+    rows = [_row(c, len(variants)) for c in cells]
+    total = ["ALL", "", str(sum(int(r[2]) for r in rows)), str(sum(int(r[3]) for r in rows))] + [
+        f"{sum(float(r[4 + k]) for r in rows):.1f}" for k in range(len(variants))]
+    rows.append(total)
+    print(" | ".join(total))
+    if args.json:
+        _write(args, names, rows)
+    return 0
+
+
+def _write(args: argparse.Namespace, names: list[str], rows: list[list[str]]) -> None:
+    from hopsim.machine import machine_facts
+    from hopsim.version import code_version
+
+    labels = [f"predicted ({n.replace(';', ', ') or 'shipped defaults'})" for n in names]
+    total = rows[-1]
+    out = {
+        "order": args.order, "title": args.title,
+        "summary": f"Over {total[2]} perfectly mapped hops on {len(rows) - 1} (scenario, terrain seed) cells, "
+                   f"{total[3]} ended the mission (collision, tipped, unsafe landing); the risk model predicted "
+                   + ", ".join(f"{p} ({lab})" for p, lab in zip(total[4:], labels, strict=True)) + ".",
+        "command": "python benchmarks/bench_risk_calibration.py " + " ".join(str(r) for r in args.runs)
+                   + "".join(f" --variant '{n}'" for n in names if n) + f" --json {args.json}",
+        "seeds": "the terrain seeds of the runs", "code_version": code_version(),
+        "date": datetime.date.today().isoformat(), "machine": machine_facts()["cpu_model"],
+        "provenance": "measured with the command above on dispersion runs of the same code",
+        "columns": ["scenario", "terrain seed", "hops", "failed hops", *labels],
+        "rows": rows, "readme_rows": [], "notes": args.note,
+    }
+    args.json.write_text(json.dumps(out, indent=1, ensure_ascii=False) + "\n")
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
