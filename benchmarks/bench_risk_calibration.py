@@ -11,7 +11,8 @@ the start is replayed from its seeded stream (placement, noise, goal), the perfe
 plan made again with each variant; the variant's predicted failures (the sum of its hop risks) stand
 beside the hops that failed (collision, tipped, unsafe landing). The replayed start can differ from the
 flown one by millimetres (the world's contact state after earlier hops), so a replayed target may be a
-neighbouring pixel: its risk, not the flown one's, is what is summed.
+neighbouring pixel: its risk, not the flown one's, is what is summed. Each (run, variant) is replayed in a
+fresh process, as a mission's one planner plans.
 """
 
 from __future__ import annotations
@@ -20,6 +21,8 @@ import argparse
 import datetime
 import json
 import sys
+from concurrent.futures import ProcessPoolExecutor
+from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -68,7 +71,8 @@ def replay(run: Path, variants: list[list[str]]) -> dict[str, Any]:
         attitude = sensed_launch_attitude(world, estimator)
         risks = [p.plan(cloud, ground, goal, attitude).diagnostics.get("hop_risk") for p in planners]
         hops.append({"index": h["index"], "outcome": h["outcome"], "risks": risks})
-    return {"scenario": flown["summary"]["scenario"], "seed": flown["summary"]["seed"], "hops": hops}
+    return {"scenario": flown["summary"]["scenario"], "seed": flown["summary"]["seed"], "hops": hops,
+            "flown_by": flown.get("code_version")}
 
 
 def _row(cell: dict[str, Any], n_variants: int) -> list[str]:
@@ -87,43 +91,56 @@ def main() -> int:
     ap.add_argument("--title", default="The hop-risk model's calibration: predicted against failed hops on the "
                                         "binary planner's own targets (hopsim dispersion, perfect map)")
     ap.add_argument("--order", type=int, default=10)
+    ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--note", action="append", default=[])
     args = ap.parse_args()
     names = args.variant or [""]
     variants = [[kv for kv in v.split(";") if kv] for v in names]
-    cells = []
     for run in args.runs:
         if not (run / "dispersion.json").is_file():
             print(f"error: {run / 'dispersion.json'} not found", file=sys.stderr)
             return 2
-        cells.append(replay(run, variants))
-        print(" | ".join(_row(cells[-1], len(variants))), flush=True)
+    # one fresh process per (run, variant): a variant is scored exactly as a mission's single planner plans
+    with ProcessPoolExecutor(args.workers, mp_context=get_context("spawn"), max_tasks_per_child=1) as pool:
+        jobs = {(i, k): pool.submit(replay, run, [v])
+                for i, run in enumerate(args.runs) for k, v in enumerate(variants)}
+        cells = []
+        for i in range(len(args.runs)):
+            parts = [jobs[i, k].result() for k in range(len(variants))]
+            cell = parts[0]
+            for h in cell["hops"]:  # the same hops in every part: the replayed starts do not depend on the model
+                h["risks"] = [next((g["risks"][0] for g in p["hops"] if g["index"] == h["index"]), None)
+                              for p in parts]
+            cells.append(cell)
+            print(" | ".join(_row(cell, len(variants))), flush=True)
     rows = [_row(c, len(variants)) for c in cells]
     total = ["ALL", "", str(sum(int(r[2]) for r in rows)), str(sum(int(r[3]) for r in rows))] + [
         f"{sum(float(r[4 + k]) for r in rows):.1f}" for k in range(len(variants))]
     rows.append(total)
     print(" | ".join(total))
     if args.json:
-        _write(args, names, rows)
+        _write(args, names, rows, sorted({c["flown_by"] or "?" for c in cells}))
     return 0
 
 
-def _write(args: argparse.Namespace, names: list[str], rows: list[list[str]]) -> None:
+def _write(args: argparse.Namespace, names: list[str], rows: list[list[str]], flown_by: list[str]) -> None:
     from hopsim.machine import machine_facts
     from hopsim.version import code_version
 
-    labels = [f"predicted ({n.replace(';', ', ') or 'shipped defaults'})" for n in names]
+    settings = [n.replace(";", ", ") or "shipped defaults" for n in names]
+    labels = [f"predicted ({v})" for v in settings]
     total = rows[-1]
     out = {
         "order": args.order, "title": args.title,
         "summary": f"Over {total[2]} perfectly mapped hops on {len(rows) - 1} (scenario, terrain seed) cells, "
                    f"{total[3]} ended the mission (collision, tipped, unsafe landing); the risk model predicted "
-                   + ", ".join(f"{p} ({lab})" for p, lab in zip(total[4:], labels, strict=True)) + ".",
+                   + ", ".join(f"{p} ({v})" for p, v in zip(total[4:], settings, strict=True)) + ".",
         "command": "python benchmarks/bench_risk_calibration.py " + " ".join(str(r) for r in args.runs)
                    + "".join(f" --variant '{n}'" for n in names if n) + f" --json {args.json}",
         "seeds": "the terrain seeds of the runs", "code_version": code_version(),
         "date": datetime.date.today().isoformat(), "machine": machine_facts()["cpu_model"],
-        "provenance": "measured with the command above on dispersion runs of the same code",
+        "provenance": "measured with the command above; the hops were flown by code " + ", ".join(flown_by)
+                      + " (the targets do not depend on the risk settings)",
         "columns": ["scenario", "terrain seed", "hops", "failed hops", *labels],
         "rows": rows, "readme_rows": [], "notes": args.note,
     }

@@ -38,6 +38,7 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="/tmp/runs/risk-missions")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
+    ap.add_argument("--note", action="append", default=[], help="a further note for the result file (repeatable)")
     args = ap.parse_args()
     from hopsim.batch.compare import compare_stores
 
@@ -79,10 +80,9 @@ def _write(args: argparse.Namespace, rows: list[list[str]], c) -> None:
         "columns": ["scenario", "binary: goals", "risk: goals", "binary only / risk only", "exact McNemar p",
                     "binary failures", "risk failures", "hops to goal (binary / risk)"],
         "rows": rows, "readme_rows": [],
-        "notes": ["planner.risk as of this code version: risk per metre of progress, cap 1 %, fallback, a target "
-                  "keeps half the best progress (docs/usage.md). Where it loses (mars-hirise) the missions end "
-                  "no_safe_target after sideways hops: the risk model rates nearly every goal-ward target "
-                  "there over 5 %, about five times the measured rate (the calibration result)."],
+        "notes": ["planner.risk as of this code version (docs/usage.md): the risk per metre of progress, cap 1 %, "
+                  "fallback, a target keeps half the best progress. The binary arm is the shipped default "
+                  "(its code version may be an earlier one where the default path is the same).", *args.note],
     }
     args.json.write_text(json.dumps(out, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     print(f"wrote {args.json}")

@@ -95,8 +95,8 @@ class RiskConfig(Section):
         doc="keep only targets whose expected probability of failure (the predicted rest distribution over the "
             "map's per-pixel risk: tipping by slope from the simulator-measured model, hopsim.physics.bounce, and "
             "certain failure on unsafe or unseen ground) is under max_hop_risk, and prefer lower risk; off: the "
-            "binary safe mask alone (the paper's rule). Off by default until its missions beat the binary "
-            "rule's (docs/results.md)")
+            "binary safe mask alone (the paper's rule). Off by default: its missions are ahead of the binary "
+            "rule's but not yet significantly (56/70 against 52/70, docs/results.md)")
     max_hop_risk: float = param(
         0.01, unit="probability", gt=0, le=1,
         doc="a pixel whose expected hop failure, per metre of progress toward the goal and scaled to a d_max "
