@@ -16,6 +16,7 @@ from legacy_reference import compact  # tests/ is on the path (as for probes.py)
 
 from hopsim.config import PRESETS, ScenarioConfig, dump_scenario, load_scenario, scenario_from_dict
 from hopsim.errors import UserError
+from hopsim.machine import machine_facts
 
 ROOT = Path(__file__).resolve().parents[1]
 LEGACY = sorted((Path(__file__).parent / "data" / "legacy").glob("*.json"))
@@ -77,6 +78,9 @@ def test_legacy_replays_the_records_of_before_the_fused_map(path: Path, tmp_path
     meta = json.loads(path.read_text())
     raw = json.loads(gzip.decompress((path.parent / meta["record"]).read_bytes()))
     assert raw["schema_version"] == meta["schema_version"] and raw["code_version"] == meta["code_version"]
+    recorded, here = raw["machine"]["numpy_simd"], machine_facts()["numpy_simd"]
+    if recorded != here:  # numpy's float64 SVML kernels differ in the last bit (docs/determinism.md, "What is left")
+        pytest.skip(f"recorded with numpy dispatch {recorded}, this machine runs {here}: no bit-exact replay yet")
     got = _fly(tmp_path, path.stem, [*meta["command"].split()[2:], "--set", "mission.preset=legacy"])
     assert compact(got, "fresh") == compact(raw, meta["record"])
 
