@@ -111,8 +111,9 @@ class RiskConfig(Section):
     hazard_pixel_risk: float = param(
         1.0, unit="probability", ge=0, le=1,
         doc="failure probability of coming to rest on ground the flat mask marks unsafe and that is no rock "
-            "(a slope over α). 1 is the calibration: over 600 perfectly mapped hops on 6 scenarios (seed 0) "
-            "20 failed and the model predicts 14.3 + 6.0·h (docs/results.md)")
+            "(a slope over α). With rocks counted it matters little: on mars-hirise / apollo15 (100 hops each) "
+            "1 predicts 4.9 / 5.0 failed hops and 0 predicts 3.8 / 4.1, where 4 / 3 failed; over 900 hops on "
+            "all 9 scenarios 25 failed and 19.6 are predicted at 1 (docs/results.md)")
     rock_height_m: float = param(
         0.05, unit="m", ge=0, le=1,
         doc="in the risk field ground more than this above the ground plane (slope_scale_m) is a rock, and a "
