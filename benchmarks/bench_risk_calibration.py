@@ -37,12 +37,9 @@ def replay(run: Path, variants: list[list[str]]) -> dict[str, Any]:
     """Per flown hop of ``run``: its outcome and the hop risk of the replanned target under each variant."""
     from hopsim.batch import dispersion as disp
     from hopsim.config import load_scenario
-    from hopsim.mission.execute import build_mission_world, mission_bounce_model, start_estimator
-    from hopsim.mission.noise import NoiseStreams
+    from hopsim.mission.execute import build_mission_world, mission_bounce_model
     from hopsim.planning.base import plan_context
     from hopsim.planning.factory import make_planner
-    from hopsim.sim.aim import sensed_launch_attitude
-    from hopsim.sim.readouts import heading_rad
 
     flown = json.loads((run / "dispersion.json").read_text())
     cfg = load_scenario(str(run / "config.yaml"), SCORING_ONLY)
@@ -55,21 +52,13 @@ def replay(run: Path, variants: list[list[str]]) -> dict[str, Any]:
         planners.append(make_planner(c.planner, ctx))
     half_map = cfg.planner.map_margin * cfg.planner.d_max_m
     half_place = mw.terrain.size_m / 2 - half_map - 1.0
-    world, hops = mw.world, []
-    for h in flown["hops"]:  # the stream of _fly_planned_hop, up to the plan
+    hops = []
+    for h in flown["hops"]:  # run_dispersion's stream, up to the plan
         rng = np.random.default_rng(np.random.SeedSequence([cfg.seed, 4242, h["index"]]))
-        if not disp._place(world, rng, half_place):
+        if not disp._place(mw.world, rng, half_place):
             continue
-        streams = NoiseStreams(int(rng.integers(2**31)), cfg.noise)
-        start = world.cog_position()
-        estimate = start + streams.draw().position_error_m
-        estimator = start_estimator(world, cfg, streams.imu_rng(), heading_rad(world))
-        ground = estimate - np.array([0.0, 0.0, world.standing_cog_height])
-        cloud = disp.perfect_map(mw.terrain, start[:2], half_map, cfg.perception.normal_radius_m)
-        goal_dir = float(rng.uniform(-np.pi, np.pi))
-        goal = ground[:2] + 30.0 * np.array([np.cos(goal_dir), np.sin(goal_dir)])
-        attitude = sensed_launch_attitude(world, estimator)
-        risks = [p.plan(cloud, ground, goal, attitude).diagnostics.get("hop_risk") for p in planners]
+        s = disp.hop_start(cfg, mw, rng, half_map)
+        risks = [p.plan(s.cloud, s.ground, s.goal, s.attitude).diagnostics.get("hop_risk") for p in planners]
         hops.append({"index": h["index"], "outcome": h["outcome"], "risks": risks})
     return {"scenario": flown["summary"]["scenario"], "seed": flown["summary"]["seed"], "hops": hops,
             "flown_by": flown.get("code_version")}

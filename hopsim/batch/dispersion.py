@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -95,11 +96,25 @@ def _place(world: Any, rng: np.random.Generator, half_place: float) -> bool:
     return False
 
 
-def _fly_planned_hop(cfg: ScenarioConfig, mw: Any, planner: Any, rng: np.random.Generator,
-                     half_map: float) -> tuple[Any, Any, Any, np.ndarray, np.ndarray, np.ndarray] | None:
-    """Plan from a perfect map and fly it as a mission does: (plan, execution, attitude, true start, CoG
-    estimate, ground estimate), or None when the planner found no target."""
-    from hopsim.mission.execute import execute_plan, start_estimator
+@dataclass
+class HopStart:
+    """What a dispersion hop's plan is made from, drawn from its seeded stream after the placement."""
+
+    start_true: np.ndarray
+    estimate: np.ndarray  # CoG estimate, off the map by Δs
+    ground: np.ndarray  # the ground point under the estimate
+    noise: Any
+    streams: Any
+    estimator: Any
+    cloud: PointCloud
+    goal: np.ndarray
+    attitude: Any
+
+
+def hop_start(cfg: ScenarioConfig, mw: Any, rng: np.random.Generator, half_map: float) -> HopStart:
+    """The perfect map, the goal and the sensed attitude at the rover's placed rest (the stream continues
+    from the placement: noise seed, goal direction)."""
+    from hopsim.mission.execute import start_estimator
     from hopsim.mission.noise import NoiseStreams
     from hopsim.sim.aim import sensed_launch_attitude
     from hopsim.sim.readouts import heading_rad
@@ -115,12 +130,22 @@ def _fly_planned_hop(cfg: ScenarioConfig, mw: Any, planner: Any, rng: np.random.
     goal_dir = float(rng.uniform(-np.pi, np.pi))
     goal = ground[:2] + 30.0 * np.array([np.cos(goal_dir), np.sin(goal_dir)])
     attitude = sensed_launch_attitude(world, estimator)
-    plan = planner.plan(cloud, ground, goal, attitude)
+    return HopStart(start_true, estimate, ground, noise, streams, estimator, cloud, goal, attitude)
+
+
+def _fly_planned_hop(cfg: ScenarioConfig, mw: Any, planner: Any, rng: np.random.Generator,
+                     half_map: float) -> tuple[Any, Any, Any, np.ndarray, np.ndarray, np.ndarray] | None:
+    """Plan from a perfect map and fly it as a mission does: (plan, execution, attitude, true start, CoG
+    estimate, ground estimate), or None when the planner found no target."""
+    from hopsim.mission.execute import execute_plan
+
+    h = hop_start(cfg, mw, rng, half_map)
+    plan = planner.plan(h.cloud, h.ground, h.goal, h.attitude)
     if plan.status != OK or plan.target is None:
         return None
-    ex = execute_plan(world, None, plan, estimate, noise, streams, estimator, attitude, cfg, mw.max_speed_mps,
-                      mw.judge_slope)
-    return plan, ex, attitude, start_true, estimate, ground
+    ex = execute_plan(mw.world, None, plan, h.estimate, h.noise, h.streams, h.estimator, h.attitude, cfg,
+                      mw.max_speed_mps, mw.judge_slope)
+    return plan, ex, h.attitude, h.start_true, h.estimate, h.ground
 
 
 def _hop_entry(index: int, flown: tuple[Any, ...], mw: Any, cfg: ScenarioConfig) -> dict[str, Any]:

@@ -93,8 +93,9 @@ class RiskConfig(Section):
     enabled: bool = param(
         False, unit="bool",
         doc="keep only targets whose expected probability of failure (the predicted rest distribution over the "
-            "map's per-pixel risk: tipping by slope from the simulator-measured model, hopsim.physics.bounce, and "
-            "certain failure on unsafe or unseen ground) is under max_hop_risk, and prefer lower risk; off: the "
+            "map's per-pixel risk: tipping by slope and impact speed from the simulator-measured model, "
+            "hopsim.physics.bounce, unsafe ground, rocks; see the keys below) is under max_hop_risk, and prefer "
+            "lower risk; off: the "
             "binary safe mask alone (the paper's rule). Off by default: its missions are ahead of the binary "
             "rule's but not yet significantly (56/70 against 52/70, docs/results.md)")
     max_hop_risk: float = param(

@@ -13,7 +13,8 @@ ellipse never looked at. The risk map replaces "clear or not" by a probability:
   nominal slope) from the simulator-measured landing model
   (:meth:`hopsim.physics.bounce.BounceModel.tip_probability`, ~0.1 % at 8°, ~4 % at 16°, ~20 % at 20°)
   on ground the planner's own flat mask passes; ``hazard_pixel_risk`` (1) on ground it marks unsafe
-  (rock, slope over α, drop); on ground no flight has seen, inside the map or beyond its edge,
+  (slope over α, drop); 1 within the footprint of a rock (ground over ``rock_height_m`` above the
+  ground plane, whatever the flat mask says); on ground no flight has seen, inside the map or beyond its edge,
   ``unknown_ground``: the mean over the seen ground (default) or 1. A gap of a few pixels between the
   points of a sparse map takes the worst value around it.
 * P(rest at x | target): the touchdown Gaussian (Eqs. 2-3, 1 σ, at the candidate's own axes) widened
@@ -25,9 +26,11 @@ ellipse never looked at. The risk map replaces "clear or not" by a probability:
   simplification: the along-range axis is the longer one, so ground beside the target is weighted a
   little too much, ground beyond it too little.
 
-Cost: the field is averaged over ``block_px`` blocks, blurred once per width on a geometric ladder
-(``level_ratio``; separable, scipy's compiled correlation, the same bits on every machine) and sampled
-at each safe candidate's rest centre (only a safe pixel can be a target).
+Cost: the field is built at the landing model's speed knots that bracket the candidates' impact speeds
+(the tipping law depends on it), averaged over ``block_px`` blocks, blurred once per width on a
+geometric ladder (``level_ratio``; wide widths on coarser tiles; separable, scipy's compiled
+correlation, the same bits on every machine) and sampled at each safe candidate's rest centre (only a
+safe pixel can be a target).
 """
 
 from __future__ import annotations
