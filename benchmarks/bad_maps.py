@@ -17,6 +17,10 @@ evaluation-only fields the pipeline never reads):
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import glob
 import json

@@ -16,6 +16,10 @@ and the planning time per hop (medians, printed only: batches run beside other w
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import json
 import statistics

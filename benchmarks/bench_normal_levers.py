@@ -14,6 +14,10 @@ steep recall (fraction of the truly steep points read as steep). Medians over ho
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import glob
 import os

@@ -11,6 +11,10 @@ side by side in the same process.
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import dataclasses
 import os

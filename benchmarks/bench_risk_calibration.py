@@ -17,6 +17,10 @@ fresh process, as a mission's one planner plans.
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import datetime
 import json

@@ -11,6 +11,10 @@ With ``--missions scenario:seed ...`` it benchmarks the closed mission loop inst
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import json
 import os

@@ -11,6 +11,10 @@ only meaningful on an idle one); accuracy as medians of the same metrics as benc
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import json
 import os

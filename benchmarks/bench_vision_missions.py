@@ -12,6 +12,10 @@ flying the mission again with ICP off (the flights then differ, since the planne
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import json
 from pathlib import Path
 from typing import Any

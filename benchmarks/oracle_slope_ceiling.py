@@ -10,6 +10,10 @@ against the surface the camera sees, rocks included (``surface_normal``, the tru
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import os
 import tempfile

@@ -8,6 +8,10 @@ points, the flight trajectories) and rebuilds the scenario's terrain for the rel
 
 from __future__ import annotations
 
+import hopsim  # noqa: F401  # before numpy: it pins numpy's SIMD dispatch (hopsim/dispatch.py)
+
+# isort: split
+
 import argparse
 import json
 from pathlib import Path

@@ -1,10 +1,10 @@
 """The machine facts that can change a mission's bits, recorded with every result.
 
-hopsim's simulated mission is computed so that its bits do not depend on the BLAS kernel or on
-numpy's SIMD dispatch on x86-64 machines without AVX-512 (:mod:`hopsim.numerics`, issue 28). What can
-still move them: numpy's AVX-512 (SVML) float64 kernels for transcendental functions on a processor
-that has them (no machine here has, so that is untested), another glibc libm, other builds of numpy
-or MuJoCo, and, for vision missions, COLMAP's own statically linked OpenBLAS and thread count. Each
+hopsim's simulated mission is computed so that its bits do not depend on the BLAS kernel
+(:mod:`hopsim.numerics`, issue 28) or on numpy's SIMD dispatch (:mod:`hopsim.dispatch` pins it below
+AVX-512). What can still move them: numpy's own dispatch where a program imported numpy before hopsim
+(``numpy_dispatch_pinned`` false), another glibc libm, other builds of numpy or MuJoCo, and, for vision
+missions, COLMAP's own statically linked OpenBLAS and thread count. Each
 record carries these facts so that a comparison can say when it pairs results of differing machines.
 """
 
@@ -16,6 +16,8 @@ from functools import lru_cache
 from typing import Any
 
 import numpy as np
+
+from hopsim import dispatch
 
 # Environment variables that select kernels or thread counts of the libraries a mission uses.
 BIT_ENV = ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OPENBLAS_L2_SIZE", "OMP_NUM_THREADS", "MKL_NUM_THREADS",
@@ -58,6 +60,17 @@ def _blas() -> list[dict[str, Any]]:
     return sorted(out, key=lambda d: d["file"])
 
 
+def _user_env() -> dict[str, str]:
+    """The kernel-selecting variables as the user set them (hopsim's own pin of numpy's dispatch is
+    ``numpy_dispatch_pinned``; its effect is in ``numpy_simd``)."""
+    env = {k: os.environ[k] for k in BIT_ENV if k in os.environ}
+    if dispatch.PINNED:
+        env.pop(dispatch.ENV, None)
+        if dispatch.USER_VALUE is not None:
+            env[dispatch.ENV] = dispatch.USER_VALUE
+    return env
+
+
 @lru_cache(maxsize=1)
 def machine_facts() -> dict[str, Any]:
     """The facts of this process's machine and libraries (see the module doc); JSON types only."""
@@ -75,7 +88,8 @@ def machine_facts() -> dict[str, Any]:
         "python": platform.python_version(),
         "numpy": np.__version__,
         "mujoco": mujoco.__version__,
-        "env": {k: os.environ[k] for k in BIT_ENV if k in os.environ},
+        "numpy_dispatch_pinned": dispatch.PINNED,
+        "env": _user_env(),
     }
 
 
