@@ -34,19 +34,17 @@ rugged:
 - crater-field
 not_worse_alpha: 0.05
 reference:
-  date: '2026-12-21'
+  date: '2026-12-22'
   code_versions:
-  - 0b3d38c3bf2d79ff
+  - 4bfec4ff9b33315f
   run_dirs:
-  - runs/regression-reference/code-0b3d38c3bf2d79ff
+  - /tmp/ref/oracle/code-4bfec4ff9b33315f
   machine:
     cpu_model: AMD EPYC
     arch: x86_64
     n_cpus: 2
     numpy_simd:
     - X86_V3
-    - X86_V4
-    - AVX512_ICL
     blas:
     - library: openblas
       version: 0.3.15
@@ -55,18 +53,19 @@ reference:
       file: libopenblasp-r0-59ffcd50.3.15.so
     - library: openblas
       version: 0.3.30
-      core_type: SkylakeX
+      core_type: Haswell
       threads: 2
       file: libscipy_openblas-6cdc3b4a.so
     - library: openblas
       version: 0.3.31.188.0
-      core_type: SkylakeX
+      core_type: Haswell
       threads: 2
       file: libscipy_openblas64_-32a4b2a6.so
     libc: glibc 2.36
     python: 3.11.7
     numpy: 2.4.6
     mujoco: 4.0.1
+    numpy_dispatch_pinned: true
     env: {}
   outcomes:
     flat-rocky:
@@ -99,21 +98,21 @@ reference:
         2: tipped
         3: reached_goal
         4: collision
-        5: unsafe_landing
-        6: no_safe_target
+        5: tipped
+        6: reached_goal
         7: reached_goal
         8: reached_goal
-        9: tipped
+        9: reached_goal
       protrusion:
         0: reached_goal
-        1: reached_goal
+        1: tipped
         2: tipped
-        3: reached_goal
+        3: unsafe_landing
         4: reached_goal
-        5: unsafe_landing
-        6: unsafe_landing
-        7: no_safe_target
-        8: reached_goal
+        5: tipped
+        6: no_safe_target
+        7: unsafe_landing
+        8: no_safe_target
         9: reached_goal
     valley-plateau:
       normal:
@@ -136,11 +135,11 @@ reference:
         5: unsafe_landing
         6: reached_goal
         7: reached_goal
-        8: tipped
+        8: reached_goal
         9: reached_goal
     crater-field:
       normal:
-        0: unsafe_landing
+        0: reached_goal
         1: reached_goal
         2: reached_goal
         3: reached_goal
@@ -149,12 +148,12 @@ reference:
         6: reached_goal
         7: reached_goal
         8: reached_goal
-        9: no_safe_target
+        9: reached_goal
       protrusion:
         0: reached_goal
         1: max_hops
         2: reached_goal
-        3: tipped
+        3: reached_goal
         4: reached_goal
         5: reached_goal
         6: reached_goal
@@ -165,7 +164,7 @@ reference:
       normal:
         0: reached_goal
         1: reached_goal
-        2: max_hops
+        2: reached_goal
         3: reached_goal
         4: reached_goal
         5: reached_goal
@@ -174,59 +173,59 @@ reference:
         8: reached_goal
         9: reached_goal
       protrusion:
-        0: max_hops
+        0: no_safe_target
         1: max_hops
         2: max_hops
         3: max_hops
         4: no_safe_target
-        5: max_hops
+        5: no_safe_target
         6: max_hops
-        7: max_hops
+        7: unsafe_landing
         8: no_safe_target
-        9: max_hops
+        9: no_safe_target
     mars-hirise:
       normal:
         0: reached_goal
         1: reached_goal
         2: reached_goal
         3: tipped
-        4: tipped
+        4: collision
         5: reached_goal
         6: reached_goal
-        7: tipped
-        8: tipped
-        9: reached_goal
-      protrusion:
-        0: unsafe_landing
-        1: reached_goal
-        2: unsafe_landing
-        3: tipped
-        4: reached_goal
-        5: tipped
-        6: unsafe_landing
         7: tipped
         8: tipped
         9: tipped
+      protrusion:
+        0: tipped
+        1: tipped
+        2: unsafe_landing
+        3: reached_goal
+        4: unsafe_landing
+        5: tipped
+        6: tipped
+        7: unsafe_landing
+        8: collision
+        9: tipped
     apollo15:
       normal:
+        0: tipped
+        1: reached_goal
+        2: unsafe_landing
+        3: no_safe_target
+        4: out_of_bounds
+        5: reached_goal
+        6: collision
+        7: reached_goal
+        8: out_of_bounds
+        9: tipped
+      protrusion:
         0: reached_goal
         1: tipped
-        2: reached_goal
-        3: unsafe_landing
+        2: unsafe_landing
+        3: no_safe_target
         4: reached_goal
         5: reached_goal
-        6: unsafe_landing
-        7: reached_goal
-        8: reached_goal
-        9: reached_goal
-      protrusion:
-        0: no_safe_target
-        1: tipped
-        2: reached_goal
-        3: unsafe_landing
-        4: tipped
-        5: no_safe_target
         6: reached_goal
-        7: reached_goal
-        8: collision
+        7: collision
+        8: reached_goal
         9: reached_goal

@@ -31,19 +31,17 @@ unchecked:
     map (docs/results.md, "Vision on the climbing worlds"; issue 23)'
 not_worse_alpha: 0.05
 reference:
-  date: '2026-12-21'
+  date: '2026-12-22'
   code_versions:
-  - e6cee7d1a0ac3a2f
+  - 4bfec4ff9b33315f
   run_dirs:
-  - /tmp/runs/vision-reference-5/code-e6cee7d1a0ac3a2f
+  - /tmp/ref/vision/code-4bfec4ff9b33315f
   machine:
     cpu_model: AMD EPYC
     arch: x86_64
     n_cpus: 2
     numpy_simd:
     - X86_V3
-    - X86_V4
-    - AVX512_ICL
     blas:
     - library: openblas
       version: 0.3.15
@@ -52,25 +50,26 @@ reference:
       file: libopenblasp-r0-59ffcd50.3.15.so
     - library: openblas
       version: 0.3.30
-      core_type: SkylakeX
+      core_type: Haswell
       threads: 2
       file: libscipy_openblas-6cdc3b4a.so
     - library: openblas
       version: 0.3.31.188.0
-      core_type: SkylakeX
+      core_type: Haswell
       threads: 2
       file: libscipy_openblas64_-32a4b2a6.so
     libc: glibc 2.36
     python: 3.11.7
     numpy: 2.4.6
     mujoco: 4.0.1
+    numpy_dispatch_pinned: true
     env: {}
   outcomes:
     flat-rocky:
       normal:
         0: collision
         1: reached_goal
-        2: unsafe_landing
+        2: reached_goal
         3: reached_goal
         4: reached_goal
       protrusion:
@@ -83,12 +82,12 @@ reference:
       normal:
         0: reached_goal
         1: reached_goal
-        2: no_safe_target
-        3: reached_goal
+        2: reached_goal
+        3: max_hops
         4: reached_goal
       protrusion:
         0: reached_goal
         1: reached_goal
         2: reached_goal
-        3: no_safe_target
+        3: reached_goal
         4: reached_goal
