@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import tempfile
 from collections.abc import Iterator
@@ -26,3 +27,26 @@ def atomic_file(path: Path, mode: str = "wb") -> Iterator[IO]:
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
         raise
+
+
+def write_image(path: str | Path, image: object, params: tuple[int, ...] | list[int] = ()) -> None:
+    """``cv2.imwrite``, but a failed write raises: OpenCV's own returns False (a full disk would pass
+    unseen, and SfM would later find the frame missing). The same encoder, so the same bytes."""
+    import cv2
+
+    p = Path(path)
+    ok, buf = cv2.imencode(p.suffix or ".png", image, list(params))
+    if not ok:
+        raise ValueError(f"{p}: OpenCV could not encode the image as {p.suffix}")
+    p.write_bytes(buf.tobytes())
+
+
+def write_failed(path: Path, what: str) -> OSError:
+    """The error for a library's write that failed without saying why (it returned False): ENOSPC when
+    the file system has no free block left, so a full disk is recognised (:func:`hopsim.errors.disk_full`)."""
+    try:
+        full = os.statvfs(path.parent).f_bavail == 0
+    except OSError:
+        full = False
+    return OSError(errno.ENOSPC if full else errno.EIO, f"{what}{' (no space left on device)' if full else ''}",
+                   str(path))

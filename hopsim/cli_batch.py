@@ -14,12 +14,14 @@ from hopsim.batch.spec import DEFAULT_TIMEOUT_S
 from hopsim.errors import UserError, check_out_dir, check_out_file
 from hopsim.status import EXECUTORS, LOCAL_EXECUTOR, ORACLE, PERCEPTION_MODES
 
+DISK_FULL_EXIT = 74  # EX_IOERR (sysexits.h): the batch stopped because a write found the disk full
+
 
 def _batch(args: argparse.Namespace) -> int:
     import shlex
     import sys
 
-    from hopsim.batch.runner import BatchInterrupted, run_batch
+    from hopsim.batch.runner import BatchDiskFullError, BatchInterrupted, run_batch
 
     try:
         summary = run_batch(args.scenarios, args.planners, args.seeds, perception=args.perception,
@@ -30,6 +32,9 @@ def _batch(args: argparse.Namespace) -> int:
         resume = "hopsim " + shlex.join(sys.argv[1:]) if sys.argv[1:2] == ["batch"] else "the same hopsim batch command"
         print(f"hopsim batch: {stop.line()}; resume: {resume}", file=sys.stderr)
         return 143 if stop.signal_name == "SIGTERM" else 130
+    except BatchDiskFullError as full:
+        print(f"hopsim batch: {full.line()}", file=sys.stderr)
+        return DISK_FULL_EXIT
     print(summary.line())
     return 0
 

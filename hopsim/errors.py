@@ -6,12 +6,30 @@ any expensive work (a mission that runs for minutes and then cannot write its re
 
 from __future__ import annotations
 
+import errno
 import tempfile
 from pathlib import Path
 
 
 class UserError(Exception):
     """A mistake in the user's input (scenario, option, file). Shown as one line, no traceback."""
+
+
+DISK_FULL_ERRNOS = (errno.ENOSPC, errno.EDQUOT)  # no space left; disk quota exceeded
+
+
+def disk_full(exc: BaseException | None) -> BaseException | None:
+    """The error in ``exc``'s chain that says the disk (or the user's quota) is full, else None: an
+    ``OSError`` with ENOSPC/EDQUOT, or SQLite's "database or disk is full" (SQLITE_FULL)."""
+    seen: set[int] = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, OSError) and exc.errno in DISK_FULL_ERRNOS:
+            return exc
+        if type(exc).__name__ == "OperationalError" and "disk is full" in str(exc):  # sqlite3, not imported
+            return exc
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def _probe_dir(d: Path, what: str, shown: Path) -> None:

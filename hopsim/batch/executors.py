@@ -19,6 +19,7 @@ from typing import Any
 
 from hopsim.batch.worker import (
     CRASHED,
+    DISK_FULL,
     TIMEOUT,
     MissionFn,
     MissionOutcome,
@@ -146,6 +147,9 @@ def _poll(r: _Running) -> MissionOutcome | None:
             _kill(r.proc)
         if kind == OK:
             return MissionOutcome(r.task.key, payload, None, wall)
+        if kind == DISK_FULL:
+            return MissionOutcome(r.task.key, failure_record(r.task, CRASHED, payload, wall), payload, wall,
+                                  disk_full=payload)
         if kind == "error":
             return MissionOutcome(r.task.key, failure_record(r.task, CRASHED, payload, wall), payload, wall)
         msg = f"mission process died without a result ({_why(r.proc.exitcode)})"

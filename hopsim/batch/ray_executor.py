@@ -16,7 +16,16 @@ from pathlib import Path
 from typing import Any
 
 from hopsim.batch.executors import OnDone, worker_env
-from hopsim.batch.worker import CRASHED, TIMEOUT, MissionFn, MissionOutcome, MissionTask, execute_task, failure_record
+from hopsim.batch.worker import (
+    CRASHED,
+    DISK_FULL,
+    TIMEOUT,
+    MissionFn,
+    MissionOutcome,
+    MissionTask,
+    execute_task,
+    failure_record,
+)
 from hopsim.errors import UserError
 from hopsim.status import OK
 
@@ -93,4 +102,5 @@ def _collect(ray: Any, ref: Any, task: MissionTask, wall: float) -> MissionOutco
         return MissionOutcome(task.key, failure_record(task, CRASHED, msg, wall), msg, wall)
     if kind == OK:
         return MissionOutcome(task.key, payload, None, wall)
-    return MissionOutcome(task.key, failure_record(task, CRASHED, payload, wall), payload, wall)
+    return MissionOutcome(task.key, failure_record(task, CRASHED, payload, wall), payload, wall,
+                          disk_full=payload if kind == DISK_FULL else None)

@@ -20,7 +20,7 @@ from hopsim.batch.lock import exclusive_run_dir
 from hopsim.batch.spec import DEFAULT_TIMEOUT_S, BatchSpec, MissionKey, make_spec, mission_overrides
 from hopsim.batch.store import SUCCESS, Store
 from hopsim.batch.worker import MissionFn, MissionOutcome, MissionTask
-from hopsim.errors import check_out_dir
+from hopsim.errors import check_out_dir, disk_full
 from hopsim.status import LOCAL_EXECUTOR, ORACLE, RAY_EXECUTOR
 
 DEFAULT_PRELOAD = ("hopsim.mission.loop",)  # imported once in the forkserver, not once per mission
@@ -56,6 +56,29 @@ class BatchInterrupted(KeyboardInterrupt):
         return (f"stopped by {self.signal_name}: {s.n_run} missions finished in this call, {done} of {s.n_total} "
                 f"in the grid are in {s.run_dir}; the {s.n_total - done} others (those interrupted included) "
                 f"run on a plain re-run of the same command")
+
+
+class BatchDiskFullError(Exception):
+    """A write found the disk full (a mission's files or the store): the batch stopped there. What
+    finished is in the store and on disk, every record complete (records are written to a temporary file
+    and renamed; the store commits a mission in one transaction); the mission that could not write and
+    those interrupted are not stored, so a plain re-run after freeing space runs them."""
+
+    def __init__(self, summary: BatchSummary, what: str) -> None:
+        super().__init__(what)
+        self.summary, self.what = summary, what
+
+    def line(self) -> str:
+        s = self.summary
+        done = s.n_skipped + s.n_run
+        return (f"the disk is full ({self.what}): {s.n_run} missions finished in this call, {done} of "
+                f"{s.n_total} in the grid are in {s.run_dir}; free space, then re-run the same command for "
+                f"the {s.n_total - done} others")
+
+
+class _DiskFullError(Exception):
+    """Raised inside the run when a write found the disk full; :func:`execute_spec` turns it into
+    :class:`BatchDiskFullError` with the summary."""
 
 
 @contextmanager
@@ -137,7 +160,8 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
                  threads_per_worker: int = 1) -> BatchSummary:
     """Run (or resume) a validated batch, holding the run directory's lock (:mod:`hopsim.batch.lock`).
 
-    SIGINT or SIGTERM raises :class:`BatchInterrupted` with what this call finished."""
+    SIGINT or SIGTERM raises :class:`BatchInterrupted` with what this call finished, a full disk
+    :class:`BatchDiskFullError`."""
     if spec.executor == RAY_EXECUTOR:
         from hopsim.batch.ray_executor import require_ray
 
@@ -153,6 +177,13 @@ def execute_spec(spec: BatchSpec, *, mission_fn: MissionFn | None = None, progre
             _execute(spec, summary, mission_fn, progress, threads_per_worker)
     except KeyboardInterrupt as exc:
         raise BatchInterrupted(summary, "SIGTERM" if str(exc) == "SIGTERM" else "SIGINT") from None
+    except _DiskFullError as exc:
+        raise BatchDiskFullError(summary, str(exc)) from None
+    except Exception as exc:  # the store or batch.json could not be written
+        full = disk_full(exc)
+        if full is None:
+            raise
+        raise BatchDiskFullError(summary, f"{type(full).__name__}: {full}") from None
     return summary
 
 
@@ -176,7 +207,15 @@ def _execute(spec: BatchSpec, summary: BatchSummary, mission_fn: MissionFn | Non
         bar = _Progress(len(grid), len(in_grid_done), spec.planners, progress, prior)
 
         def on_done(outcome: MissionOutcome) -> None:
-            store.put(outcome, spec.perception, str(outcome.key.rel_dir()))
+            if outcome.disk_full is not None:
+                raise _DiskFullError(f"mission {outcome.key.rel_dir()}: {outcome.disk_full}")
+            try:
+                store.put(outcome, spec.perception, str(outcome.key.rel_dir()))
+            except Exception as exc:
+                full = disk_full(exc)
+                if full is None:
+                    raise
+                raise _DiskFullError(f"storing {outcome.key.rel_dir()} in {store.path}: {full}") from None
             summary.statuses[outcome.status] = summary.statuses.get(outcome.status, 0) + 1
             summary.n_run += 1
             bar.update(outcome)

@@ -22,12 +22,15 @@ from pathlib import Path
 from typing import Any
 
 from hopsim.batch.spec import MissionKey
+from hopsim.errors import disk_full
 from hopsim.records.schema import MissionRecord
 from hopsim.status import CRASHED, INFRA_STATUSES, OK, TIMEOUT
 
 MissionFn = Callable[..., dict[str, Any]]  # run_mission(cfg, out_dir, *, save_artifacts) -> record
+DISK_FULL = "disk_full"  # a worker's result kind: the mission could not write (the batch stops; not stored)
 
-__all__ = ["CRASHED", "INFRA_STATUSES", "TIMEOUT", "MissionOutcome", "MissionTask", "execute_task", "failure_record"]
+__all__ = ["CRASHED", "DISK_FULL", "INFRA_STATUSES", "TIMEOUT", "MissionOutcome", "MissionTask", "execute_task",
+           "failure_record"]
 
 
 def default_mission_fn() -> MissionFn:
@@ -57,6 +60,7 @@ class MissionOutcome:
     error: str | None = None  # traceback or reason, for crashed/timeout
     wall_time_s: float = 0.0  # measured by the executor, s
     extra: dict[str, Any] = field(default_factory=dict)
+    disk_full: str | None = None  # the mission could not write its results (what failed): not a result
 
     @property
     def status(self) -> str:
@@ -85,7 +89,8 @@ def prepare_dir(out_dir: str) -> Path:
 
 
 def execute_task(task: MissionTask, mission_fn: MissionFn | None) -> tuple[str, Any]:
-    """Run one mission here; ``("ok", record)`` or ``("error", traceback)``, never raises."""
+    """Run one mission here; ``("ok", record)``, ``("error", traceback)`` or, when a write found the disk
+    full, ``("disk_full", what failed)``; never raises."""
     try:
         fn = mission_fn or default_mission_fn()
         out = prepare_dir(task.out_dir)
@@ -93,7 +98,10 @@ def execute_task(task: MissionTask, mission_fn: MissionFn | None) -> tuple[str, 
         if not isinstance(record, dict) or "status" not in record:
             return "error", f"mission returned {type(record).__name__} without a status"
         return OK, record
-    except BaseException:
+    except BaseException as exc:
+        full = disk_full(exc)
+        if full is not None:  # not the mission's fault: the batch stops, a re-run runs it again
+            return DISK_FULL, f"{type(full).__name__}: {full}"
         return "error", traceback.format_exc()
 
 

@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from hopsim.config import ScenarioConfig, dump_scenario
+from hopsim.errors import disk_full
 from hopsim.mapping.config import FUSED
 from hopsim.mapping.fused import FusedMap, fuse_flight
 from hopsim.mission.artifacts import save_hop_artifacts, write_trajectory_plot
@@ -293,5 +294,7 @@ def run_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = Tr
     try:
         write_trajectory_plot(m.mw.terrain, data, out_dir / "trajectory.png")
     except Exception as exc:  # a figure must never turn a finished mission into a crash
+        if disk_full(exc):
+            raise  # a full disk is not a figure's failure: the batch stops and re-runs the mission
         (out_dir / "trajectory_error.txt").write_text(f"{type(exc).__name__}: {exc}\n")
     return data

@@ -8,6 +8,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from hopsim.errors import disk_full
 from hopsim.mission.noise import HopNoise
 from hopsim.numerics import norm
 from hopsim.perception.oracle import perceive_oracle
@@ -94,6 +95,8 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
             true_landing=hop.touchdown_true, true_launch=hop.start_true,
         ))
     except Exception as exc:  # evaluation must never cost the mission its results
+        if disk_full(exc):
+            raise  # nor hide a full disk: the batch stops and re-runs the mission
         metrics["metrics_error"] = f"{type(exc).__name__}: {exc}"
     metrics["status"] = res.status
     if res.status != OK or res.landing_estimate is None:

@@ -7,6 +7,7 @@ from pathlib import Path
 
 import numpy as np
 
+from hopsim.atomic import write_failed
 from hopsim.errors import UserError
 
 
@@ -37,7 +38,8 @@ class PointCloud:
         pcd.normals = o3d.utility.Vector3dVector(self.normals)
         pcd.colors = o3d.utility.Vector3dVector(np.clip(self.colors, 0, 1))
         path.parent.mkdir(parents=True, exist_ok=True)
-        o3d.io.write_point_cloud(str(path), pcd, write_ascii=False)
+        if not o3d.io.write_point_cloud(str(path), pcd, write_ascii=False):  # open3d returns False, no errno
+            raise write_failed(path, "open3d could not write the point cloud")
 
     @staticmethod
     def load_ply(path: Path) -> PointCloud:

@@ -20,6 +20,7 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hopsim.atomic import write_image
 from hopsim.numerics import matmul, norm, rigid_inverse
 from hopsim.perception.checks import failed_checks_reason, reconstruction_checks
 from hopsim.perception.cloud import PointCloud
@@ -40,7 +41,7 @@ def _write_images(frames: FrameSet, image_dir: Path) -> list[str]:
     for fr in frames.frames:
         path = image_dir / fr.name
         if not path.exists():
-            cv2.imwrite(str(path), cv2.cvtColor(fr.image, cv2.COLOR_RGB2BGR))
+            write_image(path, cv2.cvtColor(fr.image, cv2.COLOR_RGB2BGR))
     return [fr.name for fr in frames.frames]
 
 

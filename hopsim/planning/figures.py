@@ -11,6 +11,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from hopsim.atomic import write_image
 from hopsim.perception.cloud import PointCloud
 from hopsim.planning.base import PlanContext, PlanResult
 from hopsim.planning.config import PlannerConfig
@@ -155,7 +156,7 @@ def write_plan_figures(result: PlanResult, out_dir: Path) -> list[Path]:
     for name, img in imgs.items():
         _label(img, {**FIGURES, **RISK_FIGURES}[name])
         p = out_dir / name
-        cv2.imwrite(str(p), img, _PNG)
+        write_image(p, img, _PNG)
         paths.append(p)
     return paths
 
@@ -206,5 +207,5 @@ def write_comparison_figure(cloud: PointCloud, position: np.ndarray, goal: np.nd
         panels = [cv2.resize(p, (h, h), interpolation=cv2.INTER_AREA) if p.shape[0] != h else p for p in panels]
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        cv2.imwrite(str(path), cv2.hconcat(panels), _PNG)
+        write_image(path, cv2.hconcat(panels), _PNG)
     return results

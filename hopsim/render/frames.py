@@ -12,6 +12,8 @@ from pathlib import Path
 
 import numpy as np
 
+from hopsim.atomic import write_image
+
 
 @dataclass(frozen=True)
 class PinholeIntrinsics:
@@ -96,7 +98,7 @@ class FrameSet:
 
         directory.mkdir(parents=True, exist_ok=True)
         for fr in self.frames:
-            cv2.imwrite(str(directory / fr.name), cv2.cvtColor(fr.image, cv2.COLOR_RGB2BGR))
+            write_image(directory / fr.name, cv2.cvtColor(fr.image, cv2.COLOR_RGB2BGR))
             if save_depth and fr.depth is not None:
                 np.save(directory / fr.name.replace(".png", "_depth.npy"), fr.depth)
         meta = {

@@ -11,6 +11,7 @@ the planner, so paired comparisons have something to find.
 
 from __future__ import annotations
 
+import errno
 import hashlib
 import math
 import os
@@ -133,6 +134,23 @@ def fake_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = T
         (out_dir / "hop_00").mkdir(exist_ok=True)
     save_record(MissionRecord.model_validate(rec), out_dir / RECORD_NAME)
     return rec
+
+
+def disk_full_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
+                      full_from_seed: int = 0) -> dict[str, Any]:
+    """:func:`fake_mission`, but from seed ``full_from_seed`` on its record write finds the disk full."""
+    if cfg.seed >= full_from_seed:
+        (Path(out_dir) / "config.yaml").write_text(dump_scenario(cfg))
+        raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(Path(out_dir) / RECORD_NAME))
+    return fake_mission(cfg, out_dir, save_artifacts=save_artifacts)
+
+
+def padded_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True,
+                   pad_bytes: int = 16384) -> dict[str, Any]:
+    """:func:`fake_mission` that first writes ``pad_bytes`` of frames, to fill a small file system."""
+    Path(out_dir).mkdir(parents=True, exist_ok=True)
+    (Path(out_dir) / "frames.bin").write_bytes(bytes(pad_bytes))
+    return fake_mission(cfg, out_dir, save_artifacts=save_artifacts)
 
 
 def crashing_mission(cfg: ScenarioConfig, out_dir: Path, *, save_artifacts: bool = True) -> dict[str, Any]:
