@@ -16,7 +16,7 @@ from hopsim.records.schema import SCHEMA_VERSION, FlownHopRecord, UnflownHopReco
 
 def strip_timings(record: dict) -> dict:
     """The record without wall-clock fields (and its machine facts), for determinism comparisons."""
-    out = {k: v for k, v in record.items() if k not in ("wall_time_s", "machine")}
+    out = {k: v for k, v in record.items() if k not in ("wall_time_s", "timing_s", "machine")}
     out["hops"] = [{k: v for k, v in h.items() if k != "timing_s"} for h in record.get("hops", [])]
     return out
 
@@ -78,6 +78,8 @@ def test_record_round_trips_through_the_schema(two_runs: tuple[dict, dict, Path]
     assert load_record(again) == rec and json.loads(again.read_text()) == on_disk
     hop = rec.hops[0]
     assert hop.noise is not None and hop.ellipse is not None and hop.trajectory and len(hop.trajectory[0]) == 8
+    stages = {"terrain", "world", "calibration", "bounce_model", "judge", "rover_and_camera"}
+    assert set(rec.timing_s) == stages and all(t is not None and t >= 0 for t in rec.timing_s.values())
     for h, typed in zip(on_disk["hops"], rec.hops, strict=True):  # every key of its kind, always
         assert isinstance(typed, FlownHopRecord | UnflownHopRecord) and set(h) == set(type(typed).model_fields)
 

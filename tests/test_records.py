@@ -43,6 +43,7 @@ def test_pre_schema_record_is_migrated_with_its_keys_and_values() -> None:
     assert rec.hops[0].noise is not None and rec.hops[1].outcome == NO_SAFE_TARGET
     out = rec.to_json()
     assert out.pop("schema_version") == SCHEMA_VERSION
+    assert out.pop("timing_s") == {}  # set-up stage times: unknown before schema 6
     hops, raw_hops = out.pop("hops"), raw.pop("hops")
     assert out == raw  # every mission key and value as written
     for hop, raw_hop, kind in zip(hops, raw_hops, (FlownHopRecord, UnflownHopRecord), strict=True):
@@ -58,6 +59,13 @@ def test_schema_3_loses_only_the_repeated_planner_identity() -> None:
     v3 = {**rec, "schema_version": 3, "hops": [{**h, "plan": {**h["plan"], "criterion": "normal", "planner": "normal"}}
                                               for h in rec["hops"]]}
     assert parse_record(v3, "v3").to_json() == rec
+
+
+def test_schema_5_reads_with_no_set_up_times() -> None:
+    """Schema 6's one change: the mission's set-up stage times (``timing_s``), unknown for schema 5."""
+    rec = fakes.fake_record(load_scenario("valley-plateau", ["seed=2"]))
+    v5 = {k: v for k, v in rec.items() if k != "timing_s"} | {"schema_version": 5}
+    assert parse_record(v5, "v5").to_json() == {**rec, "timing_s": {}}
 
 
 def test_a_hop_record_lacking_a_key_of_its_kind_fails_where_it_is_written() -> None:

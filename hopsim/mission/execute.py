@@ -3,8 +3,10 @@ with the camera, land; retry a launch the IMU saw fail, within ``physics.max_lau
 
 from __future__ import annotations
 
+import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -34,6 +36,7 @@ class MissionWorld:
     max_speed_mps: float  # the spring's top speed (launch calibration)
     ctx: PlanContext
     judge_slope: Callable[[np.ndarray], float]  # evaluation: bare-ground slope at rest (ground truth)
+    timing_s: dict[str, float] = field(default_factory=dict)  # wall time of each set-up stage, s
 
 
 def mission_bounce_model(cfg: ScenarioConfig) -> BounceModel | None:
@@ -54,12 +57,27 @@ def build_mission_world(cfg: ScenarioConfig, *, with_texture: bool = True) -> Mi
     from hopsim.sim.world import build_world
     from hopsim.terrain.generators import generate_terrain
 
-    terrain = generate_terrain(cfg.terrain, cfg.seed, with_texture=with_texture)
-    world = build_world(terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
-    max_speed = world_calibration(world).max_speed
-    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed,
-                       bounce=mission_bounce_model(cfg))
-    return MissionWorld(terrain, world, max_speed, ctx, ground_slope_judge(terrain, world.footprint_radius_m))
+    clock = _StageClock()
+    terrain = clock("terrain", generate_terrain, cfg.terrain, cfg.seed, with_texture=with_texture)
+    world = clock("world", build_world, terrain, cfg.rover, cfg.camera, cfg.physics, cfg.gravity_mps2)
+    max_speed = clock("calibration", world_calibration, world).max_speed
+    bounce = clock("bounce_model", mission_bounce_model, cfg)
+    ctx = plan_context(cfg, footprint_radius_m=world.footprint_radius_m, max_speed_mps=max_speed, bounce=bounce)
+    judge = clock("judge", ground_slope_judge, terrain, world.footprint_radius_m)
+    return MissionWorld(terrain, world, max_speed, ctx, judge, clock.times)
+
+
+class _StageClock:
+    """Calls a stage and keeps its wall time under a name (cache hits included: a warm stage is fast)."""
+
+    def __init__(self) -> None:
+        self.times: dict[str, float] = {}
+
+    def __call__(self, name: str, fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        t0 = time.perf_counter()
+        out = fn(*args, **kwargs)
+        self.times[name] = time.perf_counter() - t0
+        return out
 
 
 def start_estimator(world: World, cfg: ScenarioConfig, rng: np.random.Generator,

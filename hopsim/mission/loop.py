@@ -127,9 +127,11 @@ def _start(cfg: ScenarioConfig, out_dir: Path, save_artifacts: bool, score_plans
     # reads depth, the planner never reads colour).
     colour = save_artifacts or cfg.perception.mode != ORACLE
     mw = build_mission_world(cfg, with_texture=colour)
+    t0 = time.perf_counter()
     place_rover(mw.world, cfg.start.x_m, cfg.start.y_m, np.deg2rad(cfg.start.heading_deg))
     # Depth in vision mode too: the oracle's coverage of the same frames (evaluation).
     camera = BodyCamera(mw.world.model, cfg.camera, with_depth=True, with_rgb=colour)
+    mw.timing_s["rover_and_camera"] = time.perf_counter() - t0
     streams = NoiseStreams(cfg.seed, cfg.noise)
     estimator = start_estimator(mw.world, cfg, streams.imu_rng(), np.deg2rad(cfg.start.heading_deg))
     planners = GoalAwarePlanners(cfg, mw.ctx)
@@ -183,12 +185,13 @@ def _execute_hop(m: _Mission, state: MissionState, index: int, mp: MissionPlan, 
     """Fly the plan, perceive the flight (unless the hop ended the mission), record the hop, judge it."""
     cfg, plan = m.cfg, mp.plan
     noise = m.streams.draw()
-    t0 = time.perf_counter()
+    t0, render0 = time.perf_counter(), m.camera.render_time_s
     ex = execute_plan(m.mw.world, m.camera, plan, state.estimate, noise, m.streams, m.estimator, attitude, cfg,
                       m.mw.max_speed_mps, m.mw.judge_slope)
     start_est = state.estimate
     state.estimate = ex.position_est_at_launch  # dead-reckoned through the turns
     timing["fly"] = time.perf_counter() - t0
+    timing["fly.render"] = m.camera.render_time_s - render0  # the frames' share of "fly"
     fatal = status_for_hop_outcome(ex.hop.outcome)
     perceived = None
     if fatal is None:
@@ -261,7 +264,7 @@ def _mission_record(m: _Mission, state: MissionState, start_true: np.ndarray, wa
         seed=cfg.seed, terrain_key=m.mw.terrain.cache_key, goal=goal, goal_radius_m=cfg.goal.radius_m,
         start=start_true, final_position=final, final_distance_to_goal=norm(final[:2] - goal),
         progress_m=norm(start_true[:2] - goal) - norm(final[:2] - goal),
-        n_hops=len(state.hops), wall_time_s=wall_time_s, hops=state.hops,
+        n_hops=len(state.hops), wall_time_s=wall_time_s, hops=state.hops, timing_s=m.mw.timing_s,
     )
 
 

@@ -23,7 +23,9 @@ from hopsim.errors import UserError
 from hopsim.machine import machine_facts
 from hopsim.status import NO_SAFE_TARGET, HopOutcome, PerceptionMode, RecordStatus, UnflownHopOutcome
 
-# 5: this schema: a flown hop's ``recovery`` (why it is a recovery hop, hopsim/mission/planners.py; None
+# 6: this schema: the mission's set-up stage times (``timing_s``: terrain, world, calibration, bounce model,
+# judge, rover and camera; hops keep their own). 5: the same without them, migrated (empty). 5 added a
+# flown hop's ``recovery`` (why it is a recovery hop, hopsim/mission/planners.py; None
 # for an ordinary hop). 4: the same without it, migrated (None); 4 made a hop record one of two typed
 # kinds (FlownHopRecord, UnflownHopRecord, every key required) and dropped the planner's identity from a
 # hop's ``plan`` numbers (``criterion``, ``planner``: ``planner_used`` is the one value). 3: with those
@@ -32,7 +34,7 @@ from hopsim.status import NO_SAFE_TARGET, HopOutcome, PerceptionMode, RecordStat
 # runs/ record written before 2), migrated. The policy for every change: bump SCHEMA_VERSION, add the
 # migration of the previous version to SCHEMA_MIGRATIONS (or leave it out, so that an old record is
 # refused in one line naming its version).
-SCHEMA_VERSION = 5
+SCHEMA_VERSION = 6
 RECORD_NAME = "record.json"
 
 Vec = list[float | None]  # a position (3,) or a goal (2,); None where a number was not finite
@@ -185,6 +187,7 @@ class MissionRecord(_Record):
     n_hops: int | None = None
     wall_time_s: float | None = None
     hops: list[HopRecord] = []
+    timing_s: dict[str, float | None] = {}  # wall time of the mission's set-up stages, s (hops keep their own)
     error: str | None = None  # a batch mission that produced no record: the traceback or the reason
     machine: dict[str, Any] | None = None  # hopsim.machine.machine_facts() of the process that wrote it
 
@@ -219,9 +222,14 @@ def _hop_to_v5(hop: dict[str, Any]) -> dict[str, Any]:
     return hop
 
 
+def _from_v5(rec: dict[str, Any]) -> dict[str, Any]:
+    """Schema 5: no set-up stage times (unknown: empty)."""
+    return {"timing_s": {}, **rec, "schema_version": SCHEMA_VERSION}
+
+
 def _from_v4(rec: dict[str, Any]) -> dict[str, Any]:
     """Schema 4: a flown hop without ``recovery`` (there were no recovery hops)."""
-    return {**rec, "schema_version": SCHEMA_VERSION, "hops": [_hop_to_v5(h) for h in rec.get("hops", [])]}
+    return _from_v5({**rec, "hops": [_hop_to_v5(h) for h in rec.get("hops", [])]})
 
 
 def _from_v3(rec: dict[str, Any]) -> dict[str, Any]:
@@ -241,7 +249,8 @@ def _from_v1(rec: dict[str, Any]) -> dict[str, Any]:
 
 # found version -> migration: pre-schema records by ``record_version``, later ones by ``schema_version``
 MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {1: _from_v1}
-SCHEMA_MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {2: _from_v2, 3: _from_v3, 4: _from_v4}
+SCHEMA_MIGRATIONS: dict[int, Callable[[dict[str, Any]], dict[str, Any]]] = {
+    2: _from_v2, 3: _from_v3, 4: _from_v4, 5: _from_v5}
 
 
 def _refused(source: str | Path, key: str, found: Any) -> UserError:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 
 import mujoco
@@ -50,6 +51,7 @@ class BodyCamera:
             self.depth_renderer = (self.renderer if same_size and self.renderer is not None
                                    else mujoco.Renderer(self.model, depth_height, self.cfg.depth_width))
         self._scratch: mujoco.MjData | None = None  # made on first use by blur / rolling shutter
+        self.render_time_s = 0.0  # wall time spent in capture() so far (the mission splits "fly" with it), s
 
     def _render_ahead(self, data: mujoco.MjData, dt: float) -> np.ndarray:
         """RGB as seen ``dt`` seconds after ``data`` (a scratch copy is stepped; ``data`` is untouched)."""
@@ -84,6 +86,12 @@ class BodyCamera:
 
         With motion blur or rolling shutter on, the stamp is the start of the exposure of the first row.
         """
+        t0 = time.perf_counter()
+        frame = self._capture(data, index, time_s, rng)
+        self.render_time_s += time.perf_counter() - t0
+        return frame
+
+    def _capture(self, data: mujoco.MjData, index: int, time_s: float, rng: np.random.Generator | None) -> Frame:
         if not self.with_rgb:
             image = np.zeros((self.cfg.height, self.cfg.width, 3), np.uint8)
         elif self.cfg.motion_blur > 0 or self.cfg.rolling_shutter_s > 0:

@@ -89,6 +89,7 @@ def fake_record(cfg: ScenarioConfig) -> dict[str, Any]:
         status=status, scenario=cfg.name, planner=cfg.planner.name, perception=cfg.perception.mode,
         seed=cfg.seed, terrain_key=terrain_key, goal=goal, goal_radius_m=cfg.goal.radius_m, start=start,
         final_position=pos, final_distance_to_goal=final, progress_m=total - final, n_hops=n_hops, wall_time_s=0.0,
+        timing_s={"terrain": 0.001, "world": 0.002},
         hops=hops,
     ).to_json()
 
