@@ -34,6 +34,9 @@ from hopsim.version import code_version
 ROOT = Path(__file__).resolve().parents[1]
 HOP_STAGES = ("plan", "score", "fly.render", "fly.physics", "perceive", "save")  # fly.physics: fly less render
 SETUP_STAGES = ("terrain", "world", "calibration", "bounce_model", "judge", "rover_and_camera")
+COLUMNS = ["perception", "missions / hops", "hops/min", *(f"{k} s/hop" for k in HOP_STAGES),
+           "terrain / world / other s/mission", "physics floor s/hop", "wall / floor"]
+TARGETS = {"oracle": 60.0, "vision": 6.0}  # hops per minute of mission wall time, one worker (issue 25)
 WARM_SEED = 987_654  # the throwaway mission's seed (its terrain and world are deleted afterwards)
 
 
@@ -105,6 +108,21 @@ def summarise(records: list[dict[str, Any]], steps_per_s: float, timestep_s: flo
     }
 
 
+def _summary(results: dict[str, Any]) -> str:
+    parts = []
+    for p, s in results.items():
+        target = TARGETS.get(p)
+        met = target is not None and s["hops_per_min"] >= target
+        verdict = "" if target is None else f" (target >= {target:g}: {'met' if met else 'not met'})"
+        stages = {**s["per_hop_s"], **{f"{k} (per hop)": v / s["hops"] * s["missions"]
+                                       for k, v in s["per_mission_s"].items()}}
+        top = sorted(stages.items(), key=lambda kv: -kv[1])[:3]
+        parts.append(f"{p}: {s['hops_per_min']:.1f} hops/min{verdict} over {s['hops']} hops of {s['missions']} "
+                     f"missions, {s['wall_over_floor']:.0f}x the physics floor; the largest shares per hop: "
+                     + ", ".join(f"{k} {v:.2f} s" for k, v in top))
+    return "; ".join(parts) + "."
+
+
 def _row(perception: str, s: dict[str, Any]) -> list[str]:
     ph, pm = s["per_hop_s"], s["per_mission_s"]
     hop_cells = [f"{ph[k]:.2f}" for k in HOP_STAGES]
@@ -121,7 +139,14 @@ def main() -> int:
     ap.add_argument("--perception", nargs="+", default=["oracle", "vision"])
     ap.add_argument("--max-hops", type=int, default=None, help="max_hops for every mission (default: the scenario's)")
     ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--rerender", type=Path, default=None, metavar="JSON",
+                    help="rewrite that result file's summary and table from its own raw figures (no missions)")
     args = ap.parse_args()
+    if args.rerender:
+        data = json.loads(args.rerender.read_text())
+        data.update(summary=_summary(data["raw"]), columns=COLUMNS, rows=[_row(p, s) for p, s in data["raw"].items()])
+        args.rerender.write_text(json.dumps(data, indent=1) + "\n")
+        return 0
     steps_per_s, timestep_s = _step_rate(args.scenarios[0])
     results: dict[str, Any] = {}
     for perception in args.perception:
@@ -133,8 +158,7 @@ def main() -> int:
             _batch(grid, cache, work / "run")
             results[perception] = summarise(_records(work / "run"), steps_per_s, timestep_s)
         print(perception, json.dumps(results[perception], indent=1), flush=True)
-    columns = ["perception", "missions / hops", "hops/min", *(f"{k} s/hop" for k in HOP_STAGES),
-               "terrain / world / other s/mission", "physics floor s/hop", "wall / floor"]
+    columns = COLUMNS
     rows = [_row(p, s) for p, s in results.items()]
     print("| " + " | ".join(columns) + " |")
     for row in rows:
@@ -142,10 +166,8 @@ def main() -> int:
     if args.json:
         machine = machine_facts()
         out = {
-            "order": 5, "title": "Throughput on fresh terrain seeds (one worker, no artefacts)",
-            "summary": "; ".join(f"{p}: {s['hops_per_min']:.1f} hops/min over {s['hops']} hops of "
-                                 f"{s['missions']} missions, {s['wall_over_floor']:.0f}× the physics floor"
-                                 for p, s in results.items()),
+            "order": 4, "title": "Throughput on fresh terrain seeds (one worker, no artefacts)",
+            "summary": _summary(results),
             "command": "python " + " ".join(sys.argv),
             "seeds": f"{', '.join(args.scenarios)} seeds {args.seeds} ({args.planner})",
             "code_version": code_version(), "date": dt.date.today().isoformat(),

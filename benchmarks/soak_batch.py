@@ -24,6 +24,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from hopsim.version import code_version
 
@@ -83,6 +84,33 @@ def _check(out: Path, n_expected: int) -> dict[str, object]:
             "unreadable_or_disagreeing": bad[:20], "n_bad": len(bad), "statuses": statuses}
 
 
+def page_entry(r: dict[str, Any]) -> dict[str, Any]:
+    """The soak's result as a results-page file (scripts/results_page.py)."""
+    ok = r["missions_in_store"] == r["distinct"] == r["expected"] and not r["n_bad"]
+    statuses = ", ".join(f"{k} {v}" for k, v in sorted(r["statuses"].items()))
+    return {
+        "order": 6, "title": "Soak: a batch killed at random and resumed to completion",
+        "summary": (f"{r['expected']} one-hop missions, {r['kills']['batch']} SIGKILLs of the batch and "
+                    f"{r['kills']['mission']} of its mission processes over {r['passes']} passes: "
+                    + ("every mission in the store exactly once with a readable record that agrees with it"
+                       if ok else f"FAILED: {r['missions_in_store']} rows, {r['distinct']} distinct, "
+                       f"{r['n_bad']} bad records") + "."),
+        "command": "python " + r["command"], "seeds": r["grid"].split("--seeds ")[1].split()[0],
+        "code_version": r["code_version"], "date": r["date"], "machine": r.get("machine", "AMD EPYC, 2 cores"),
+        "provenance": "measured with the command above (the batch's own processes; kill times seeded)",
+        "columns": ["figure", "value"],
+        "rows": [["missions in the grid", str(r["expected"])], ["rows in the store", str(r["missions_in_store"])],
+                 ["distinct missions", str(r["distinct"])], ["unreadable or disagreeing records", str(r["n_bad"])],
+                 ["batch processes killed", str(r["kills"]["batch"])],
+                 ["mission processes killed (recorded crashed, re-run by --retry-failed)", str(r["kills"]["mission"])],
+                 ["passes (batch starts)", str(r["passes"])], ["wall time, s", f"{r['wall_s']:.0f}"],
+                 ["statuses at the end", statuses]],
+        "readme_rows": [],
+        "notes": [f"Grid: {r['grid']}"],
+        "raw": r,
+    }
+
+
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", type=Path, default=Path("/tmp/runs/soak"))
@@ -90,8 +118,14 @@ def main() -> int:
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--kill-every", type=float, nargs=2, default=(3.0, 25.0), metavar=("MIN_S", "MAX_S"))
     ap.add_argument("--seed", type=int, default=0, help="seed of the kill schedule")
-    ap.add_argument("--json", type=Path, default=None)
+    ap.add_argument("--json", type=Path, default=None, help="the result file for the results page")
+    ap.add_argument("--from-raw", type=Path, default=None, metavar="RAW",
+                    help="write --json from a soak's printed result (no missions)")
     args = ap.parse_args()
+    if args.from_raw:
+        result = json.loads(args.from_raw.read_text())
+        args.json.write_text(json.dumps(page_entry(result), indent=1, ensure_ascii=False) + "\n")
+        return 0
     args.out.parent.mkdir(parents=True, exist_ok=True)
     lo, hi = (int(x) for x in args.seeds.split("-"))
     n_expected = len(SCENARIOS) * len(PLANNERS) * (hi - lo + 1)
@@ -126,7 +160,7 @@ def main() -> int:
               "final_pass": final.stdout.strip().splitlines()[-1], **_check(args.out, n_expected)}
     print(json.dumps(result, indent=1))
     if args.json:
-        args.json.write_text(json.dumps(result, indent=1) + "\n")
+        args.json.write_text(json.dumps(page_entry(result), indent=1, ensure_ascii=False) + "\n")
     ok = (result["missions_in_store"] == result["distinct"] == n_expected and not result["n_bad"]
           and "crashed" not in result["statuses"])
     return 0 if ok else 1
