@@ -261,6 +261,43 @@ class Kernel:
         return self.dy.nbytes + self.dx.nbytes + self.r2.nbytes + self.mask.nbytes
 
 
+@dataclass(frozen=True)
+class _Grid:
+    """The offsets of a (2w+1)² kernel window and what every kernel of that size shares."""
+
+    dy: np.ndarray  # (2w+1, 2w+1) int, row offsets
+    dx: np.ndarray  # (2w+1, 2w+1) int, column offsets
+    r2: np.ndarray  # (2w+1, 2w+1) int, dy² + dx²
+    atan: np.ndarray  # (2w+1, 2w+1) float64, arctan2(dy, dx)
+    order: np.ndarray  # ((2w+1)²,) the stable argsort of r2 (raveled)
+
+
+@lru_cache(maxsize=64)  # ~20 window sizes per mission
+def _grid(w: int) -> _Grid:
+    dy, dx = np.mgrid[-w:w + 1, -w:w + 1]
+    r2 = dy * dy + dx * dx
+    out = _Grid(dy, dx, r2, np.arctan2(dy, dx), np.argsort(r2.ravel(), kind="stable"))
+    for arr in (out.dy, out.dx, out.r2, out.atan, out.order):
+        arr.setflags(write=False)
+    return out
+
+
+@lru_cache(maxsize=256)  # a few hundred per mission, each (2w+1)² × 16 bytes (w: 20-40 px typically)
+def _angular_terms(w: int, o_q: int, n_orient: int, wide: bool) -> tuple[np.ndarray, np.ndarray]:
+    """cos² and sin² of each offset's clamped angle to the bin's axis (``wide``: a >= b). Every kernel of
+    one window size and orientation bin shares them; only the semi-axes that divide them differ."""
+    g = _grid(w)
+    phi = o_q * np.pi / n_orient
+    delta = np.pi / (2 * n_orient)
+    t = np.mod(g.atan - phi, np.pi)
+    ang = np.minimum(t, np.pi - t)  # in [0, π/2]
+    ang = np.clip(ang - delta, 0.0, None) if wide else np.clip(ang + delta, None, np.pi / 2)
+    cos2, sin2 = np.cos(ang) ** 2, np.sin(ang) ** 2
+    cos2.setflags(write=False)
+    sin2.setflags(write=False)
+    return cos2, sin2
+
+
 @lru_cache(maxsize=256)
 def kernel(a_q: int, b_q: int, o_q: int, axis_step_px: float, n_orient: int) -> Kernel:
     """The union over the orientation bin of the ellipse with semi-axes (a, b) px.
@@ -268,25 +305,25 @@ def kernel(a_q: int, b_q: int, o_q: int, axis_step_px: float, n_orient: int) -> 
     For an offset at angle Δ from the ellipse axis, ρ² (cos²Δ/a² + sin²Δ/b²) is monotone in sin²Δ,
     so over orientations within ±δ of the bin centre its minimum is at Δ - δ (a >= b) or Δ + δ
     (a < b), clamped to [0, π/2]: the offset is covered iff that minimum is <= 1.
+
+    The window's offsets, their angles and the angular terms are shared by every kernel of the same
+    window size and bin (:func:`_grid`, :func:`_angular_terms`); the same arithmetic on the same values,
+    so the same bits as computing them per kernel. The offsets come sorted by r2 from the window's one
+    stable argsort, restricted to the covered ones (a stable sort of a subsequence is the subsequence
+    of the stable sort).
     """
     a, b = a_q * axis_step_px, b_q * axis_step_px
     w = int(np.ceil(max(a, b))) + 1
-    dy, dx = np.mgrid[-w:w + 1, -w:w + 1]
-    phi = o_q * np.pi / n_orient
-    delta = np.pi / (2 * n_orient)
-    t = np.mod(np.arctan2(dy, dx) - phi, np.pi)
-    ang = np.minimum(t, np.pi - t)  # in [0, π/2]
-    ang = np.clip(ang - delta, 0.0, None) if a >= b else np.clip(ang + delta, None, np.pi / 2)
-    r2 = dy * dy + dx * dx
-    mask = r2 * (np.cos(ang) ** 2 / a**2 + np.sin(ang) ** 2 / b**2) <= 1.0
+    g = _grid(w)
+    cos2, sin2 = _angular_terms(w, o_q, n_orient, a >= b)
+    mask = g.r2 * (cos2 / a**2 + sin2 / b**2) <= 1.0
     mask[w, w] = True
-    for arr in (dy, dx, r2, mask):
-        arr.setflags(write=False)
-    order = np.argsort(r2[mask], kind="stable")
+    mask.setflags(write=False)
+    flat = g.order[mask.ravel()[g.order]]  # covered offsets, ascending r2, ties in raster order
     # compact dtypes: a 1.5 m semi-axis at 2 cm pixels is a ~20 000-offset kernel, and bounce-aware
     # planning meets thousands of distinct kernels (the int64 version held ~0.5 MB each)
-    return Kernel(dy[mask][order].astype(np.int16), dx[mask][order].astype(np.int16),
-                  r2[mask][order].astype(np.int32), mask)
+    return Kernel(g.dy.ravel()[flat].astype(np.int16), g.dx.ravel()[flat].astype(np.int16),
+                  g.r2.ravel()[flat].astype(np.int32), mask)
 
 
 _KERNELS_BY_KEY: dict[tuple[float, int, int], Kernel] = {}

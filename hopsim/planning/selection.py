@@ -172,8 +172,12 @@ def progress_m(polar: PolarGrids) -> np.ndarray:
 
 def _weighted_log(weight: float, term: np.ndarray) -> np.ndarray:
     """w·log t as float32, computed in float64 by :func:`hopsim.numerics.log`: numpy's float32 log is
-    dispatched by processor (AVX2 and baseline results differ in the last bit, which moved the score)."""
-    return (weight * log(term.astype(np.float64))).astype(np.float32)
+    dispatched by processor (AVX2 and baseline results differ in the last bit, which moved the score).
+    Only where ``t`` is not 0 (the safety term is 0 on most pixels): the same values, a fraction of the work."""
+    out = np.full(term.shape, -np.inf, np.float32)  # w·log 0 (w > 0): a non-safe pixel's safety term
+    some = term != 0  # NaN included: it stays NaN, as before
+    out[some] = (weight * log(term[some].astype(np.float64))).astype(np.float32)
+    return out
 
 
 def _weights(cfg: PlannerConfig) -> dict[str, float]:
