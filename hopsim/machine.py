@@ -38,6 +38,18 @@ def _cpu_model() -> str:
     return platform.processor() or "unknown"
 
 
+def _cpu_avx512() -> bool | None:
+    """Whether the processor has AVX-512 (``avx512f`` in /proc/cpuinfo; None where that is unreadable)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("flags"):
+                    return "avx512f" in line.split()
+    except OSError:
+        pass
+    return None
+
+
 def _numpy_simd() -> list[str]:
     """numpy's dispatch targets this process runs (after ``NPY_DISABLE_CPU_FEATURES``), e.g. ['X86_V3']."""
     core = getattr(np, "_core", None) or np.core  # numpy 2 / 1
@@ -82,6 +94,7 @@ def machine_facts() -> dict[str, Any]:
         "cpu_model": _cpu_model(),
         "arch": platform.machine(),
         "n_cpus": os.cpu_count(),
+        "cpu_avx512": _cpu_avx512(),  # information: numpy's dispatch is pinned below it (hopsim.dispatch)
         "numpy_simd": _numpy_simd(),
         "blas": _blas(),
         "libc": f"{libc} {libc_version}".strip(),

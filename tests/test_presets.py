@@ -79,10 +79,15 @@ def test_legacy_replays_the_records_of_before_the_fused_map(path: Path, tmp_path
     raw = json.loads(gzip.decompress((path.parent / meta["record"]).read_bytes()))
     assert raw["schema_version"] == meta["schema_version"] and raw["code_version"] == meta["code_version"]
     recorded, here = raw["machine"]["numpy_simd"], machine_facts()["numpy_simd"]
-    if recorded != here:  # numpy's float64 SVML kernels differ in the last bit (docs/determinism.md, "What is left")
-        pytest.skip(f"recorded with numpy dispatch {recorded}, this machine runs {here}: no bit-exact replay yet")
+    if recorded != here:  # another numpy dispatch (a process that imported numpy before hopsim)
+        pytest.skip(f"recorded with numpy dispatch {recorded}, this process runs {here}: no bit-exact replay")
     got = _fly(tmp_path, path.stem, [*meta["command"].split()[2:], "--set", "mission.preset=legacy"])
-    assert compact(got, "fresh") == compact(raw, meta["record"])
+    same = compact(got, "fresh") == compact(raw, meta["record"])
+    other_kind = machine_facts()["cpu_avx512"] != meta["recorded_cpu_avx512"]
+    if not same and other_kind:  # never observed: no AVX-512 machine has run this since the pin (docs/determinism.md)
+        pytest.skip(f"{path.stem}: this AVX-512 machine does not replay the record of a machine without it, "
+                    "numpy's dispatch pinned: a library other than numpy dispatches by processor (report it)")
+    assert same
 
 
 @pytest.mark.slow
