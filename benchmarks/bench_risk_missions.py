@@ -3,7 +3,8 @@
     python benchmarks/bench_risk_missions.py [--seeds 0-9] [--workers 2] [--out /tmp/runs/risk-missions]
         [--json benchmarks/results/risk_missions.json]
 
-Runs (or resumes) two `hopsim batch` runs of the normal planner on the regression batch's scenarios,
+Runs (or resumes) two `hopsim batch` runs of one planner (``--planner``, default normal) on the regression
+batch's scenarios (or ``--scenarios``),
 one with the shipped defaults (the binary safe region) and one with `--set planner.risk.enabled=true`,
 then pairs them with `hopsim compare` (exact McNemar per scenario) and writes the result file the
 results page renders.
@@ -24,8 +25,8 @@ SCENARIOS = ("flat-rocky", "rolling-hills", "valley-plateau", "crater-field", "t
 ARMS = {"binary": [], "risk": ["--set", "planner.risk.enabled=true"]}
 
 
-def _batch(out: Path, seeds: str, workers: int, extra: list[str]) -> None:
-    cmd = [sys.executable, "-m", "hopsim.cli", "batch", *SCENARIOS, "--planners", "normal", "--seeds", seeds,
+def _batch(out: Path, scenarios: list[str], planner: str, seeds: str, workers: int, extra: list[str]) -> None:
+    cmd = [sys.executable, "-m", "hopsim.cli", "batch", *scenarios, "--planners", planner, "--seeds", seeds,
            "--perception", "oracle", "--workers", str(workers), "--no-artifacts", "--no-progress", "--out", str(out),
            *extra]
     print(" ".join(cmd[2:]), flush=True)
@@ -34,9 +35,14 @@ def _batch(out: Path, seeds: str, workers: int, extra: list[str]) -> None:
 
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--scenarios", nargs="+", default=list(SCENARIOS), help="default: the regression batch's 7")
+    ap.add_argument("--planner", default="normal", help="the planner both arms run")
     ap.add_argument("--seeds", default="0-9")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--out", default="/tmp/runs/risk-missions")
+    ap.add_argument("--order", type=int, default=12, help="position of the section in the results page")
+    ap.add_argument("--title", default="The hop-risk planner in missions: normal planner, oracle perception, "
+                                       "paired by seed", help="section title in the results page")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
     ap.add_argument("--note", action="append", default=[], help="a further note for the result file (repeatable)")
     args = ap.parse_args()
@@ -44,7 +50,7 @@ def main() -> int:
 
     dirs = {arm: Path(args.out) / arm for arm in ARMS}
     for arm, extra in ARMS.items():
-        _batch(dirs[arm], args.seeds, args.workers, extra)
+        _batch(dirs[arm], args.scenarios, args.planner, args.seeds, args.workers, extra)
     c = compare_stores(dirs["binary"], dirs["risk"], ("binary", "risk"))
     rows = []
     for p in c.pairs:
@@ -68,12 +74,15 @@ def _write(args: argparse.Namespace, rows: list[list[str]], c) -> None:
     versions = sorted({json.loads(f.read_text()).get("code_version") or "" for d in c.run_dirs
                        for f in Path(d).rglob("record.json")} - {""})  # the code that flew the missions
     out = {
-        "order": 12, "title": "The hop-risk planner in missions: normal planner, oracle perception, paired by seed",
-        "summary": f"On the regression batch's 7 scenarios × seeds {args.seeds} the binary planner reached the goal "
-                   f"in {total[1]} missions and the risk planner in {total[2]} (discordant pairs {total[3]}, "
+        "order": args.order, "title": args.title,
+        "summary": f"On {_which(args.scenarios)} × seeds {args.seeds} the {args.planner} planner reached the goal "
+                   f"in {total[1]} missions with the binary rule and in {total[2]} with the risk model (discordant "
+                   f"pairs {total[3]}, "
                    f"McNemar p {total[4]}).",
-        "command": f"python benchmarks/bench_risk_missions.py --seeds {args.seeds} --workers {args.workers} "
-                   f"--out {args.out} --json {args.json}",
+        "command": f"python benchmarks/bench_risk_missions.py{_scenario_args(args.scenarios)}"
+                   + (f" --planner {args.planner}" if args.planner != "normal" else "") + f" --seeds {args.seeds} "
+                   f"--workers {args.workers} --out {args.out} --json {args.json}"
+                   + (f" --order {args.order} --title '{args.title}'" if args.order != 12 else ""),
         "seeds": f"{args.seeds} of each scenario", "code_version": ", ".join(versions) or _code_version(),
         "date": datetime.date.today().isoformat(), "machine": machine_facts()["cpu_model"],
         "provenance": "measured with the command above",
@@ -86,6 +95,16 @@ def _write(args: argparse.Namespace, rows: list[list[str]], c) -> None:
     }
     args.json.write_text(json.dumps(out, indent=1, ensure_ascii=False) + "\n", encoding="utf-8")
     print(f"wrote {args.json}")
+
+
+def _which(scenarios: list[str]) -> str:
+    if list(scenarios) == list(SCENARIOS):
+        return "the regression batch's 7 scenarios"
+    return f"{len(scenarios)} scenarios ({', '.join(scenarios)})"
+
+
+def _scenario_args(scenarios: list[str]) -> str:
+    return "" if list(scenarios) == list(SCENARIOS) else " --scenarios " + " ".join(scenarios)
 
 
 def _code_version() -> str:
