@@ -148,10 +148,27 @@ def test_resume_after_sigkill(tmp_path: Path) -> None:
 
 
 def test_partial_mission_fn_preloads_its_module() -> None:
-    from hopsim.batch.runner import _module_of
+    from hopsim.batch.runner import DEFAULT_PRELOAD, VISION_PRELOAD, _preload
+    from hopsim.batch.worker import MissionTask
 
-    assert _module_of(functools.partial(fakes.fake_mission, delay_s=1)) == ("hopsim.testing.fakes",)
-    assert _module_of(None) == ("hopsim.mission.loop",)
+    assert _preload(functools.partial(fakes.fake_mission, delay_s=1), []) == ("hopsim.testing.fakes",)
+    key = MissionKey("flat-rocky", "normal", 0)
+    oracle, vision = MissionTask(key, "oracle", None, "/x"), MissionTask(key, "vision", None, "/x")
+    assert _preload(None, [oracle]) == DEFAULT_PRELOAD and "hopsim.mission.loop" in DEFAULT_PRELOAD
+    assert _preload(None, [oracle, vision]) == DEFAULT_PRELOAD + VISION_PRELOAD
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="reads the thread count from /proc")
+def test_the_preloaded_forkserver_stays_single_threaded() -> None:
+    """The forkserver forks every mission: a library that started a thread at import would be forked mid-lock."""
+    from hopsim.batch.runner import DEFAULT_PRELOAD, VISION_PRELOAD
+
+    code = ("import importlib, sys\n"
+            f"for m in {DEFAULT_PRELOAD + VISION_PRELOAD!r}: importlib.import_module(m)\n"
+            "print([l.split()[1] for l in open('/proc/self/status') if l.startswith('Threads:')][0])")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                         env={**os.environ, "OMP_NUM_THREADS": "1"})
+    assert out.stdout.strip() == "1", out.stdout + out.stderr
 
 
 _SLOW_BATCH_REPORTING = """

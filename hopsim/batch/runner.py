@@ -23,7 +23,11 @@ from hopsim.batch.worker import MissionFn, MissionOutcome, MissionTask
 from hopsim.errors import check_out_dir, disk_full
 from hopsim.status import LOCAL_EXECUTOR, ORACLE, RAY_EXECUTOR
 
-DEFAULT_PRELOAD = ("hopsim.mission.loop",)  # imported once in the forkserver, not once per mission
+# Imported once in the forkserver, not once per mission process: the mission loop, and the modules its stages
+# import lazily (terrain generation pulls in trimesh: ~0.15 s a mission). Vision adds pycolmap and Open3D
+# (~1.3 s a mission); none of them starts a thread at import (the forkserver stays single-threaded).
+DEFAULT_PRELOAD = ("hopsim.mission.loop", "hopsim.terrain.generators", "hopsim.evaluation.judge")
+VISION_PRELOAD = ("pycolmap", "open3d", "open3d.core")
 
 
 @dataclass
@@ -130,9 +134,11 @@ class _Progress:
         self.bar.close()
 
 
-def _module_of(fn: MissionFn | None) -> tuple[str, ...]:
+def _preload(fn: MissionFn | None, tasks: Sequence[MissionTask]) -> tuple[str, ...]:
+    """What the forkserver imports: the default mission's modules (with vision's libraries when the grid
+    has a vision mission), or the module of a custom mission function."""
     if fn is None:
-        return DEFAULT_PRELOAD
+        return DEFAULT_PRELOAD + (VISION_PRELOAD if any(t.perception != ORACLE for t in tasks) else ())
     while isinstance(fn, functools.partial):
         fn = fn.func
     mod = getattr(fn, "__module__", None)
@@ -232,7 +238,7 @@ def _execute(spec: BatchSpec, summary: BatchSummary, mission_fn: MissionFn | Non
                 from hopsim.batch.executors import run_local
 
                 run_local(tasks, mission_fn, workers=spec.workers, timeout_s=spec.timeout_s, on_done=on_done,
-                          preload=_module_of(mission_fn), threads_per_worker=threads_per_worker)
+                          preload=_preload(mission_fn, tasks), threads_per_worker=threads_per_worker)
         finally:
             bar.close()
 
