@@ -151,6 +151,22 @@ class RiskConfig(Section):
             "(one blur of the risk field per step in use; 1.25: at most 25 % wider than computed)")
 
 
+class RouteConfig(Section):
+    """The angular term's goal direction (hopsim/planning/route.py): the straight line, or a route through the map."""
+
+    mode: Literal["straight", "geodesic"] = param(
+        "straight", unit="name",
+        doc="'straight': the paper's angular map, cos(angle to the straight line to the goal) (Fig. 12); "
+            "'geodesic': the fraction of the hop that shortens the cheapest chain of hops to the goal over the "
+            "map's landable and unknown cells (a wall across the line bends it; on open ground it is the "
+            "paper's term)")
+    cell_m: float = param(0.5, unit="m", gt=0.05, le=2, doc="side of the route's coarse cells")
+    landable_fraction: float = param(
+        0.3, unit="-", gt=0, le=1, doc="a cell is a place to land when this fraction of its pixels is flat")
+    unknown_penalty_m: float = param(
+        1.0, unit="m", ge=0, doc="added to the length of a hop into a cell no flight has seen")
+
+
 # The flat keys of the PlannerConfig before issue 22 and where each lives now (planner.<section>.<key>).
 MOVED_PLANNER_KEYS: dict[str, str] = {
     "confidence": "ellipse.confidence",
@@ -194,6 +210,7 @@ class PlannerConfig(Section):
     ellipse: EllipseConfig = param(EllipseConfig, unit="-", doc="the landing error ellipse")
     flight_path: FlightPathConfig = param(FlightPathConfig, unit="-", doc="the flight-path check")
     risk: RiskConfig = param(RiskConfig, unit="-", doc="the hop-risk model")
+    route: RouteConfig = param(RouteConfig, unit="-", doc="the goal direction of the angular term")
     protrusion: ProtrusionConfig = param(ProtrusionConfig, unit="-", doc="the protrusion planner's settings")
 
     @property

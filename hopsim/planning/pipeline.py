@@ -22,6 +22,7 @@ from hopsim.planning.geometry import MapGeometry, polar_grids
 from hopsim.planning.masks import FlatMask, three_valued
 from hopsim.planning.pyramid import GEOMETRY_CHANNELS, PyramidImage, build_pyramid
 from hopsim.planning.risk import HopRisk, hop_risk
+from hopsim.planning.route import geodesic_angular
 from hopsim.planning.selection import TERMS, Selection, select, static_terms
 from hopsim.status import NO_SAFE_TARGET, OK
 
@@ -134,7 +135,13 @@ class ImagePlanner:
             risk = hop_risk(fm.flat, pyr.valid, pyr.height, pyr.n_v, ef, geom.px_m, cfg, ctx.bounce, where=safe,
                             footprint_m=ctx.footprint_radius_m)
             clock.lap("risk")
-        sel = select(safe, self.polar, cfg, self.static_maps, None if risk is None else risk.full())
+        static = self.static_maps
+        if cfg.route.mode == "geodesic":  # the angular term along the route through the map (route.py)
+            route = geodesic_angular(fm.flat, pyr.valid, self.polar, goal_distance(position, goal),
+                                     cfg.d_min_m, cfg.d_max_m, cfg.route)
+            static = {k: v for k, v in static.items() if k != "wlog_angular"} | {"angular": route.angular}
+            clock.lap("route")
+        sel = select(safe, self.polar, cfg, static, None if risk is None else risk.full())
         clock.lap("selection")
         return _Stages(geom, pyr, fm, ef, sm, safe, path_stats, sel, risk)
 
@@ -212,6 +219,11 @@ class ImagePlanner:
         if st.risk is not None:  # planner.risk: the hop's expected failure, and whether it is over the cap
             result.diagnostics.update({"hop_risk": st.risk.at(int(ef.idx[i])),
                                        "over_risk_cap": st.sel.over_risk_cap})
+
+
+def goal_distance(position: np.ndarray, goal: np.ndarray) -> float:
+    """Horizontal distance from the rover to the goal, m."""
+    return float(np.hypot(*(np.asarray(goal, float)[:2] - np.asarray(position, float)[:2])))
 
 
 def safe_class(result: PlanResult) -> np.ndarray:
