@@ -40,6 +40,16 @@ class BatchSummary:
     n_run: int  # run by this call
     statuses: dict[str, int] = field(default_factory=dict)  # of the missions run by this call
 
+    @property
+    def n_left(self) -> int:
+        """Missions of the grid not in the store (those a stopped batch interrupted included)."""
+        return self.n_total - self.n_skipped - self.n_run
+
+    def progress(self) -> str:
+        """What a stopped batch leaves: finished in this call, and stored in all."""
+        return (f"{self.n_run} missions finished in this call, {self.n_total - self.n_left} of {self.n_total} in "
+                f"the grid are in {self.run_dir}")
+
     def line(self) -> str:
         st = ", ".join(f"{k} {v}" for k, v in sorted(self.statuses.items())) or "nothing to run"
         return (f"{self.run_dir}: {self.n_run} run, {self.n_skipped} already done, "
@@ -55,11 +65,8 @@ class BatchInterrupted(KeyboardInterrupt):
         self.summary, self.signal_name = summary, signal_name
 
     def line(self) -> str:
-        s = self.summary
-        done = s.n_skipped + s.n_run
-        return (f"stopped by {self.signal_name}: {s.n_run} missions finished in this call, {done} of {s.n_total} "
-                f"in the grid are in {s.run_dir}; the {s.n_total - done} others (those interrupted included) "
-                f"run on a plain re-run of the same command")
+        return (f"stopped by {self.signal_name}: {self.summary.progress()}; the {self.summary.n_left} others "
+                f"(those interrupted included) run on a plain re-run of the same command")
 
 
 class BatchDiskFullError(Exception):
@@ -73,11 +80,8 @@ class BatchDiskFullError(Exception):
         self.summary, self.what = summary, what
 
     def line(self) -> str:
-        s = self.summary
-        done = s.n_skipped + s.n_run
-        return (f"the disk is full ({self.what}): {s.n_run} missions finished in this call, {done} of "
-                f"{s.n_total} in the grid are in {s.run_dir}; free space, then re-run the same command for "
-                f"the {s.n_total - done} others")
+        return (f"the disk is full ({self.what}): {self.summary.progress()}; free space, then re-run the same "
+                f"command for the {self.summary.n_left} others")
 
 
 class _DiskFullError(Exception):

@@ -42,8 +42,8 @@ LANDABLE, UNKNOWN, BLOCKED = 0, 1, 2
 class Route:
     """The cost-to-go of every map pixel (m, inf where no route) and the geodesic angular term."""
 
-    cost_to_go_m: np.ndarray  # (n, n) float64, the route's length from each pixel's cell to the goal
-    start_cost_m: float  # from the rover's cell
+    cost_to_go_m: np.ndarray  # (n, n) float64, each pixel's straight line to the goal plus its cell's detour
+    start_cost_m: float  # the same from the rover (its straight line plus its cell's detour)
     angular: np.ndarray  # (n, n) float32 in [0, 1], 0 outside d_min..d_max
     cell_class: np.ndarray  # (m, m) int8: LANDABLE / UNKNOWN / BLOCKED
 
@@ -75,6 +75,12 @@ def _hop_offsets(cell_m: float, d_min: float, d_max: float) -> tuple[np.ndarray,
     return di[keep], dj[keep], length[keep]
 
 
+def _straight_m(m: int, goal_ij: np.ndarray, cell_m: float) -> np.ndarray:
+    """(m, m) straight-line distance (m) from each cell's centre to the goal."""
+    ii, jj = np.mgrid[0:m, 0:m]
+    return np.hypot(ii + 0.5 - goal_ij[0], jj + 0.5 - goal_ij[1]) * cell_m
+
+
 def _longest_blocked_m(classes: np.ndarray, goal_ij: np.ndarray, cell_m: float) -> np.ndarray:
     """(m²,) the longest run of blocked cells (m) on each cell centre's straight line to the goal, sampled every
     half cell up to the goal or the map's edge."""
@@ -103,7 +109,7 @@ def cost_to_go(classes: np.ndarray, cell_m: float, goal_ij: np.ndarray, d_min: f
     n_cells = m * m
     sink = n_cells
     ii, jj = np.divmod(np.arange(n_cells), m)
-    straight = np.hypot(ii + 0.5 - goal_ij[0], jj + 0.5 - goal_ij[1]) * cell_m
+    straight = _straight_m(m, goal_ij, cell_m).ravel()
     # A cell whose straight line to the goal crosses no blocked stretch a hop cannot clear goes straight on
     # (beyond the map's edge nothing is known, so the line is open there); the others need a detour.
     exits = np.flatnonzero(_longest_blocked_m(classes, goal_ij, cell_m) <= d_max - cell_m)
@@ -137,8 +143,7 @@ def geodesic_angular(flat: np.ndarray, valid: np.ndarray, polar: PolarGrids, goa
     half_cells = n / 2.0 / cell_px
     goal_ij = np.array([half_cells - goal_distance_m / cell_m, half_cells])  # image up is the goal
     cells = cost_to_go(classes, cell_m, goal_ij, d_min, d_max, cfg.unknown_penalty_m)
-    ii, jj = np.mgrid[0 : classes.shape[0], 0 : classes.shape[1]]
-    detour = cells - np.hypot(ii + 0.5 - goal_ij[0], jj + 0.5 - goal_ij[1]) * cell_m  # 0 where the line is open
+    detour = cells - _straight_m(classes.shape[0], goal_ij, cell_m)  # 0 where the line is open
     # Each pixel: its own straight line plus its cell's detour (a cell's size of error in the detour only).
     d, g = polar.dist_m, goal_distance_m
     straight_px = np.sqrt(np.maximum(d * d + g * g - 2.0 * d * g * polar.cos_goal, 0.0))
