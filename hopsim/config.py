@@ -52,9 +52,11 @@ class GoalConfig(Section):
 PRESETS: dict[str, dict[str, Any]] = {
     "default": {},
     "legacy": {"mapping": {"mode": "last_flight"},
-               "mission": {"recovery": False, "goal_approach": "cut", "righting": {"enabled": False}}},
+               "mission": {"recovery": False, "goal_approach": "cut", "righting": {"enabled": False}},
+               "perception": {"vision": {"rest_height_from_map": False}}},
     "paper": {
         "mapping": {"mode": "last_flight"},
+        "perception": {"vision": {"rest_height_from_map": False}},
         "mission": {"recovery": False, "goal_approach": "cut", "righting": {"enabled": False}},
         "planner": {"ellipse": {"confidence": 0.3935, "add_footprint": False, "landing_slope": False},
                     "flight_path": {"enabled": False}},

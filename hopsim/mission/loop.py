@@ -22,7 +22,7 @@ from hopsim.mission.evaluate import map_metrics, score_hop_plan
 from hopsim.mission.execute import Execution, MissionWorld, build_mission_world, execute_plan, start_estimator
 from hopsim.mission.noise import NoiseStreams
 from hopsim.mission.outcomes import status_for_hop_outcome
-from hopsim.mission.perceive import PerceivedHop, perceive_hop
+from hopsim.mission.perceive import PerceivedHop, RestStance, perceive_hop
 from hopsim.mission.planners import GoalAwarePlanners, MissionPlan, plan_with_recovery
 from hopsim.mission.righting import RightingHop, right_if_lying
 from hopsim.numerics import norm
@@ -216,8 +216,9 @@ def _execute_hop(m: _Mission, state: MissionState, index: int, mp: MissionPlan, 
     perceived = None
     if fatal is None:
         t0 = time.perf_counter()
+        stance = RestStance(m.mw.world.standing_cog_height, m.mw.world.footprint_radius_m)
         perceived = perceive_hop(cfg, ex.frames, ex.hop, state, noise, ex.yaw_estimate_at_launch_rad, m.mw.terrain,
-                                 hop_dir, ex.yaw_error_at_launch_rad)
+                                 hop_dir, ex.yaw_error_at_launch_rad, stance=stance)
         timing["perceive"] = time.perf_counter() - t0
         timing.update({f"perceive.{k}": v for k, v in perceived.result.timing_s.items()})
     rest_est = perceived.estimate if perceived is not None else state.estimate

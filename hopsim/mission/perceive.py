@@ -11,6 +11,7 @@ import numpy as np
 from hopsim.errors import disk_full
 from hopsim.mission.noise import HopNoise
 from hopsim.numerics import norm
+from hopsim.perception.cloud import PointCloud, ground_height_near
 from hopsim.perception.oracle import perceive_oracle
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
@@ -44,14 +45,17 @@ class PerceivedHop:
 
 
 def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState, noise: HopNoise,
-                 heading_rad: float, terrain: Terrain, hop_dir: Path, yaw_error_rad: float = 0.0) -> PerceivedHop:
+                 heading_rad: float, terrain: Terrain, hop_dir: Path, yaw_error_rad: float = 0.0, *,
+                 stance: RestStance | None = None) -> PerceivedHop:
     """Build this flight's cloud and update the position estimate.
 
     ``heading_rad`` is the rover's own body-yaw estimate at release (gyro-integrated; vision anchors
     the reconstruction's yaw on it); ``yaw_error_rad`` its error (the oracle builds its exact map in
     the rover's estimated frame with it).
     Oracle: exact displacement plus the injected Δs (the paper's position uncertainty).
-    Vision: the parabola's landing prediction, corrected by ICP against the previous hop's cloud.
+    Vision: the parabola's landing prediction, corrected by ICP against the previous hop's cloud; with
+    ``stance`` (the rover's geometry) and ``perception.vision.rest_height_from_map``, its height is the
+    cloud's ground under it plus the standing CoG height.
     """
     if cfg.perception.mode == ORACLE:
         res = perceive_oracle(frames, hop.start_true, state.estimate, hop.rest_true, cfg.perception,
@@ -65,11 +69,42 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
         offset = np.asarray(state.estimate, float) - np.asarray(hop.start_true, float)
         metrics["cloud_frame_offset"] = offset.tolist()
         return PerceivedHop(res, estimate, metrics, offset)
-    return _perceive_vision(cfg, frames, hop, state, heading_rad, terrain, hop_dir)
+    return _perceive_vision(cfg, frames, hop, state, heading_rad, terrain, hop_dir, stance)
+
+
+@dataclass(frozen=True)
+class RestStance:
+    """What the rover knows of its own geometry at rest: where its CoG sits above the ground it stands on."""
+
+    standing_cog_height_m: float  # CoG above flat ground when standing on foot and wheel
+    footprint_radius_m: float  # the shell's radius: the ground under the rover
+
+
+def rest_height_from_cloud(estimate: np.ndarray, cloud: PointCloud,
+                           stance: RestStance) -> tuple[np.ndarray, float | None]:
+    """``estimate`` with its height put on the cloud's ground under it (median within the footprint) plus the
+    standing CoG height, and how far it moved (None, and ``estimate`` unchanged, where the cloud has no ground
+    there).
+
+    Why: vision's landing point is the parabola half a frame past the last frame (the launch site is not
+    in the flight's cloud, so the ground method of ``predict_landing`` rarely applies). At a descent of
+    ~2 m/s that is up to 0.15 m above or below the touchdown, and the rover then plans with its launch
+    height off by as much against the very cloud it plans on: low, every flight path seems to start
+    inside the ground (the mission ends no_safe_target); high, the launch speed is computed for a drop
+    that is not there (CHANGELOG, 2026-12-25). The rover stands on the ground its last
+    descent filmed, so the map itself fixes the height. The bounce after touchdown (median 3 cm, 90th
+    percentile 0.4 m) is not dead-reckoned: the ground is taken under the touchdown estimate.
+    """
+    ground = ground_height_near(cloud, estimate[:2], stance.footprint_radius_m)
+    if ground is None:
+        return estimate, None
+    out = np.array(estimate, float)
+    out[2] = ground + stance.standing_cog_height_m
+    return out, float(out[2] - estimate[2])
 
 
 def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: MissionState, heading_rad: float,
-                     terrain: Terrain, hop_dir: Path) -> PerceivedHop:
+                     terrain: Terrain, hop_dir: Path, stance: RestStance | None) -> PerceivedHop:
     """SfM + dense + parabola scale; ICP against the previous cloud corrects this hop's launch point.
 
     The heading handed to the pipeline is the rover's body-yaw estimate at release (its gyro), never
@@ -103,6 +138,10 @@ def _perceive_vision(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mis
         metrics["reason"] = res.reason
         return PerceivedHop(res, state.estimate, metrics)
     estimate = np.asarray(res.landing_estimate, float)
+    if stance is not None and cfg.perception.vision.rest_height_from_map:
+        estimate, moved = rest_height_from_cloud(estimate, res.cloud, stance)
+        if moved is not None:
+            metrics["rest_height_from_map_m"] = moved
     launch_corrected = np.asarray(state.estimate if res.launch_corrected is None else res.launch_corrected, float)
     metrics["launch_error_before_icp_m"] = norm(state.estimate - hop.start_true)
     metrics["launch_error_after_icp_m"] = norm(launch_corrected - hop.start_true)

@@ -63,3 +63,15 @@ class PointCloud:
         if not keep.any():
             raise UserError(f"{path}: none of its {len(pts)} points has a finite position and normal")
         return PointCloud(pts[keep], nrm[keep], col[keep])
+
+
+def ground_height_near(cloud: PointCloud, xy: np.ndarray, radius_m: float, min_points: int = 10) -> float | None:
+    """Median height of the cloud's points within ``radius_m`` (horizontally) of ``xy``; None with fewer than
+    ``min_points`` there (the cloud did not see that ground)."""
+    if len(cloud) == 0:
+        return None
+    d = cloud.points[:, :2] - np.asarray(xy, float)[:2]
+    near = (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) <= radius_m * radius_m
+    if int(near.sum()) < min_points:
+        return None
+    return float(np.median(cloud.points[near, 2]))

@@ -245,6 +245,12 @@ class VisionConfig(Section):
     dense: DenseConfig = param(DenseConfig, unit="-", doc="dense reconstruction: plane sweep, TSDF, normals")
     icp: IcpConfig = param(IcpConfig, unit="-", doc="ICP against the previous hop's map")
     checks: ChecksConfig = param(ChecksConfig, unit="-", doc="bad-map checks")
+    rest_height_from_map: bool = param(
+        True, unit="bool",
+        doc="the rest estimate's height is the flight's own cloud under the landing point (median within the "
+            "footprint) plus the standing CoG height, where the cloud saw that ground: the parabola's "
+            "extrapolation past the last frame puts it -0.10..+0.23 m off (5-95 %), enough to block every "
+            "flight path or mis-aim the launch (docs/usage.md); false (legacy, paper) keeps the extrapolation")
 
     @model_validator(mode="before")
     @classmethod
