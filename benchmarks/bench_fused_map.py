@@ -39,6 +39,10 @@ CLASSES = {"procedural": ("flat-rocky", "rolling-hills", "valley-plateau", "crat
 
 
 def _records(run: Path, seeds: set[int]) -> dict[tuple[str, str, int], dict[str, Any]]:
+    """A batch's records, or (a folder of ``hopsim run`` output folders, no batch.json) their record.json."""
+    if not (run / "batch.json").is_file():
+        found = (json.loads(f.read_text()) for f in sorted(run.glob("*/record.json")))
+        return {(r["scenario"], r["planner"], int(r["seed"])): r for r in found if int(r["seed"]) in seeds}
     with open_run(run) as store:
         return {(r["scenario"], r["planner"], int(r["seed"])): r for r in store.records() if int(r["seed"]) in seeds}
 
