@@ -125,6 +125,7 @@ def main() -> None:
         "planner on the procedural scenarios; the fused map (mapping.mode=fused) gained nothing for normal and "
         "cost protrusion 6 missions."))
     ap.add_argument("--readme-rows", type=int, nargs="*", default=[0, 1], help="rows the README shows")
+    ap.add_argument("--note", action="append", default=[], help="a note to add after the measured ones")
     args = ap.parse_args()
     seeds = set(parse_seeds(args.seeds))
     labels = [a.split("=", 1)[0] for a in args.arms]
@@ -168,6 +169,7 @@ def _write(args: argparse.Namespace, columns: list[str], rows: list, labels: lis
                          f"{n['icp_hops']} hops.")
     notes.append("Planning time is not compared here: the arms ran at different times beside other work "
                  "(benchmarks/bench_planner.py times the planner alone).")
+    notes.extend(args.note)
     out = {
         "order": args.order, "title": args.title, "summary": args.summary, "readme_rows": args.readme_rows,
         "command": args.command or __doc__.split("\n\n")[1].strip().replace("    ", ""),
