@@ -15,6 +15,7 @@ WORDS = {*status.HOP_OUTCOMES, *status.MISSION_STATUSES, *status.INFRA_STATUSES,
 # The same spelling meaning something else, with the reason.
 PENDING: dict[str, set[str]] = {
     "mission/perceive.py": {status.VISION},  # VISION_DIR: "vision" names the hop's folder, not the mode
+    "config.py": {status.VISION},  # the presets' "perception": {"vision": ...}: the config section, not the mode
     "batch/store.py": {status.OK},  # SQLite's own answer to PRAGMA integrity_check
 }
 
