@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 from hopsim.config import load_scenario
-from hopsim.mission.perceive import RestStance, rest_height_from_cloud
-from hopsim.perception.cloud import PointCloud, ground_height_near
+from hopsim.mission.perceive import REST_GROUND_MIN_POINTS, RestStance, rest_height_from_cloud
+from hopsim.perception.cloud import PointCloud, cloud_ground
 
 STANCE = RestStance(standing_cog_height_m=0.04, footprint_radius_m=0.125)
 
@@ -22,19 +24,20 @@ def _plane_cloud(z0: float, slope: float = 0.0, noise_m: float = 0.0, seed: int 
     return PointCloud(pts, up, np.full_like(pts, 0.5))
 
 
-def test_ground_height_near_is_the_local_median() -> None:
+def test_cloud_ground_is_the_local_median() -> None:
     cloud = _plane_cloud(0.3, noise_m=0.01)  # 1 cm noise, ~20 points: 1 cm is 3 sigma of their median
-    assert ground_height_near(cloud, np.array([0.2, -0.3]), 0.125) == pytest.approx(0.3, abs=0.01)
+    assert cloud_ground(cloud, 0.125)(0.2, -0.3) == pytest.approx(0.3, abs=0.01)
     # on a 10 % slope the footprint's median is the height at its centre
     sloped = _plane_cloud(0.0, slope=0.1)
-    assert ground_height_near(sloped, np.array([1.0, 0.0]), 0.125) == pytest.approx(0.1, abs=1e-9)
+    assert cloud_ground(sloped, 0.125)(1.0, 0.0) == pytest.approx(0.1, abs=1e-9)
 
 
-def test_ground_height_near_unseen_ground_is_none() -> None:
+def test_cloud_ground_unseen_ground_is_nan() -> None:
     cloud = _plane_cloud(0.3)
-    assert ground_height_near(cloud, np.array([5.0, 5.0]), 0.125) is None  # outside the patch
-    assert ground_height_near(cloud, np.array([1.99, 1.99]), 0.125, min_points=10) is None  # a corner: 4 points
-    assert ground_height_near(PointCloud.empty(), np.zeros(2), 0.125) is None
+    assert math.isnan(cloud_ground(cloud, 0.125)(5.0, 5.0))  # outside the patch
+    # a corner: 4 points under the footprint, fewer than the rest height needs
+    assert math.isnan(cloud_ground(cloud, 0.125, min_points=REST_GROUND_MIN_POINTS)(1.99, 1.99))
+    assert math.isnan(cloud_ground(PointCloud.empty(), 0.125)(0.0, 0.0))
 
 
 @pytest.mark.parametrize("error_m", [-0.14, -0.05, 0.0, 0.12, 0.23])

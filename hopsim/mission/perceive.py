@@ -11,7 +11,7 @@ import numpy as np
 from hopsim.errors import disk_full
 from hopsim.mission.noise import HopNoise
 from hopsim.numerics import norm
-from hopsim.perception.cloud import PointCloud, ground_height_near
+from hopsim.perception.cloud import PointCloud, cloud_ground
 from hopsim.perception.oracle import perceive_oracle
 from hopsim.perception.types import PerceptionResult
 from hopsim.render.frames import FrameSet
@@ -72,6 +72,9 @@ def perceive_hop(cfg: ScenarioConfig, frames: FrameSet, hop: Any, state: Mission
     return _perceive_vision(cfg, frames, hop, state, heading_rad, terrain, hop_dir, stance)
 
 
+REST_GROUND_MIN_POINTS = 10  # cloud points under the footprint for its ground to count as seen (~28 at 5 cm voxels)
+
+
 @dataclass(frozen=True)
 class RestStance:
     """What the rover knows of its own geometry at rest: where its CoG sits above the ground it stands on."""
@@ -95,8 +98,8 @@ def rest_height_from_cloud(estimate: np.ndarray, cloud: PointCloud,
     descent filmed, so the map itself fixes the height. The bounce after touchdown (median 3 cm, 90th
     percentile 0.4 m) is not dead-reckoned: the ground is taken under the touchdown estimate.
     """
-    ground = ground_height_near(cloud, estimate[:2], stance.footprint_radius_m)
-    if ground is None:
+    ground = cloud_ground(cloud, stance.footprint_radius_m, REST_GROUND_MIN_POINTS)(*estimate[:2])
+    if not np.isfinite(ground):
         return estimate, None
     out = np.array(estimate, float)
     out[2] = ground + stance.standing_cog_height_m

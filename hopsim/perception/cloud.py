@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -65,13 +66,16 @@ class PointCloud:
         return PointCloud(pts[keep], nrm[keep], col[keep])
 
 
-def ground_height_near(cloud: PointCloud, xy: np.ndarray, radius_m: float, min_points: int = 10) -> float | None:
-    """Median height of the cloud's points within ``radius_m`` (horizontally) of ``xy``; None with fewer than
-    ``min_points`` there (the cloud did not see that ground)."""
-    if len(cloud) == 0:
-        return None
-    d = cloud.points[:, :2] - np.asarray(xy, float)[:2]
-    near = (d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) <= radius_m * radius_m
-    if int(near.sum()) < min_points:
-        return None
-    return float(np.median(cloud.points[near, 2]))
+
+def cloud_ground(cloud: PointCloud, radius_m: float, min_points: int = 3) -> Callable[[float, float], float]:
+    """Ground height from the cloud: ``height(x, y)`` is the median z of the points within ``radius_m``
+    horizontally of (x, y), NaN with fewer than ``min_points`` there (the cloud did not see that ground)."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(cloud.points[:, :2])
+
+    def height(x: float, y: float) -> float:
+        idx = tree.query_ball_point([x, y], radius_m)
+        return float(np.median(cloud.points[idx, 2])) if len(idx) >= min_points else float("nan")
+
+    return height

@@ -18,12 +18,11 @@ from pathlib import Path
 
 import cv2
 import numpy as np
-from scipy.spatial import cKDTree
 
 from hopsim.atomic import write_image
 from hopsim.numerics import matmul, norm, rigid_inverse
 from hopsim.perception.checks import failed_checks_reason, reconstruction_checks
-from hopsim.perception.cloud import PointCloud
+from hopsim.perception.cloud import PointCloud, cloud_ground
 from hopsim.perception.config import PerceptionConfig, ScaleConfig
 from hopsim.perception.dense import reconstruct_dense
 from hopsim.perception.icp import IcpResult, correct_position, overlap_center, rotated_about, yaw_matrix
@@ -34,6 +33,7 @@ from hopsim.render.frames import FrameSet
 from hopsim.status import FAILED, OK
 
 POSES_FILE = "vision_poses.json"
+LANDING_GROUND_RADIUS_M = 0.3  # the ground under the descent, for where the parabola meets it
 
 
 def _write_images(frames: FrameSet, image_dir: Path) -> list[str]:
@@ -43,17 +43,6 @@ def _write_images(frames: FrameSet, image_dir: Path) -> list[str]:
         if not path.exists():
             write_image(path, cv2.cvtColor(fr.image, cv2.COLOR_RGB2BGR))
     return [fr.name for fr in frames.frames]
-
-
-def _cloud_ground(cloud: PointCloud, radius_m: float = 0.3):  # -> Callable[[float, float], float]
-    """Ground height from the cloud: median z of the points within ``radius_m`` horizontally, else NaN."""
-    tree = cKDTree(cloud.points[:, :2])
-
-    def height(x: float, y: float) -> float:
-        idx = tree.query_ball_point([x, y], radius_m)
-        return float(np.median(cloud.points[idx, 2])) if len(idx) >= 3 else float("nan")
-
-    return height
 
 
 def _sfm_and_fit(
@@ -280,7 +269,8 @@ def perceive_vision(
 
     t0 = time.perf_counter()
     interval = float(np.median(np.diff([f.time_s for f in frames.frames]))) if len(frames.frames) > 1 else 0.1
-    landing, t_land, method = predict_landing(fit, _cloud_ground(cloud), reg[-1].time_s, gravity_mps2, interval)
+    ground = cloud_ground(cloud, LANDING_GROUND_RADIUS_M)
+    landing, t_land, method = predict_landing(fit, ground, reg[-1].time_s, gravity_mps2, interval)
     hop.timing["landing"] = time.perf_counter() - t0
     hop.metrics.update(landing_method=method, flight_time_estimate_s=t_land)
     return _anchored(hop, prev_cloud, cloud, landing, reg, poses_w, fit, t_start)
