@@ -47,6 +47,14 @@ def _records(run: Path, seeds: set[int]) -> dict[tuple[str, str, int], dict[str,
         return {(r["scenario"], r["planner"], int(r["seed"])): r for r in store.records() if int(r["seed"]) in seeds}
 
 
+def _arm_records(dirs: str, seeds: set[int]) -> dict[tuple[str, str, int], dict[str, Any]]:
+    """One arm's records from one run directory or several (comma-separated; the first holding a mission wins)."""
+    out: dict[tuple[str, str, int], dict[str, Any]] = {}
+    for d in reversed([p for p in dirs.split(",") if p]):
+        out.update(_records(Path(d), seeds))
+    return out
+
+
 def _rate(k: int, n: int) -> str:
     lo, hi = wilson_interval(k, n)
     return f"{k}/{n} ({100 * lo:.0f}–{100 * hi:.0f} %)"
@@ -112,7 +120,8 @@ def _position_numbers(records: dict) -> dict[str, float]:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("arms", nargs="+", help="LABEL=RUN_DIR, the baseline first")
+    ap.add_argument("arms", nargs="+", help="LABEL=RUN_DIR[,RUN_DIR...], the baseline first (an arm may "
+                                            "span several runs: each mission is read from the first that has it)")
     ap.add_argument("--seeds", required=True, help="the seeds every run holds, e.g. 100-105")
     ap.add_argument("--json", type=Path, help="write the result file the results page renders")
     ap.add_argument("--provenance", default="measured with the commands above", help="for the result file")
@@ -129,7 +138,7 @@ def main() -> None:
     args = ap.parse_args()
     seeds = set(parse_seeds(args.seeds))
     labels = [a.split("=", 1)[0] for a in args.arms]
-    arms = [_records(Path(a.split("=", 1)[1]), seeds) for a in args.arms]
+    arms = [_arm_records(a.split("=", 1)[1], seeds) for a in args.arms]
     rows = []
     for label, scenarios in CLASSES.items():
         for planner in ("normal", "protrusion"):

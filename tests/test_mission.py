@@ -93,6 +93,24 @@ def test_bootstrap_hop_is_blind_at_its_distance(two_runs: tuple[dict, dict, Path
     assert np.linalg.norm(target[:2] - start[:2]) == pytest.approx(expected, abs=1e-6)
 
 
+def test_bootstrap_benchmark_flies_the_missions_first_hop(two_runs: tuple[dict, dict, Path]) -> None:
+    """benchmarks/bench_bootstrap.py's claim: at the scenario's own distance it flies the mission's hop 0
+    (same start, noise draws, attitude, plan and physics), so its outcome is the mission's."""
+    import importlib.util
+
+    path = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_bootstrap.py"
+    spec = importlib.util.spec_from_file_location("bench_bootstrap", path)
+    assert spec is not None and spec.loader is not None
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    a, _, _ = two_runs
+    d = load_scenario("valley-plateau").bootstrap_distance_m
+    got = bench.bootstrap_outcomes("valley-plateau", 3, [d], overrides=tuple(REDUCED))
+    h0 = a["hops"][0]
+    assert got["outcomes"][f"{d:g}"] == h0["outcome"]
+    np.testing.assert_allclose(got["rest_true"][f"{d:g}"], h0["rest_true"], atol=1e-9)
+
+
 def _np(o: object) -> object:
     if isinstance(o, np.ndarray):
         return o.tolist()
