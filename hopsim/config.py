@@ -113,9 +113,10 @@ class MissionConfig(Section):
         doc="'default' (the shipped defaults), 'legacy' (before the fused map: plan on the last flight) or "
             "'paper' (the published method, the Fig. 15 settings); fills only keys left unset (hopsim/config.py)")
     recovery: bool = param(
-        False, unit="bool",
+        True, unit="bool",
         doc="when the planner finds no safe target in d_min..d_max, plan again from short_hop_min_m before "
-            "ending the mission no_safe_target (hopsim/mission/planners.py, docs/usage.md)")
+            "ending the mission no_safe_target (hopsim/mission/planners.py, docs/usage.md; on since "
+            "2026-12-25, off in the legacy and paper presets)")
     goal_approach: Literal["cut", "disk"] = param(
         "disk", unit="name",
         doc="the annulus once the goal is nearer than d_max: 'disk' holds the inner half of the goal disk "

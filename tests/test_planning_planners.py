@@ -223,3 +223,25 @@ def test_the_masks_tell_unknown_ground_from_unsafe(rock_cloud: PointCloud, name:
     assert np.all(sc[flank] == UNSAFE)
     edge = (y > 1.85) & (y < 1.95) & (np.hypot(x, y) > 2.5) & (np.hypot(x, y) < 4.0)  # 1.5 m clear of the rock
     assert np.all(sc[edge] == UNKNOWN)  # flat, seen, but its ellipse reaches the strip
+
+
+def test_protrusion_plane_ahead_is_fitted_where_the_hop_can_land() -> None:
+    """A fused map holds the ground behind the rover too, filmed close and dense: with ``ransac_region=disk``
+    that ground's plane (level) makes the 5° rise ahead an obstacle everywhere past ~1.1 m, and the hop goes
+    sideways along the strip below it; ``ahead`` fits the rise itself, and the hop goes up it."""
+    from hopsim.planning.config import ProtrusionConfig
+
+    rise = np.tan(np.radians(5.0))
+    behind = terrain_cloud(flat_ground, 150_000, seed=21)
+    ahead = terrain_cloud(lambda x, y: rise * x, 60_000, seed=22)
+    keep_b, keep_a = behind.points[:, 0] < 0, ahead.points[:, 0] >= 0
+    cloud = PointCloud(np.vstack([behind.points[keep_b], ahead.points[keep_a]]),
+                       np.vstack([behind.normals[keep_b], ahead.normals[keep_a]]),
+                       np.vstack([behind.colors[keep_b], ahead.colors[keep_a]]))
+    disk = _plan("protrusion", cloud, protrusion=ProtrusionConfig(ransac_region="disk"))
+    half = _plan("protrusion", cloud, protrusion=ProtrusionConfig(ransac_region="ahead"))
+    assert disk.status == "ok" and disk.target is not None and disk.target[0] < 1.2  # below the rise
+    assert disk.deviation_deg is not None and abs(disk.deviation_deg) > 60
+    assert half.status == "ok" and half.target is not None and half.target[0] > 4.0
+    assert half.deviation_deg is not None and abs(half.deviation_deg) < 30
+    assert half.diagnostics["plane_tilt_deg"] == pytest.approx(5.0, abs=0.5)

@@ -28,8 +28,8 @@ def _near_only(radius: float, height=flat_ground) -> PointCloud:
 
 def test_an_unknown_ring_gets_the_longest_safe_hop_short_of_it() -> None:
     cloud = _near_only(1.95)
-    plain = plan_with_recovery(_planners(), cloud, POS, GOAL, None)
-    assert plain.plan.status == NO_SAFE_TARGET and plain.recovery is None  # off by default: the paper's end
+    plain = plan_with_recovery(_planners("mission.recovery=false"), cloud, POS, GOAL, None)
+    assert plain.plan.status == NO_SAFE_TARGET and plain.recovery is None  # off: the paper's end
     mp = plan_with_recovery(_planners("mission.recovery=true"), cloud, POS, GOAL, None)
     assert mp.plan.status == OK and mp.recovery and "no safe target in 2-7 m" in mp.recovery
     assert 1.5 <= mp.plan.distance_m < 2.0 and abs(mp.plan.deviation_deg) < 30  # long, toward the goal

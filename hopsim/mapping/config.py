@@ -15,9 +15,10 @@ class MapConfig(Section):
     """What the planner plans on: the last flight's cloud (the paper), or every flight fused into one map."""
 
     mode: MapMode = param(
-        LAST_FLIGHT, unit="name",
-        doc="'last_flight': each hop plans on the cloud of its last flight (the paper); 'fused': on one map of "
-            "every flight so far, cell by cell the newest flight that saw the cell (hopsim/mapping/fused.py)")
+        FUSED, unit="name",
+        doc="'fused' (the default since 2026-12-25): each hop plans on one map of every flight so far, cell by "
+            "cell the newest flight that saw the cell (hopsim/mapping/fused.py); 'last_flight': on the cloud of "
+            "its last flight (the paper; the legacy and paper presets)")
     cell_m: float = param(
         0.1, unit="m", gt=0, le=1.0,
         doc="fusion cell: a newer flight replaces an older one's points cell by cell (never mixes two flights "

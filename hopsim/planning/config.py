@@ -85,6 +85,10 @@ class ProtrusionConfig(Section):
     ransac_sample_points: int = param(5000, unit="points", doc="hypotheses are scored on this many "
                                       "points drawn at random", ge=3)
     ransac_seed: int = param(0, unit="-", doc="seed of the RANSAC sampling", ge=0, le=MAX_SEED)
+    ransac_region: Literal["disk", "ahead"] = param(
+        "disk", unit="name", doc="where the plane is fitted: 'disk', every point within R (the paper's); 'ahead', "
+        "those within 90 deg of the goal direction, the half a hop can land in (a fused map's dense ground "
+        "behind the rover otherwise sets the plane; docs/usage.md)")
 
 
 class RiskConfig(Section):
