@@ -133,7 +133,8 @@ def protrusion_flat_mask(cloud: PointCloud, pyr: PyramidImage, geom: MapGeometry
     pc = cfg.protrusion
     near = _points_near(cloud.points, pos, pc.ransac_radius_m, pc.ransac_sample_points, pc.ransac_seed)
     if pc.ransac_region == "ahead":  # the half-disk toward the goal (geom.forward: the goal direction)
-        near = near[(near[:, :2] - pos[:2]) @ np.asarray(geom.forward, float)[:2] >= 0.0]
+        f = np.asarray(geom.forward, float)  # elementwise, not @: the mission calls no BLAS (hopsim.numerics)
+        near = near[(near[:, 0] - pos[0]) * f[0] + (near[:, 1] - pos[1]) * f[1] >= 0.0]
     fit = fit_ground_plane(near, inlier_m=pc.ransac_inlier_m, iterations=pc.ransac_iterations,
                            sample_points=pc.ransac_sample_points, seed=pc.ransac_seed)
     if fit is None:
