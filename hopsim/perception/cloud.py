@@ -66,7 +66,6 @@ class PointCloud:
         return PointCloud(pts[keep], nrm[keep], col[keep])
 
 
-
 def cloud_ground(cloud: PointCloud, radius_m: float, min_points: int = 3) -> Callable[[float, float], float]:
     """Ground height from the cloud: ``height(x, y)`` is the median z of the points within ``radius_m``
     horizontally of (x, y), NaN with fewer than ``min_points`` there (the cloud did not see that ground)."""
